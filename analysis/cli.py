@@ -1,0 +1,180 @@
+"""The ``compliant-grasp`` command: parse, call one library function, print.
+
+Angles are given in degrees and lengths in link lengths. Bad arguments exit
+with status 2 and a one-line message on stderr; library errors
+(:class:`ParameterError`) are reported the same way.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+from compliant_grasp.models import (
+    ClosureReading, CompliantGraspError, FingerDesign, FingersOption, GraspObject, Link1Policy,
+    NotBuiltError, ParameterError, Scenario,
+)
+
+BACKENDS = ("analytic", "engine")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that prints a single line and exits 2 on a bad argument."""
+
+    def error(self, message):
+        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        raise SystemExit(2)
+
+
+def _typed(kind, check, what):
+    """An argparse type: convert with kind, then require check(value) (message names the range)."""
+
+    def convert(text):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        if not check(value):
+            raise argparse.ArgumentTypeError(f"{text!r} is out of range; valid: {what}")
+        return value
+
+    return convert
+
+
+finite = _typed(float, math.isfinite, "a finite number")
+angle_deg = _typed(float, lambda v: math.isfinite(v) and 0.0 <= v <= 90.0, "0 <= angle <= 90 deg")
+positive = _typed(float, lambda v: math.isfinite(v) and v > 0.0, "a finite number > 0")
+nonnegative = _typed(float, lambda v: math.isfinite(v) and v >= 0.0, "a finite number >= 0")
+
+
+def _closure(text):
+    try:
+        return ClosureReading.parse(text)
+    except ParameterError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def _choice_of(enum_cls, field):
+    def convert(text):
+        try:
+            return enum_cls.parse(text)
+        except ParameterError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
+
+    convert.__name__ = field
+    return convert
+
+
+def _add_design(p, *, xc=True):
+    p.add_argument("--phi1", type=angle_deg, required=True, help="rest angle of link 1 [deg]")
+    p.add_argument("--phi2", type=angle_deg, required=True, help="rest angle of link 2 relative to link 1 [deg]")
+    p.add_argument("--k-ratio", type=positive, default=1.0, help="stiffness ratio k1/k2 (default 1)")
+    p.add_argument("--r", type=positive, required=True, help="object radius [l]")
+    if xc:
+        p.add_argument("--xc", type=finite, required=True, help="object centre distance from the centreline [l]")
+    p.add_argument("--mu", type=nonnegative, default=2.0, help="friction coefficient (default 2)")
+
+
+def _add_readings(p):
+    p.add_argument("--backend", choices=BACKENDS, default="analytic")
+    p.add_argument("--closure", type=_closure, default=ClosureReading(None),
+                   help="two_point (default) | equator | beta_min=B (B in deg)")
+    p.add_argument("--link1-policy", type=_choice_of(Link1Policy, "link1_policy"), default=Link1Policy.PUSH,
+                   help="push (default) | actuate")
+    p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT,
+                   help="independent (default) | common_stop")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="compliant-grasp", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("model", help="write the MJCF model of one trial")
+    _add_design(p)
+    p.add_argument("-o", "--output", required=True, help="output .xml path (a scene.xml is written beside it)")
+
+    p = sub.add_parser("trial", help="run one trial (both fingers) with one backend")
+    _add_design(p)
+    _add_readings(p)
+
+    p = sub.add_parser("xcmax", help="scan xc from outside in for the workspace (xc)max of one design")
+    _add_design(p, xc=False)
+    _add_readings(p)
+
+    for name, text in (("sweep", "run the paper's design grid and store every trial"),
+                       ("validate", "the main job: sweep both backends, then the report and videos"),
+                       ("report", "write the HTML report from the store")):
+        p = sub.add_parser(name, help=text)
+        if name == "sweep":
+            p.add_argument("--backend", choices=BACKENDS + ("both",), default="both")
+        p.add_argument("--store", default="results/results.sqlite", help="SQLite result store")
+        if name != "sweep":
+            p.add_argument("-o", "--output", default="report", help="output directory")
+        if name == "validate":
+            p.add_argument("--quick", action="store_true", help="a coarser grid, labelled as such")
+
+    p = sub.add_parser("render", help="render a grasp video of an engine trial")
+    _add_design(p)
+    p.add_argument("-o", "--output", required=True, help="output .mp4 or .gif")
+
+    p = sub.add_parser("bench", help="print performance figures")
+    p.add_argument("--what", choices=("analytic", "engine"), required=True)
+    p.add_argument("--json", action="store_true")
+    return parser
+
+
+def _params(args):
+    design = FingerDesign(args.phi1, args.phi2, args.k_ratio)
+    scenario = Scenario(mu=args.mu, link1_policy=getattr(args, "link1_policy", Link1Policy.PUSH))
+    return design, scenario
+
+
+def _print(obj, as_json):
+    if as_json:
+        print(json.dumps(obj, indent=None, default=str))
+    else:
+        for key, value in obj.items():
+            print(f"{key}: {value}")
+
+
+def cmd_model(args):
+    from compliant_grasp.models.mjcf import write_model
+
+    design, scenario = _params(args)
+    paths = write_model(design, GraspObject(args.r, args.xc), scenario, path=args.output)
+    for path in paths:
+        print(path)
+
+
+def _not_built(args):
+    raise NotBuiltError(f"'{args.command}' is part of the command-line contract but is not built yet")
+
+
+COMMANDS = {
+    "model": cmd_model,
+}
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if hasattr(args, "phi1"):
+            _params(args)  # validate the design before any work, for every command
+        COMMANDS.get(args.command, _not_built)(args)
+    except NotBuiltError as e:
+        sys.stderr.write(f"compliant-grasp {args.command}: not built yet: {e}\n")
+        return 3
+    except ParameterError as e:
+        sys.stderr.write(f"compliant-grasp {args.command}: error: {e}\n")
+        return 2
+    except CompliantGraspError as e:
+        sys.stderr.write(f"compliant-grasp {args.command}: error: {e}\n")
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,18 @@
+"""The domain both backends share: parameter types, options, outcomes, the closure test,
+finger geometry, result types and the MJCF generator. Imports nothing of ours."""
+
+from .closure import closure_holds
+from .errors import CompliantGraspError, NotBuiltError, ParameterError
+from .geometry import contact_beta, link_angles, mirror_x, rest_reach, right_finger_points
+from .options import EQUATOR, TWO_POINT, ClosureReading, FingersOption, Link1Policy
+from .outcomes import ContactSite, ContactState, Finger, Outcome, Status
+from .params import EngineOptions, FingerDesign, GraspObject, Scenario
+from .results import ContactPoint, Ending, FingerPath, FingerResult, TrialResult, combine_fingers
+
+__all__ = [
+    "ClosureReading", "CompliantGraspError", "ContactPoint", "ContactSite", "ContactState",
+    "EQUATOR", "Ending", "EngineOptions", "Finger", "FingerDesign", "FingerPath", "FingerResult",
+    "FingersOption", "GraspObject", "Link1Policy", "NotBuiltError", "Outcome", "ParameterError",
+    "Scenario", "Status", "TWO_POINT", "TrialResult", "closure_holds", "combine_fingers",
+    "contact_beta", "link_angles", "mirror_x", "rest_reach", "right_finger_points",
+]

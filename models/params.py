@@ -1,0 +1,224 @@
+"""Frozen, validated parameter groups shared by the analytic solver and the engine.
+
+Angles are stored in degrees (as the paper and the CLI give them), lengths in
+link lengths. Each group validates itself at construction and raises
+:class:`ParameterError` naming the field, its value and the valid range.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+
+from .errors import ParameterError
+from .options import Link1Policy
+
+
+def _finite(owner: str, name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f"{owner}.{name}={value!r} must be a real number")
+    if not math.isfinite(value):
+        raise ParameterError(f"{owner}.{name}={value!r} must be finite")
+    return float(value)
+
+
+def _check(owner: str, name: str, value, ok: bool, valid: str) -> None:
+    if not ok:
+        raise ParameterError(f"{owner}.{name}={value!r} is out of range; valid: {valid}")
+
+
+class _Params:
+    """Shared helpers: a plain dict of the fields, and a stable key for caches and stores."""
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+    def replace(self, **changes):
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        values.update(changes)
+        return type(self)(**values)
+
+
+@dataclass(frozen=True)
+class FingerDesign(_Params):
+    """One finger design; the left finger is the mirror image of the right one.
+
+    Attributes:
+        phi1_deg: rest angle of link 1 from +x [deg], phi1 >= 0.
+        phi2_deg: rest angle of link 2 relative to link 1 [deg], phi2 >= 0, phi1 + phi2 <= 90.
+        k_ratio: joint stiffness ratio k1/k2 [-], > 0.
+        k2: stiffness of joint 2 [torque per rad]; scales forces only.
+        link_length: length l of each link [length unit]; everything else is normalised by it.
+    """
+
+    phi1_deg: float
+    phi2_deg: float
+    k_ratio: float = 1.0
+    k2: float = 1.0
+    link_length: float = 1.0
+
+    def __post_init__(self):
+        o = "FingerDesign"
+        p1 = _finite(o, "phi1_deg", self.phi1_deg)
+        p2 = _finite(o, "phi2_deg", self.phi2_deg)
+        _check(o, "phi1_deg", p1, p1 >= 0.0, "phi1_deg >= 0 and phi1_deg + phi2_deg <= 90")
+        _check(o, "phi2_deg", p2, p2 >= 0.0, "phi2_deg >= 0 and phi1_deg + phi2_deg <= 90")
+        _check(o, "phi1_deg + phi2_deg", p1 + p2, p1 + p2 <= 90.0 + 1e-12, "phi1_deg + phi2_deg <= 90")
+        k = _finite(o, "k_ratio", self.k_ratio)
+        _check(o, "k_ratio", k, k > 0.0, "k_ratio > 0")
+        k2 = _finite(o, "k2", self.k2)
+        _check(o, "k2", k2, k2 > 0.0, "k2 > 0")
+        ll = _finite(o, "link_length", self.link_length)
+        _check(o, "link_length", ll, ll > 0.0, "link_length > 0")
+
+    @property
+    def phi1(self) -> float:
+        """Rest angle of link 1 [rad]."""
+        return math.radians(self.phi1_deg)
+
+    @property
+    def phi2(self) -> float:
+        """Rest angle of link 2 relative to link 1 [rad]."""
+        return math.radians(self.phi2_deg)
+
+    @property
+    def k1(self) -> float:
+        """Stiffness of joint 1 [torque per rad]."""
+        return self.k_ratio * self.k2
+
+    @property
+    def degenerate(self) -> str | None:
+        """'phi1=0' (starts at the deflection limit) or 'phi2=0' (straight finger), else None (SPEC 2.5)."""
+        if self.phi1_deg == 0.0:
+            return "phi1=0"
+        if self.phi2_deg == 0.0:
+            return "phi2=0"
+        return None
+
+
+@dataclass(frozen=True)
+class GraspObject(_Params):
+    """The fixed circular object, in link lengths.
+
+    Attributes:
+        r: radius [l], > 0.
+        xc: distance of the centre from the grasper centreline [l]; the right
+            finger sees xc, the left finger sees -xc.
+    """
+
+    r: float
+    xc: float = 0.0
+
+    def __post_init__(self):
+        o = "GraspObject"
+        r = _finite(o, "r", self.r)
+        _check(o, "r", r, r > 0.0, "r > 0")
+        _finite(o, "xc", self.xc)
+
+
+@dataclass(frozen=True)
+class Scenario(_Params):
+    """The push: friction, speed, how far it may go, and the link-1 policy.
+
+    Attributes:
+        mu: Coulomb friction coefficient, static = kinetic [-], >= 0 (paper: 2).
+        push_speed: engine base speed [l/s], > 0.
+        travel_limit: the largest travel after first contact considered [l], > 0;
+            the object reaches the face long before the default.
+        link1_policy: 'push' or 'actuate' (SPEC section 2, item 3).
+    """
+
+    mu: float = 2.0
+    push_speed: float = 0.05
+    travel_limit: float = 4.0
+    link1_policy: Link1Policy = Link1Policy.PUSH
+
+    def __post_init__(self):
+        o = "Scenario"
+        mu = _finite(o, "mu", self.mu)
+        _check(o, "mu", mu, mu >= 0.0, "mu >= 0")
+        v = _finite(o, "push_speed", self.push_speed)
+        _check(o, "push_speed", v, v > 0.0, "push_speed > 0")
+        t = _finite(o, "travel_limit", self.travel_limit)
+        _check(o, "travel_limit", t, t > 0.0, "travel_limit > 0")
+        object.__setattr__(self, "link1_policy", Link1Policy.parse(self.link1_policy))
+
+    def as_dict(self) -> dict:
+        d = super().as_dict()
+        d["link1_policy"] = self.link1_policy.value
+        return d
+
+
+INTEGRATORS = ("euler", "implicitfast", "implicit", "rk4")
+CONES = ("elliptic", "pyramidal")
+SOLVERS = ("newton", "cg", "pgs")
+
+
+@dataclass(frozen=True)
+class EngineOptions(_Params):
+    """MuJoCo settings of the engine model (SPEC section 7).
+
+    Attributes:
+        timestep: simulation time step [s], > 0.
+        integrator: one of INTEGRATORS.
+        cone: friction cone, 'elliptic' or 'pyramidal'.
+        impratio: frictional-to-normal impedance ratio [-], >= 1.
+        noslip_iterations: noslip solver iterations [-], >= 0.
+        solver: constraint solver, one of SOLVERS.
+        iterations: constraint solver iterations, >= 1.
+        tolerance: constraint solver tolerance [-], >= 0.
+        solref: contact (time constant [s], damping ratio [-]), both > 0.
+        solimp: contact impedance (dmin, dmax, width, midpoint, power).
+        eps: capsule radius of the links [l], > 0; the object cylinder has radius r - eps.
+        joint_damping: damping of the finger joints [torque s/rad] (per unit k2), >= 0.
+        start_gap: distance [l] between the object and the rest finger when the push starts, > 0.
+    """
+
+    timestep: float = 0.002
+    integrator: str = "implicitfast"
+    cone: str = "elliptic"
+    impratio: float = 10.0
+    noslip_iterations: int = 0
+    solver: str = "newton"
+    iterations: int = 100
+    tolerance: float = 1e-10
+    solref: tuple[float, float] = (0.01, 1.0)
+    solimp: tuple[float, float, float, float, float] = (0.95, 0.99, 0.001, 0.5, 2.0)
+    eps: float = 0.01
+    joint_damping: float = 0.05
+    start_gap: float = 0.02
+
+    def __post_init__(self):
+        o = "EngineOptions"
+        dt = _finite(o, "timestep", self.timestep)
+        _check(o, "timestep", dt, 0.0 < dt <= 0.1, "0 < timestep <= 0.1 s")
+        _check(o, "integrator", self.integrator, self.integrator in INTEGRATORS, ", ".join(INTEGRATORS))
+        _check(o, "cone", self.cone, self.cone in CONES, ", ".join(CONES))
+        _check(o, "solver", self.solver, self.solver in SOLVERS, ", ".join(SOLVERS))
+        ir = _finite(o, "impratio", self.impratio)
+        _check(o, "impratio", ir, ir >= 1.0, "impratio >= 1")
+        for name, low in (("noslip_iterations", 0), ("iterations", 1)):
+            v = getattr(self, name)
+            _check(o, name, v, isinstance(v, int) and not isinstance(v, bool) and v >= low, f"integer >= {low}")
+        tol = _finite(o, "tolerance", self.tolerance)
+        _check(o, "tolerance", tol, tol >= 0.0, "tolerance >= 0")
+        sr = tuple(_finite(o, "solref", v) for v in self.solref)
+        _check(o, "solref", self.solref, len(sr) == 2 and sr[0] > 0 and sr[1] > 0, "(timeconst > 0, dampratio > 0)")
+        si = tuple(_finite(o, "solimp", v) for v in self.solimp)
+        _check(o, "solimp", self.solimp, len(si) == 5 and 0 < si[0] <= si[1] < 1 and si[2] > 0 and 0 < si[3] < 1 and si[4] >= 1,
+               "(0 < dmin <= dmax < 1, width > 0, 0 < midpoint < 1, power >= 1)")
+        object.__setattr__(self, "solref", sr)
+        object.__setattr__(self, "solimp", si)
+        eps = _finite(o, "eps", self.eps)
+        _check(o, "eps", eps, 0.0 < eps <= 0.1, "0 < eps <= 0.1")
+        jd = _finite(o, "joint_damping", self.joint_damping)
+        _check(o, "joint_damping", jd, jd >= 0.0, "joint_damping >= 0")
+        g = _finite(o, "start_gap", self.start_gap)
+        _check(o, "start_gap", g, g > 0.0, "start_gap > 0")
+
+    def check_object(self, obj: GraspObject) -> None:
+        """The object cylinder has radius r - eps, so r must exceed eps."""
+        if not obj.r > self.eps:
+            raise ParameterError(
+                f"GraspObject.r={obj.r!r} is out of range for the engine; valid: r > EngineOptions.eps={self.eps!r}"
+            )

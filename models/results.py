@@ -1,0 +1,243 @@
+"""Frozen trial results shared by both backends, and how readings classify them.
+
+A backend records each finger's push once, with how it ended (:class:`Ending`)
+and its final contacts; the closure reading and the fingers option then only
+classify that record (:func:`classify_finger`, :func:`combine_fingers`), so one
+solve serves every reading.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .closure import closure_holds
+from .options import ClosureReading, FingersOption
+from .outcomes import ContactSite, ContactState, Finger, Outcome, Status
+
+
+class Ending(str, enum.Enum):
+    """Why one finger's push stopped, before any closure reading is applied."""
+
+    TWO_POINT = "two_point"  # classified by the closure reading: success or incomplete_closure
+    DEFLECTION_LIMIT = "deflection_limit"  # a1 reached 0, or the touching object reached the face
+    RELEASED = "released"
+    JAMMED = "jammed"
+    NO_CONTACT = "no_contact"
+
+
+@dataclass(frozen=True)
+class ContactPoint:
+    """One contact at the end of a push, in the world frame [l].
+
+    beta_rad is measured around the object's centre from -y, positive towards
+    this finger's side (SPEC section 3).
+    """
+
+    site: ContactSite
+    x: float
+    y: float
+    beta_rad: float
+
+    @property
+    def beta_deg(self) -> float:
+        return math.degrees(self.beta_rad)
+
+    def to_json(self) -> dict:
+        return {"link": self.site.value, "x": self.x, "y": self.y, "beta_deg": self.beta_deg}
+
+
+@dataclass(frozen=True)
+class FingerPath:
+    """A finger's recorded push, one entry per step (arrays of shape (n,)).
+
+    y: robot travel since this finger's first contact [l].
+    th1, th2: joint deflections [rad].
+    state: ContactState values (strings) per step.
+    px, py: the (first) contact point in the world frame [l] (NaN when free).
+    fn, ft: normal and tangential contact force per unit k2 [1/l] (ft > 0 along
+        the finger's outward tangent, see the backend docs).
+    """
+
+    y: np.ndarray
+    th1: np.ndarray
+    th2: np.ndarray
+    state: tuple
+    px: np.ndarray
+    py: np.ndarray
+    fn: np.ndarray
+    ft: np.ndarray
+
+    def __post_init__(self):
+        n = len(self.y)
+        for name in ("th1", "th2", "px", "py", "fn", "ft"):
+            arr = np.asarray(getattr(self, name), dtype=float)
+            if arr.shape != (n,):
+                raise ValueError(f"FingerPath.{name} has shape {arr.shape}, expected ({n},)")
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+        y = np.asarray(self.y, dtype=float)
+        y.setflags(write=False)
+        object.__setattr__(self, "y", y)
+        states = tuple(ContactState(s) for s in self.state)
+        if len(states) != n:
+            raise ValueError(f"FingerPath.state has {len(states)} entries, expected {n}")
+        object.__setattr__(self, "state", states)
+
+    @classmethod
+    def empty(cls) -> "FingerPath":
+        z = np.zeros(0)
+        return cls(z, z, z, (), z, z, z, z)
+
+    def __len__(self) -> int:
+        return len(self.y)
+
+    def state_at(self, y: float) -> ContactState:
+        """The contact state at travel y (the last recorded step at or before y)."""
+        if len(self) == 0 or y < self.y[0]:
+            return ContactState.FREE
+        return self.state[int(np.searchsorted(self.y, y, side="right")) - 1]
+
+
+@dataclass(frozen=True)
+class FingerResult:
+    """One finger's push, independent of the closure reading.
+
+    first_contact_yc: the object's centre height in the grasper frame at first
+        contact [l] (the common clock of both fingers: the robot has advanced
+        by ``first_contact_yc - yc`` when the centre is at yc); NaN without contact.
+    travel: robot travel from first contact to the end [l].
+    theta1, theta2: deflections at the end [rad].
+    """
+
+    finger: Finger
+    ending: Ending
+    first_contact: ContactSite
+    first_contact_yc: float
+    travel: float
+    theta1: float
+    theta2: float
+    contacts: tuple[ContactPoint, ...]
+    path: FingerPath = field(default_factory=FingerPath.empty, repr=False, compare=False)
+    status: Status = Status.OK
+    message: str = ""
+
+    def outcome(self, reading: ClosureReading) -> Outcome | None:
+        """The SPEC section 4 outcome under a closure reading (None for an engine error)."""
+        if self.status is Status.ERROR:
+            return None
+        if self.ending is Ending.TWO_POINT:
+            betas = [c.beta_rad for c in self.contacts]
+            return Outcome.SUCCESS if closure_holds(betas, reading) else Outcome.INCOMPLETE_CLOSURE
+        return Outcome(self.ending.value)
+
+    @property
+    def end_yc(self) -> float:
+        """Centre height at the end of the push [l] (NaN without contact)."""
+        return self.first_contact_yc - self.travel
+
+
+def _judged_at_stop(f: FingerResult, stop_yc: float, reading: ClosureReading) -> Outcome | None:
+    """A finger judged when the robot stops with the object's centre at stop_yc (common_stop).
+
+    A finger whose push had already ended keeps its outcome; one still in a
+    single contact has no form closure (incomplete_closure); one not yet
+    touched is no_contact.
+    """
+    if f.status is Status.ERROR or f.ending is Ending.NO_CONTACT:
+        return f.outcome(reading)
+    if f.end_yc >= stop_yc - 1e-12:
+        return f.outcome(reading)
+    y = f.first_contact_yc - stop_yc
+    if y < 0:
+        return Outcome.NO_CONTACT
+    return Outcome.NO_CONTACT if f.path.state_at(y) is ContactState.FREE else Outcome.INCOMPLETE_CLOSURE
+
+
+def combine_fingers(right: FingerResult, left: FingerResult, reading: ClosureReading,
+                    fingers: FingersOption) -> tuple[Outcome | None, Finger]:
+    """The trial outcome from both fingers, and the finger it is credited to (SPEC section 4).
+
+    Success if either finger succeeds (the right one first on a tie). Otherwise
+    the failure of the finger that touched the object first (the larger
+    first-contact centre height; right on a tie, or if neither touched). An
+    engine error on either finger makes the trial an error (None).
+    """
+    if right.status is Status.ERROR:
+        return None, Finger.RIGHT
+    if left.status is Status.ERROR:
+        return None, Finger.LEFT
+    if fingers is FingersOption.COMMON_STOP:
+        ended = [f for f in (right, left) if f.ending is not Ending.NO_CONTACT]
+        stop_yc = max((f.end_yc for f in ended), default=math.nan)
+        outcomes = {f.finger: _judged_at_stop(f, stop_yc, reading) for f in (right, left)}
+    else:
+        outcomes = {f.finger: f.outcome(reading) for f in (right, left)}
+    for f in (Finger.RIGHT, Finger.LEFT):
+        if outcomes[f] is Outcome.SUCCESS:
+            return Outcome.SUCCESS, f
+    touched = [f for f in (right, left) if f.ending is not Ending.NO_CONTACT]
+    first = max(touched, key=lambda f: (f.first_contact_yc, f.finger is Finger.RIGHT), default=right)
+    return outcomes[first.finger], first.finger
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """One trial (design, object, scenario) of one backend: both fingers' pushes.
+
+    The outcome is derived, under a reading, from the two finger results;
+    ``outcome_under`` reclassifies without solving again.
+    """
+
+    backend: str
+    design: object
+    obj: object
+    scenario: object
+    right: FingerResult
+    left: FingerResult
+    reading: ClosureReading = ClosureReading(None)
+    fingers: FingersOption = FingersOption.INDEPENDENT
+
+    def outcome_under(self, reading: ClosureReading, fingers: FingersOption | None = None):
+        """(outcome or None for an error, deciding finger) under another reading."""
+        return combine_fingers(self.right, self.left, reading, fingers or self.fingers)
+
+    @property
+    def outcome(self) -> Outcome | None:
+        return self.outcome_under(self.reading)[0]
+
+    @property
+    def deciding(self) -> FingerResult:
+        finger = self.outcome_under(self.reading)[1]
+        return self.right if finger is Finger.RIGHT else self.left
+
+    @property
+    def status(self) -> Status:
+        return Status.ERROR if Status.ERROR in (self.right.status, self.left.status) else Status.OK
+
+    @property
+    def message(self) -> str:
+        return "; ".join(f"{f.finger.value}: {f.message}" for f in (self.right, self.left) if f.message)
+
+    def to_json(self) -> dict:
+        """The CLI's ``trial --json`` object."""
+        f = self.deciding
+        outcome = self.outcome
+        return {
+            "backend": self.backend,
+            "status": self.status.value,
+            "message": self.message,
+            "outcome": outcome.value if outcome is not None else None,
+            "first_contact": f.first_contact.value,
+            "finger": f.finger.value,
+            "travel": f.travel,
+            "theta1_deg": math.degrees(f.theta1),
+            "theta2_deg": math.degrees(f.theta2),
+            "contacts": [c.to_json() for c in f.contacts],
+            "closure": self.reading.name,
+            "fingers": self.fingers.value,
+            "link1_policy": self.scenario.link1_policy.value,
+        }

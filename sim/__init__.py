@@ -1,0 +1,1 @@
+"""The MuJoCo engine driver: push, contact classification, outcomes, batch runs."""

@@ -1,0 +1,1 @@
+"""Headless rendering of grasp videos with the analytic finger drawn as a ghost."""
