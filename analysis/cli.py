@@ -149,12 +149,47 @@ def cmd_model(args):
         print(path)
 
 
+def _backend(name):
+    """The backend module: both expose run_trial(...) and xc_max(...) with the same signature."""
+    if name == "analytic":
+        from compliant_grasp.analysis import solver as backend
+    else:
+        from compliant_grasp import sim as backend
+    for fn in ("run_trial", "xc_max"):
+        if not hasattr(backend, fn):
+            raise NotBuiltError(f"the {name} backend has no {fn} yet")
+    return backend
+
+
+def cmd_trial(args):
+    design, scenario = _params(args)
+    result = _backend(args.backend).run_trial(
+        design, GraspObject(args.r, args.xc), scenario, reading=args.closure, fingers=args.fingers)
+    _print(result.to_json(), args.json)
+    return 0 if result.status.value == "ok" else 1
+
+
+def cmd_xcmax(args):
+    design, scenario = _params(args)
+    scan = _backend(args.backend).xc_max(design, args.r, scenario, reading=args.closure, fingers=args.fingers)
+    out = {
+        "backend": args.backend,
+        "xc_max": scan.xc_max,
+        "outcome_beyond": scan.outcome_beyond.value if scan.outcome_beyond is not None else None,
+        "closure": args.closure.name, "link1_policy": scenario.link1_policy.value, "fingers": args.fingers.value,
+        "trials": len(scan.xcs),
+    }
+    _print(out, args.json)
+
+
 def _not_built(args):
     raise NotBuiltError(f"'{args.command}' is part of the command-line contract but is not built yet")
 
 
 COMMANDS = {
     "model": cmd_model,
+    "trial": cmd_trial,
+    "xcmax": cmd_xcmax,
 }
 
 
@@ -163,7 +198,7 @@ def main(argv=None) -> int:
     try:
         if hasattr(args, "phi1"):
             _params(args)  # validate the design before any work, for every command
-        COMMANDS.get(args.command, _not_built)(args)
+        rc = COMMANDS.get(args.command, _not_built)(args)
     except NotBuiltError as e:
         sys.stderr.write(f"compliant-grasp {args.command}: not built yet: {e}\n")
         return 3
@@ -173,7 +208,7 @@ def main(argv=None) -> int:
     except CompliantGraspError as e:
         sys.stderr.write(f"compliant-grasp {args.command}: error: {e}\n")
         return 1
-    return 0
+    return rc or 0
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@ finger geometry, result types and the MJCF generator. Imports nothing of ours.""
 
 from .closure import closure_holds
 from .errors import CompliantGraspError, NotBuiltError, ParameterError
+from .grid import SweepGrid, XcMax, xc_max_from, xc_scan
 from .geometry import contact_beta, link_angles, mirror_x, rest_reach, right_finger_points
 from .options import EQUATOR, TWO_POINT, ClosureReading, FingersOption, Link1Policy
 from .outcomes import ContactSite, ContactState, Finger, Outcome, Status
@@ -13,6 +14,6 @@ __all__ = [
     "ClosureReading", "CompliantGraspError", "ContactPoint", "ContactSite", "ContactState",
     "EQUATOR", "Ending", "EngineOptions", "Finger", "FingerDesign", "FingerPath", "FingerResult",
     "FingersOption", "GraspObject", "Link1Policy", "NotBuiltError", "Outcome", "ParameterError",
-    "Scenario", "Status", "TWO_POINT", "TrialResult", "closure_holds", "combine_fingers",
+    "Scenario", "Status", "SweepGrid", "XcMax", "xc_max_from", "xc_scan", "TWO_POINT", "TrialResult", "closure_holds", "combine_fingers",
     "contact_beta", "link_angles", "mirror_x", "rest_reach", "right_finger_points",
 ]

@@ -1,0 +1,100 @@
+"""The paper's sweep (SPEC section 5): the design grid and the xc scan, pruned by geometry."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ParameterError
+from .geometry import rest_reach
+from .outcomes import Outcome
+from .params import FingerDesign
+
+
+@dataclass(frozen=True)
+class SweepGrid:
+    """A design grid: phi1, phi2 on a step with phi1 + phi2 <= 90, stiffness ratios, radii, mu.
+
+    Attributes:
+        phi_step_deg: grid step of phi1 and phi2 [deg], dividing 90 (paper: 5).
+        k_ratios: values of k1/k2 (paper: 0.1, 1, 10).
+        radii: object radii r/l (paper: 0.1, 0.5, 0.9).
+        mu: friction coefficient (paper: 2).
+        xc_step: step of the xc scan [l] (paper: 0.01).
+    """
+
+    phi_step_deg: float = 5.0
+    k_ratios: tuple[float, ...] = (0.1, 1.0, 10.0)
+    radii: tuple[float, ...] = (0.1, 0.5, 0.9)
+    mu: float = 2.0
+    xc_step: float = 0.01
+
+    def __post_init__(self):
+        s = self.phi_step_deg
+        n = 90.0 / s if s > 0 else math.nan
+        if not (math.isfinite(n) and abs(n - round(n)) < 1e-9 and s <= 90):
+            raise ParameterError(f"SweepGrid.phi_step_deg={s!r} is out of range; valid: a step > 0 that divides 90")
+        if not self.k_ratios or any(not (math.isfinite(k) and k > 0) for k in self.k_ratios):
+            raise ParameterError(f"SweepGrid.k_ratios={self.k_ratios!r} is out of range; valid: values > 0")
+        if not self.radii or any(not (math.isfinite(r) and r > 0) for r in self.radii):
+            raise ParameterError(f"SweepGrid.radii={self.radii!r} is out of range; valid: values > 0")
+        if not (math.isfinite(self.mu) and self.mu >= 0):
+            raise ParameterError(f"SweepGrid.mu={self.mu!r} is out of range; valid: mu >= 0")
+        if not (math.isfinite(self.xc_step) and 0 < self.xc_step <= 0.5):
+            raise ParameterError(f"SweepGrid.xc_step={self.xc_step!r} is out of range; valid: 0 < xc_step <= 0.5")
+        object.__setattr__(self, "k_ratios", tuple(float(k) for k in self.k_ratios))
+        object.__setattr__(self, "radii", tuple(float(r) for r in self.radii))
+
+    def angles(self) -> list[tuple[float, float]]:
+        """(phi1, phi2) [deg] with phi1 + phi2 <= 90, phi1-major order (190 pairs at 5 deg)."""
+        n = int(round(90.0 / self.phi_step_deg))
+        return [(i * self.phi_step_deg, j * self.phi_step_deg) for i in range(n + 1) for j in range(n + 1 - i)]
+
+    def designs(self) -> list[FingerDesign]:
+        """Every design of the grid: angles x stiffness ratios."""
+        return [FingerDesign(p1, p2, k) for k in self.k_ratios for p1, p2 in self.angles()]
+
+
+def xc_scan(design: FingerDesign, r: float, step: float = 0.01) -> np.ndarray:
+    """The xc values a scan must solve, from outside in (descending), shape (n,).
+
+    The right finger's rest pose spans 0 <= x <= reach; an object whose centre
+    lies beyond ``reach + r`` can never touch it, and the left finger (the right
+    one at -xc) can only be touched when xc <= r, so values beyond
+    ``max(reach, 0) + r`` are pruned by geometry: their outcome is no_contact.
+    Values are exact multiples of step, rounded to 1e-9.
+    """
+    if not (math.isfinite(r) and r > 0):
+        raise ParameterError(f"r={r!r} is out of range; valid: r > 0")
+    top = int(math.floor((rest_reach(design) + r) / step + 1e-9))
+    return np.round(np.arange(top, -1, -1) * step, 9)
+
+
+@dataclass(frozen=True)
+class XcMax:
+    """The workspace of one design and object radius (SPEC section 5).
+
+    xc_max: largest grid xc with success [l], or None when no grid value succeeds.
+    outcome_beyond: the outcome at the next grid value outside xc_max (at the
+        first pruned value, no_contact, when every solved value succeeds; at
+        xc = 0 when none does).
+    xcs, outcomes: the values solved, from outside in, and their outcomes (None for an engine error).
+    """
+
+    xc_max: float | None
+    outcome_beyond: Outcome | None
+    xcs: tuple[float, ...]
+    outcomes: tuple[Outcome | None, ...]
+
+
+def xc_max_from(xcs, outcomes, step: float = 0.01) -> XcMax:
+    """Reduce a scan (descending xcs, stopping at or after the first success) to its XcMax."""
+    xcs = tuple(float(x) for x in xcs)
+    outcomes = tuple(outcomes)
+    for i, (x, o) in enumerate(zip(xcs, outcomes)):
+        if o is Outcome.SUCCESS:
+            beyond = outcomes[i - 1] if i > 0 else Outcome.NO_CONTACT
+            return XcMax(x, beyond, xcs[: i + 1], outcomes[: i + 1])
+    return XcMax(None, outcomes[-1] if outcomes else Outcome.NO_CONTACT, xcs, outcomes)
