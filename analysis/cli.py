@@ -151,10 +151,13 @@ def cmd_model(args):
 
 def _backend(name):
     """The backend module: both expose run_trial(...) and xc_max(...) with the same signature."""
-    if name == "analytic":
-        from compliant_grasp.analysis import solver as backend
-    else:
-        from compliant_grasp import sim as backend
+    import importlib
+
+    module = "compliant_grasp.analysis.solver" if name == "analytic" else "compliant_grasp.sim"
+    try:
+        backend = importlib.import_module(module)
+    except ModuleNotFoundError as e:
+        raise NotBuiltError(f"the {name} backend is not built yet ({e})") from None
     for fn in ("run_trial", "xc_max"):
         if not hasattr(backend, fn):
             raise NotBuiltError(f"the {name} backend has no {fn} yet")
