@@ -1,0 +1,323 @@
+"""The persistent result store: one SQLite row per trial, committed as it finishes.
+
+A row holds the trial's full parameters (design, object, scenario, backend
+options), the backend and package version, the outcome under the default
+reading (``two_point``, ``independent``) and both fingers' reading-free records
+(:class:`~compliant_grasp.models.FingerResult`: ending, first contact, contacts
+with their beta angles, travel, end deflections, and the path compressed), so
+that every closure reading and fingers option can be applied later without
+solving again.
+
+The unique ``key`` is a hash over every parameter, the backend's options and
+the package version: a changed parameter or option never reuses a row, and a
+rerun (``INSERT OR IGNORE``) never duplicates one. WAL mode keeps committed rows
+safe when a writer is killed mid-sweep.
+
+Paths are stored decimated to at most ``path_points`` steps (every step where
+the contact state changes, and the step before it, is always kept, so
+``FingerPath.state_at`` answers exactly as on the full path), as float32 and
+zlib-compressed.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import math
+import sqlite3
+import struct
+import zlib
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from importlib.metadata import version as _dist_version
+from pathlib import Path
+
+import numpy as np
+
+from compliant_grasp.models import (
+    ClosureReading, ContactPoint, ContactSite, ContactState, Ending, Finger, FingerDesign, FingerPath,
+    FingerResult, FingersOption, GraspObject, Scenario, Status, TrialResult,
+)
+
+DEFAULT_PATH = "results/results.sqlite"
+DEFAULT_PATH_POINTS = 48
+SCHEMA = 1
+
+_STATES = list(ContactState)
+_STATE_CODE = {s: i for i, s in enumerate(_STATES)}
+_PATH_FIELDS = ("y", "th1", "th2", "px", "py", "fn", "ft")
+
+_FINGER_COLUMNS = ("ending", "first_contact", "yc0", "travel", "th1", "th2", "status", "message", "contacts", "path")
+_PARAM_COLUMNS = ("phi1_deg", "phi2_deg", "k_ratio", "k2", "link_length", "r", "xc",
+                  "mu", "push_speed", "travel_limit", "link1_policy")
+
+
+def package_version() -> str:
+    """The installed compliant-grasp version, stored with every row."""
+    return _dist_version("compliant-grasp")
+
+
+def _canonical(obj) -> str:
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), default=str)
+
+
+def options_text(options: dict | None) -> str:
+    """The backend options as stored: canonical JSON, or '' for a backend without options."""
+    return "" if not options else _canonical(options)
+
+
+def trial_key(backend: str, design: FingerDesign, obj: GraspObject, scenario: Scenario,
+              options: dict | None = None, version: str | None = None) -> str:
+    """The unique key of a trial: sha256 over every parameter, the options and the version."""
+    text = _canonical({
+        "backend": backend, "design": design.as_dict(), "object": obj.as_dict(),
+        "scenario": scenario.as_dict(), "options": options_text(options),
+        "version": version or package_version(), "schema": SCHEMA,
+    })
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _decimate(path: FingerPath, max_points: int) -> np.ndarray:
+    """Indices of the steps kept: ends, every state change and its predecessor, then evenly spaced."""
+    n = len(path)
+    if n <= max_points:
+        return np.arange(n)
+    codes = np.array([_STATE_CODE[s] for s in path.state])
+    change = np.flatnonzero(codes[1:] != codes[:-1]) + 1
+    keep = set(change.tolist()) | set((change - 1).tolist()) | {0, n - 1}
+    room = max_points - len(keep)
+    if room > 0:
+        keep |= set(np.linspace(0, n - 1, room + 2).round().astype(int).tolist())
+    return np.array(sorted(keep))
+
+
+def pack_path(path: FingerPath, max_points: int = DEFAULT_PATH_POINTS) -> bytes:
+    """A path as zlib(n as uint32, y as n float64, the other 6 x n fields as float32, n uint8 state codes).
+
+    y stays float64 so that ``state_at`` compares travel exactly as on the full path.
+    """
+    idx = _decimate(path, max_points)
+    y = np.asarray(path.y)[idx].astype("<f8")
+    data = np.stack([np.asarray(getattr(path, f))[idx] for f in _PATH_FIELDS[1:]]).astype("<f4")
+    codes = np.array([_STATE_CODE[path.state[i]] for i in idx], dtype=np.uint8)
+    return zlib.compress(struct.pack("<I", len(idx)) + y.tobytes() + data.tobytes() + codes.tobytes(), 6)
+
+
+def unpack_path(blob: bytes | None) -> FingerPath:
+    """The inverse of :func:`pack_path` (float32 precision, decimated steps)."""
+    if not blob:
+        return FingerPath.empty()
+    raw = zlib.decompress(blob)
+    (n,) = struct.unpack_from("<I", raw)
+    y = np.frombuffer(raw, dtype="<f8", count=n, offset=4).copy()
+    data = np.frombuffer(raw, dtype="<f4", count=6 * n, offset=4 + 8 * n).reshape(6, n).astype(float)
+    codes = np.frombuffer(raw, dtype=np.uint8, count=n, offset=4 + 32 * n)
+    fields = dict(zip(_PATH_FIELDS, (y, *data)))
+    return FingerPath(state=tuple(_STATES[c] for c in codes), **fields)
+
+
+def _contacts_text(contacts: Sequence[ContactPoint]) -> str:
+    return json.dumps([[c.site.value, c.x, c.y, c.beta_rad] for c in contacts])
+
+
+def parse_contacts(text: str) -> tuple[ContactPoint, ...]:
+    """Contacts as stored: [[site, x, y, beta_rad], ...]."""
+    return tuple(ContactPoint(ContactSite(s), x, y, b) for s, x, y, b in json.loads(text or "[]"))
+
+
+def _num(value: float) -> float | None:
+    """NaN as NULL: SQLite has no NaN."""
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
+def _nan(value) -> float:
+    return math.nan if value is None else float(value)
+
+
+def _finger_values(f: FingerResult, max_points: int) -> list:
+    return [f.ending.value, f.first_contact.value, _num(f.first_contact_yc), _num(f.travel), _num(f.theta1),
+            _num(f.theta2), f.status.value, f.message, _contacts_text(f.contacts),
+            pack_path(f.path, max_points) if len(f.path) else None]
+
+
+def finger_from_values(finger: Finger, values: Sequence, with_path: bool = True) -> FingerResult:
+    """A FingerResult from its stored columns (in ``_FINGER_COLUMNS`` order)."""
+    ending, first, yc0, travel, th1, th2, status, message, contacts, path = values
+    return FingerResult(
+        finger=finger, ending=Ending(ending), first_contact=ContactSite(first), first_contact_yc=_nan(yc0),
+        travel=_nan(travel), theta1=_nan(th1), theta2=_nan(th2), contacts=parse_contacts(contacts),
+        path=unpack_path(path) if with_path else FingerPath.empty(), status=Status(status), message=message or "",
+    )
+
+
+def _schema_sql() -> str:
+    params = ",\n".join(f"  {c} {'TEXT' if c == 'link1_policy' else 'REAL'} NOT NULL" for c in _PARAM_COLUMNS)
+    fingers = ",\n".join(
+        f"  {side}_{c} {'BLOB' if c == 'path' else 'TEXT' if c in ('ending', 'first_contact', 'status', 'message', 'contacts') else 'REAL'}"
+        for side in ("right", "left") for c in _FINGER_COLUMNS)
+    return f"""
+CREATE TABLE IF NOT EXISTS trials (
+  id INTEGER PRIMARY KEY,
+  key TEXT NOT NULL UNIQUE,
+  backend TEXT NOT NULL,
+{params},
+  options TEXT NOT NULL,
+  version TEXT NOT NULL,
+  outcome TEXT,
+  finger TEXT NOT NULL,
+  status TEXT NOT NULL,
+  message TEXT NOT NULL,
+  first_contact TEXT NOT NULL,
+  theta1 REAL,
+  theta2 REAL,
+{fingers},
+  created TEXT NOT NULL
+);
+CREATE INDEX IF NOT EXISTS trials_design ON trials (backend, link1_policy, r, k_ratio, phi1_deg, phi2_deg);
+"""
+
+
+@dataclass(frozen=True)
+class StoredTrial:
+    """A stored row without its path: the parameters and both fingers, ready to reclassify."""
+
+    key: str
+    backend: str
+    design: FingerDesign
+    obj: GraspObject
+    scenario: Scenario
+    options: str
+    version: str
+    right: FingerResult
+    left: FingerResult
+
+    def trial(self) -> TrialResult:
+        return TrialResult(self.backend, self.design, self.obj, self.scenario, self.right, self.left)
+
+
+class ResultStore:
+    """The SQLite store of trials (see the module docstring); use as a context manager.
+
+    path: the database file; its folder is created. ':memory:' works for tests.
+    path_points: the most path steps kept per finger.
+    """
+
+    def __init__(self, path: str | Path = DEFAULT_PATH, path_points: int = DEFAULT_PATH_POINTS):
+        self.path = str(path)
+        if self.path != ":memory:":
+            Path(self.path).parent.mkdir(parents=True, exist_ok=True)
+        self.path_points = int(path_points)
+        self._db = sqlite3.connect(self.path, timeout=30.0)
+        self._db.execute("PRAGMA journal_mode=WAL")
+        self._db.execute("PRAGMA synchronous=NORMAL")
+        self._db.executescript(_schema_sql())
+        self.version = package_version()
+
+    def close(self) -> None:
+        self._db.close()
+
+    def __enter__(self) -> "ResultStore":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def key(self, backend: str, design, obj, scenario, options: dict | None = None) -> str:
+        return trial_key(backend, design, obj, scenario, options, self.version)
+
+    def known_keys(self, backend: str | None = None) -> set[str]:
+        """Keys of the stored trials (of one backend, or all)."""
+        if backend is None:
+            rows = self._db.execute("SELECT key FROM trials")
+        else:
+            rows = self._db.execute("SELECT key FROM trials WHERE backend = ?", (backend,))
+        return {k for (k,) in rows}
+
+    def count(self, backend: str | None = None) -> int:
+        if backend is None:
+            return self._db.execute("SELECT COUNT(*) FROM trials").fetchone()[0]
+        return self._db.execute("SELECT COUNT(*) FROM trials WHERE backend = ?", (backend,)).fetchone()[0]
+
+    def put(self, results: Iterable[TrialResult], options: dict | None = None) -> int:
+        """Store finished trials in one transaction; returns how many were new (duplicates are ignored)."""
+        now = datetime.now(timezone.utc).isoformat(timespec="seconds")
+        rows = []
+        opts = options_text(options)
+        for t in results:
+            outcome, finger = t.outcome_under(ClosureReading(None), FingersOption.INDEPENDENT)
+            deciding = t.right if finger is Finger.RIGHT else t.left
+            d, o, s = t.design, t.obj, t.scenario
+            rows.append([
+                self.key(t.backend, d, o, s, options), t.backend,
+                d.phi1_deg, d.phi2_deg, d.k_ratio, d.k2, d.link_length, o.r, o.xc,
+                s.mu, s.push_speed, s.travel_limit, s.link1_policy.value, opts, self.version,
+                outcome.value if outcome is not None else None, finger.value, t.status.value, t.message,
+                deciding.first_contact.value, _num(deciding.theta1), _num(deciding.theta2),
+                *_finger_values(t.right, self.path_points), *_finger_values(t.left, self.path_points), now,
+            ])
+        if not rows:
+            return 0
+        columns = ["key", "backend", *_PARAM_COLUMNS, "options", "version", "outcome", "finger", "status",
+                   "message", "first_contact", "theta1", "theta2",
+                   *(f"{side}_{c}" for side in ("right", "left") for c in _FINGER_COLUMNS), "created"]
+        sql = f"INSERT OR IGNORE INTO trials ({', '.join(columns)}) VALUES ({', '.join('?' * len(columns))})"
+        with self._db:
+            before = self._db.total_changes
+            self._db.executemany(sql, rows)
+            return self._db.total_changes - before
+
+    def _select(self, with_path: bool, where: str = "", args: Sequence = ()) -> list[StoredTrial]:
+        finger_cols = [f"{side}_{c}" if (c != "path" or with_path) else "NULL"
+                       for side in ("right", "left") for c in _FINGER_COLUMNS]
+        sql = (f"SELECT key, backend, {', '.join(_PARAM_COLUMNS)}, options, version, {', '.join(finger_cols)} "
+               f"FROM trials {where} ORDER BY id")
+        out = []
+        nf = len(_FINGER_COLUMNS)
+        for row in self._db.execute(sql, args):
+            key, backend = row[0], row[1]
+            p1, p2, k, k2, ll, r, xc, mu, speed, travel, policy = row[2:13]
+            options, version = row[13], row[14]
+            fv = row[15:]
+            out.append(StoredTrial(
+                key, backend, FingerDesign(p1, p2, k, k2, ll), GraspObject(r, xc),
+                Scenario(mu=mu, push_speed=speed, travel_limit=travel, link1_policy=policy), options, version,
+                finger_from_values(Finger.RIGHT, fv[:nf], with_path),
+                finger_from_values(Finger.LEFT, fv[nf:], with_path)))
+        return out
+
+    def get(self, key: str) -> StoredTrial | None:
+        """One trial with its (decimated) paths, or None."""
+        rows = self._select(True, "WHERE key = ?", (key,))
+        return rows[0] if rows else None
+
+    def find(self, backend: str, design, obj, scenario, options: dict | None = None) -> StoredTrial | None:
+        return self.get(self.key(backend, design, obj, scenario, options))
+
+    def trials(self, backend: str | None = None, with_path: bool = False) -> list[StoredTrial]:
+        """Every stored trial (of one backend), in insertion order; paths only on request."""
+        if backend is None:
+            return self._select(with_path)
+        return self._select(with_path, "WHERE backend = ?", (backend,))
+
+    def export_csv(self, stream, backend: str | None = None) -> int:
+        """Write every row (paths left out) as CSV with a header; returns the number of rows."""
+        skip = {"right_path", "left_path"}
+        cur = self._db.execute("SELECT * FROM trials" + (" WHERE backend = ?" if backend else "") + " ORDER BY id",
+                               (backend,) if backend else ())
+        names = [d[0] for d in cur.description]
+        keep = [i for i, n in enumerate(names) if n not in skip]
+        writer = csv.writer(stream)
+        writer.writerow([names[i] for i in keep])
+        n = 0
+        for row in cur:
+            writer.writerow(["" if row[i] is None else row[i] for i in keep])
+            n += 1
+        return n
+
+    def size_bytes(self) -> int:
+        """The database size on disk (main file and WAL) [bytes]."""
+        if self.path == ":memory:":
+            return 0
+        return sum(p.stat().st_size for p in (Path(self.path), Path(self.path + "-wal")) if p.exists())

@@ -1,0 +1,257 @@
+"""Sweep orchestration: run a design grid on a backend, skipping what the store holds.
+
+A *cell* is one xc scan: a design (phi1, phi2, k1/k2), an object radius and a
+scenario. Its xc values come from :func:`models.xc_scan` (outside in, pruned by
+geometry). A backend runner either takes whole scans at once (the analytic
+solver: every xc of every cell is solved, so every reading can be applied
+later), or a few xc values per cell per round (the engine): a cell then stops
+at its first success under the strictest reading, ``equator`` with
+``common_stop``. Every weaker reading or fingers option succeeds there too, so
+the stored trials still give every reading's ``(xc)max`` and the outcome just
+outside it.
+
+With ``link1_policy=actuate`` only trials whose first contact is on link 1 push
+differently (SPEC section 2, item 3); a stored ``push`` trial of the same
+backend and options without a link-1 first contact *is* the ``actuate`` trial,
+and is used instead of solving again (:func:`actuate_reusable`).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+
+from compliant_grasp.models import (
+    EQUATOR, ContactSite, FingerDesign, FingersOption, GraspObject, Link1Policy, NotBuiltError, Outcome,
+    Scenario, SweepGrid, TrialResult, xc_scan,
+)
+
+from .store import ResultStore, StoredTrial
+
+Spec = tuple[FingerDesign, GraspObject, Scenario]
+STRICTEST = (EQUATOR, FingersOption.COMMON_STOP)
+
+
+@dataclass
+class Runner:
+    """A backend as the sweep sees it.
+
+    name: the backend name stored with each row ('analytic' or 'engine').
+    options: the backend's options (part of every row's key), or None.
+    run: maps a list of trials to an iterator of lists of finished results
+        (each list is committed at once; yield as soon as results finish).
+    chunk: xc values per cell per round, or None for whole scans at once.
+    """
+
+    name: str
+    options: dict | None
+    run: Callable[[list[Spec]], Iterator[list[TrialResult]]]
+    chunk: int | None = None
+
+
+def analytic_runner() -> Runner:
+    """The analytic solver, whole scans at once (its grid function when it has one)."""
+    try:
+        from compliant_grasp.analysis import solver
+    except ModuleNotFoundError as e:
+        raise NotBuiltError(f"the analytic backend is not built yet ({e})") from None
+    options = getattr(solver, "SOLVER_OPTIONS", None)
+    batch = getattr(solver, "run_trials", None)
+
+    def run(specs: list[Spec]) -> Iterator[list[TrialResult]]:
+        if batch is not None:
+            step = 256
+            for i in range(0, len(specs), step):
+                yield list(batch(specs[i:i + step]))
+            return
+        for design, obj, scenario in specs:
+            yield [solver.run_trial(design, obj, scenario)]
+
+    return Runner("analytic", options, run, None)
+
+
+def engine_runner(engine_options=None, chunk: int = 8) -> Runner:
+    """The MuJoCo driver's batch sweep, a few xc values per cell per round."""
+    try:
+        from compliant_grasp import sim
+    except ModuleNotFoundError as e:
+        raise NotBuiltError(f"the engine backend is not built yet ({e})") from None
+    batch = getattr(sim, "run_trials", None)
+    if batch is None:
+        raise NotBuiltError("the engine backend has no run_trials(specs, options) batch function yet")
+    from compliant_grasp.models import EngineOptions
+
+    opts = engine_options or getattr(sim, "DEFAULT_OPTIONS", None) or EngineOptions()
+
+    def run(specs: list[Spec]) -> Iterator[list[TrialResult]]:
+        yield from batch(specs, opts)
+
+    return Runner("engine", opts.as_dict(), run, chunk)
+
+
+def actuate_reusable(push: StoredTrial | TrialResult) -> bool:
+    """Whether a push trial is also the actuate trial: neither finger's first contact is on link 1."""
+    return ContactSite.LINK1 not in (push.right.first_contact, push.left.first_contact)
+
+
+def strict_success(trial: StoredTrial | TrialResult) -> bool:
+    """Success under the strictest reading (equator, common_stop); paths are not needed for it."""
+    t = trial.trial() if isinstance(trial, StoredTrial) else trial
+    return t.outcome_under(*STRICTEST)[0] is Outcome.SUCCESS
+
+
+@dataclass
+class SweepSummary:
+    """What one sweep (backend, link-1 policy) did."""
+
+    backend: str
+    link1_policy: str
+    cells: int
+    trials_run: int = 0
+    skipped_stored: int = 0
+    reused_push: int = 0
+    errors: int = 0
+    wall_s: float = 0.0
+    error_messages: list[str] = field(default_factory=list)
+
+    def line(self) -> str:
+        return (f"{self.backend} ({self.link1_policy}): {self.cells} scans, {self.trials_run} trials run, "
+                f"{self.skipped_stored} skipped as stored, {self.reused_push} reused from push, "
+                f"{self.errors} errors, wall time {self.wall_s:.1f} s")
+
+    def to_json(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k != "error_messages"} | {
+            "first_errors": self.error_messages[:5]}
+
+
+class Progress:
+    """A progress bar on a terminal, plain lines every ``every_s`` seconds otherwise."""
+
+    def __init__(self, label: str, total: int, stream=None, every_s: float = 10.0):
+        self.label, self.total, self.done = label, max(total, 1), 0
+        self.stream = stream if stream is not None else sys.stderr
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.every_s = every_s
+        self.t0 = self.last = time.monotonic()
+
+    def advance(self, n: int, force: bool = False) -> None:
+        self.done += n
+        now = time.monotonic()
+        if self.tty:
+            width = 30
+            frac = min(self.done / self.total, 1.0)
+            bar = "#" * int(frac * width) + "-" * (width - int(frac * width))
+            self.stream.write(f"\r{self.label} [{bar}] {self.done}/{self.total} ({now - self.t0:.0f} s)")
+            self.stream.flush()
+        elif force or now - self.last >= self.every_s:
+            self.stream.write(f"{self.label}: {self.done}/{self.total} trials, {now - self.t0:.0f} s\n")
+            self.stream.flush()
+            self.last = now
+
+    def finish(self) -> None:
+        if self.tty:
+            self.stream.write("\n")
+        else:
+            self.advance(0, force=True)
+
+
+def cells(grid: SweepGrid) -> list[tuple[FingerDesign, float]]:
+    """The grid's scans: every design at every radius."""
+    return [(d, r) for r in grid.radii for d in grid.designs()]
+
+
+def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Scenario | None = None,
+              stream=None, every_s: float = 10.0) -> SweepSummary:
+    """Run every trial of the grid the store lacks; commit each batch of results as it finishes.
+
+    grid: the designs, radii and xc step; its mu overrides the scenario's.
+    scenario: push speed, travel limit and link-1 policy (default: the paper's).
+    stream: where progress goes (default stderr).
+    """
+    scenario = (scenario or Scenario()).replace(mu=grid.mu)
+    policy = scenario.link1_policy
+    push_scenario = scenario.replace(link1_policy=Link1Policy.PUSH)
+    t0 = time.monotonic()
+    scans = [(d, r, list(xc_scan(d, r, grid.xc_step))) for d, r in cells(grid)]
+    summary = SweepSummary(runner.name, policy.value, len(scans))
+
+    stored: dict[str, StoredTrial | TrialResult] = {s.key: s for s in store.trials(runner.name)}
+    progress = Progress(f"{runner.name} ({policy.value})", sum(len(x) for _, _, x in scans), stream, every_s)
+    pos = [0] * len(scans)
+    active = list(range(len(scans)))
+
+    def known(design, obj) -> tuple[StoredTrial | TrialResult | None, bool]:
+        """The stored trial (or the reusable push trial, flagged True), or None."""
+        hit = stored.get(store.key(runner.name, design, obj, scenario, runner.options))
+        if hit is not None or policy is Link1Policy.PUSH:
+            return hit, False
+        push = stored.get(store.key(runner.name, design, obj, push_scenario, runner.options))
+        if push is not None and actuate_reusable(push):
+            return push, True
+        return None, False
+
+    while active:
+        todo: list[Spec] = []
+        owner: dict[str, int] = {}
+        finished: set[int] = set()
+        for i in active:
+            design, r, xcs = scans[i]
+            budget = runner.chunk or len(xcs)
+            while budget > 0 and pos[i] < len(xcs):
+                obj = GraspObject(r, float(xcs[pos[i]]))
+                pos[i] += 1
+                hit, reused = known(design, obj)
+                if hit is None:
+                    todo.append((design, obj, scenario))
+                    owner[store.key(runner.name, design, obj, scenario, runner.options)] = i
+                    budget -= 1
+                    continue
+                if reused:
+                    summary.reused_push += 1
+                else:
+                    summary.skipped_stored += 1
+                progress.advance(1)
+                if runner.chunk is not None and strict_success(hit):
+                    finished.add(i)
+                    break
+            if pos[i] >= len(xcs):
+                finished.add(i)
+        for results in runner.run(todo) if todo else ():
+            store.put(results, runner.options)
+            for t in results:
+                key = store.key(runner.name, t.design, t.obj, t.scenario, runner.options)
+                stored[key] = t
+                summary.trials_run += 1
+                if t.status.value == "error":
+                    summary.errors += 1
+                    summary.error_messages.append(f"{t.design} {t.obj}: {t.message}")
+                if runner.chunk is not None and key in owner and strict_success(t):
+                    finished.add(owner[key])
+            progress.advance(len(results))
+        active = [i for i in active if i not in finished]
+    progress.finish()
+    summary.wall_s = time.monotonic() - t0
+    return summary
+
+
+def parse_list(text: str, what: str) -> tuple[float, ...]:
+    """'0.1,1,10' -> (0.1, 1.0, 10.0) for the CLI's sub-grid options."""
+    from compliant_grasp.models import ParameterError
+
+    try:
+        values = tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise ParameterError(f"{what}={text!r} is not a comma-separated list of numbers") from None
+    if not values:
+        raise ParameterError(f"{what}={text!r} is empty")
+    return values
+
+
+def print_summaries(summaries: Sequence[SweepSummary], stream=None) -> None:
+    stream = stream if stream is not None else sys.stdout
+    for s in summaries:
+        stream.write(s.line() + "\n")
+        for m in s.error_messages[:5]:
+            stream.write(f"  error: {m}\n")

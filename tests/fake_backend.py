@@ -1,0 +1,63 @@
+"""A deterministic stand-in backend for the store, sweep, comparison and report tests (never shipped).
+
+The right finger at xc: two-point contact for xc below ``edge`` (its larger
+contact angle grows as xc shrinks, so stricter readings succeed further in),
+otherwise released while xc is within reach, else no contact. The left finger
+(the right one at -xc) touches only when xc < r, then ends at the deflection
+limit. ``shift`` moves the edge, to make a second backend that disagrees.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from compliant_grasp.models import (
+    ContactPoint, ContactSite, ContactState, Ending, Finger, FingerPath, FingerResult, TrialResult, rest_reach,
+)
+from compliant_grasp.analysis.sweep import Runner
+
+
+def _path(n, states, th1_end, th2_end):
+    y = np.linspace(0.0, 0.3, n)
+    return FingerPath(y, np.linspace(0, th1_end, n), np.linspace(0, th2_end, n), tuple(states),
+                      np.full(n, 0.5), np.full(n, 0.5), np.linspace(0, 1, n), np.linspace(0, 0.5, n))
+
+
+def fake_trial(design, obj, scenario, backend="fake", shift=0.0) -> TrialResult:
+    edge = 0.2 + 0.002 * design.phi2_deg + shift + (0.02 if design.k_ratio < 1 else 0.0)
+    reach = rest_reach(design) + obj.r
+    link1 = obj.xc < 0.1
+    actuated = link1 and scenario.link1_policy.value == "actuate"
+    if obj.xc < edge:
+        beta_max = math.radians(60 + 200 * (edge - obj.xc) + (10 if actuated else 0))
+        contacts = (ContactPoint(ContactSite.LINK1, 0.3, 0.2, math.radians(30)),
+                    ContactPoint(ContactSite.TIP, 0.6, 0.8, beta_max))
+        states = [ContactState.TIP_STICK] * 30 + [ContactState.TIP_SLIDE] * 40 + [ContactState.TWO_POINT]
+        right = FingerResult(Finger.RIGHT, Ending.TWO_POINT, ContactSite.LINK1 if link1 else ContactSite.TIP,
+                             1.5, 0.3, -0.2, -0.4, contacts, _path(len(states), states, -0.2, -0.4))
+    elif obj.xc <= reach:
+        states = [ContactState.TIP_SLIDE] * 20
+        right = FingerResult(Finger.RIGHT, Ending.RELEASED, ContactSite.TIP, 1.4, 0.2, -0.1, -0.1, (),
+                             _path(20, states, -0.1, -0.1))
+    else:
+        right = FingerResult(Finger.RIGHT, Ending.NO_CONTACT, ContactSite.NONE, math.nan, 0.0, 0.0, 0.0, ())
+    if obj.xc < obj.r:
+        states = [ContactState.LINK2_SLIDE] * 10
+        left = FingerResult(Finger.LEFT, Ending.DEFLECTION_LIMIT, ContactSite.LINK2, 1.2, 0.5, -0.3, 0.0, (),
+                            _path(10, states, -0.3, 0.0))
+    else:
+        left = FingerResult(Finger.LEFT, Ending.NO_CONTACT, ContactSite.NONE, math.nan, 0.0, 0.0, 0.0, ())
+    return TrialResult(backend, design, obj, scenario, right, left)
+
+
+def fake_runner(name="fake", options=None, chunk=None, delay=0.0, shift=0.0) -> Runner:
+    def run(specs):
+        for d, o, s in specs:
+            if delay:
+                time.sleep(delay)
+            yield [fake_trial(d, o, s, name, shift)]
+
+    return Runner(name, options, run, chunk)
