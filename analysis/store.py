@@ -42,7 +42,7 @@ from compliant_grasp.models import (
 )
 
 DEFAULT_PATH = "results/results.sqlite"
-DEFAULT_PATH_POINTS = 48
+DEFAULT_PATH_POINTS = 16
 SCHEMA = 1
 
 _STATES = list(ContactState)
@@ -70,13 +70,13 @@ def options_text(options: dict | None) -> str:
 
 def trial_key(backend: str, design: FingerDesign, obj: GraspObject, scenario: Scenario,
               options: dict | None = None, version: str | None = None) -> str:
-    """The unique key of a trial: sha256 over every parameter, the options and the version."""
+    """The unique key of a trial: sha256 (first 128 bits, hex) over every parameter, the options and the version."""
     text = _canonical({
         "backend": backend, "design": design.as_dict(), "object": obj.as_dict(),
         "scenario": scenario.as_dict(), "options": options_text(options),
         "version": version or package_version(), "schema": SCHEMA,
     })
-    return hashlib.sha256(text.encode()).hexdigest()
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
 def _decimate(path: FingerPath, max_points: int) -> np.ndarray:
@@ -275,14 +275,18 @@ class ResultStore:
                f"FROM trials {where} ORDER BY id")
         out = []
         nf = len(_FINGER_COLUMNS)
+        designs: dict[tuple, FingerDesign] = {}
+        scenarios: dict[tuple, Scenario] = {}
         for row in self._db.execute(sql, args):
             key, backend = row[0], row[1]
             p1, p2, k, k2, ll, r, xc, mu, speed, travel, policy = row[2:13]
             options, version = row[13], row[14]
             fv = row[15:]
+            design = designs.get(row[2:7]) or designs.setdefault(row[2:7], FingerDesign(p1, p2, k, k2, ll))
+            scenario = scenarios.get(row[9:13]) or scenarios.setdefault(
+                row[9:13], Scenario(mu=mu, push_speed=speed, travel_limit=travel, link1_policy=policy))
             out.append(StoredTrial(
-                key, backend, FingerDesign(p1, p2, k, k2, ll), GraspObject(r, xc),
-                Scenario(mu=mu, push_speed=speed, travel_limit=travel, link1_policy=policy), options, version,
+                key, backend, design, GraspObject(r, xc), scenario, options, version,
                 finger_from_values(Finger.RIGHT, fv[:nf], with_path),
                 finger_from_values(Finger.LEFT, fv[nf:], with_path)))
         return out

@@ -163,8 +163,12 @@ def cells(grid: SweepGrid) -> list[tuple[FingerDesign, float]]:
 
 
 def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Scenario | None = None,
-              stream=None, every_s: float = 10.0) -> SweepSummary:
-    """Run every trial of the grid the store lacks; commit each batch of results as it finishes.
+              stream=None, every_s: float = 10.0, commit_s: float = 0.2) -> SweepSummary:
+    """Run every trial of the grid the store lacks; commit finished results at least every commit_s seconds.
+
+    A kill loses at most the trials in flight and those finished in the last
+    commit_s seconds (one transaction per commit keeps a 300k-trial sweep from
+    spending its time in commits).
 
     grid: the designs, radii and xc step; its mu overrides the scenario's.
     scenario: push speed, travel limit and link-1 policy (default: the paper's).
@@ -218,8 +222,10 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
                     break
             if pos[i] >= len(xcs):
                 finished.add(i)
+        pending: list[TrialResult] = []
+        last = time.monotonic()
         for results in runner.run(todo) if todo else ():
-            store.put(results, runner.options)
+            pending.extend(results)
             for t in results:
                 key = store.key(runner.name, t.design, t.obj, t.scenario, runner.options)
                 stored[key] = t
@@ -229,7 +235,12 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
                     summary.error_messages.append(f"{t.design} {t.obj}: {t.message}")
                 if runner.chunk is not None and key in owner and strict_success(t):
                     finished.add(owner[key])
-            progress.advance(len(results))
+            if time.monotonic() - last >= commit_s:
+                store.put(pending, runner.options)
+                progress.advance(len(pending))
+                pending, last = [], time.monotonic()
+        store.put(pending, runner.options)
+        progress.advance(len(pending))
         active = [i for i in active if i not in finished]
     progress.finish()
     summary.wall_s = time.monotonic() - t0
