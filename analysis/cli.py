@@ -47,6 +47,8 @@ finite = _typed(float, math.isfinite, "a finite number")
 angle_deg = _typed(float, lambda v: math.isfinite(v) and 0.0 <= v <= 90.0, "0 <= angle <= 90 deg")
 positive = _typed(float, lambda v: math.isfinite(v) and v > 0.0, "a finite number > 0")
 nonnegative = _typed(float, lambda v: math.isfinite(v) and v >= 0.0, "a finite number >= 0")
+pixels = _typed(int, lambda v: 16 <= v <= 4096, "an integer 16 <= px <= 4096")
+frames_per_s = _typed(float, lambda v: 1.0 <= v <= 120.0, "1 <= fps <= 120")
 
 
 def _closure(text):
@@ -67,13 +69,13 @@ def _choice_of(enum_cls, field):
     return convert
 
 
-def _add_design(p, *, xc=True):
-    p.add_argument("--phi1", type=angle_deg, required=True, help="rest angle of link 1 [deg]")
-    p.add_argument("--phi2", type=angle_deg, required=True, help="rest angle of link 2 relative to link 1 [deg]")
+def _add_design(p, *, xc=True, required=True):
+    p.add_argument("--phi1", type=angle_deg, required=required, help="rest angle of link 1 [deg]")
+    p.add_argument("--phi2", type=angle_deg, required=required, help="rest angle of link 2 relative to link 1 [deg]")
     p.add_argument("--k-ratio", type=positive, default=1.0, help="stiffness ratio k1/k2 (default 1)")
-    p.add_argument("--r", type=positive, required=True, help="object radius [l]")
+    p.add_argument("--r", type=positive, required=required, help="object radius [l]")
     if xc:
-        p.add_argument("--xc", type=finite, required=True, help="object centre distance from the centreline [l]")
+        p.add_argument("--xc", type=finite, required=required, help="object centre distance from the centreline [l]")
     p.add_argument("--mu", type=nonnegative, default=2.0, help="friction coefficient (default 2)")
 
 
@@ -116,9 +118,21 @@ def build_parser() -> argparse.ArgumentParser:
         if name == "validate":
             p.add_argument("--quick", action="store_true", help="a coarser grid, labelled as such")
 
-    p = sub.add_parser("render", help="render a grasp video of an engine trial")
-    _add_design(p)
-    p.add_argument("-o", "--output", required=True, help="output .mp4 or .gif")
+    p = sub.add_parser("render", help="render a grasp video of an engine trial, the analytic finger as a ghost")
+    _add_design(p, required=False)  # required unless --gallery: checked in cmd_render
+    p.add_argument("-o", "--output", required=True, help="output .mp4 or .gif; with --gallery, a directory")
+    p.add_argument("--gallery", action="store_true",
+                   help="one video per outcome class of the paper's grid, the optimum, and a contact sheet")
+    p.add_argument("--fps", type=frames_per_s, default=30.0, help="frames per second (default 30)")
+    p.add_argument("--width", type=pixels, default=640, help="frame width [px] (default 640)")
+    p.add_argument("--height", type=pixels, default=480, help="frame height [px] (default 480)")
+    p.add_argument("--seconds", type=positive, default=4.0, help="length of the push in the video [s] (default 4)")
+    p.add_argument("--gl", choices=("egl", "osmesa"), default=None,
+                   help="headless OpenGL backend (default: MUJOCO_GL if egl or osmesa, else egl)")
+    p.add_argument("--no-ghost", action="store_true", help="do not draw the analytic finger (skips the solver)")
+    p.add_argument("--closure", type=_closure, default=ClosureReading(None), help="closure reading (default two_point)")
+    p.add_argument("--link1-policy", type=_choice_of(Link1Policy, "link1_policy"), default=Link1Policy.PUSH)
+    p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT)
 
     p = sub.add_parser("bench", help="print performance figures")
     p.add_argument("--what", choices=("analytic", "engine"), required=True)
@@ -185,6 +199,33 @@ def cmd_xcmax(args):
     _print(out, args.json)
 
 
+def cmd_render(args):
+    """Render one trial, or the gallery; the GL backend is chosen inside, before MuJoCo's renderer binds it."""
+    from compliant_grasp.videos import render_gallery, render_trial
+
+    kw = dict(fps=args.fps, width=args.width, height=args.height, seconds=args.seconds, gl=args.gl,
+              ghost=not args.no_ghost)
+    if args.gallery:
+        scenario = Scenario(mu=args.mu, link1_policy=args.link1_policy)
+        gallery = render_gallery(args.output, scenario, reading=args.closure, fingers=args.fingers, **kw)
+        for entry in gallery.entries:
+            print(entry.line())
+        print(f"contact sheet: {gallery.sheet}")
+        if gallery.missing:
+            print(f"no example found for: {', '.join(c.value for c in gallery.missing)}")
+        return 0
+    missing = [f"--{n.replace('_', '-')}" for n in ("phi1", "phi2", "r", "xc") if getattr(args, n) is None]
+    if missing:
+        raise ParameterError(f"{', '.join(missing)} required unless --gallery is given")
+    design, scenario = _params(args)
+    out = render_trial(design, GraspObject(args.r, args.xc), args.output, scenario, reading=args.closure,
+                       fingers=args.fingers, **kw)
+    print(f"{out.path}: {out.frames} frames {out.width}x{out.height} at {out.fps:g} fps in {out.seconds:.1f} s; "
+          f"engine {out.engine_outcome.value if out.engine_outcome else 'error'}, "
+          f"analytic {out.analytic_outcome.value if out.analytic_outcome else '-'}")
+    return 0
+
+
 def _not_built(args):
     raise NotBuiltError(f"'{args.command}' is part of the command-line contract but is not built yet")
 
@@ -193,13 +234,14 @@ COMMANDS = {
     "model": cmd_model,
     "trial": cmd_trial,
     "xcmax": cmd_xcmax,
+    "render": cmd_render,
 }
 
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        if hasattr(args, "phi1"):
+        if None not in (getattr(args, "phi1", None), getattr(args, "phi2", None)):
             _params(args)  # validate the design before any work, for every command
         rc = COMMANDS.get(args.command, _not_built)(args)
     except NotBuiltError as e:
