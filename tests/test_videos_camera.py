@@ -54,6 +54,9 @@ def test_projection_matches_where_the_renderer_draws(scene_model):
         r.update_scene(data, camera.make_camera(framing))
         img = r.render()
         centre = camera.project(r.scene, [[0.8, 1.2, 0.0]], W, H)[0]
+        corners = np.array([[-0.4, 0.1], [1.7, 2.3], [0.5, 1.0]])
+        np.testing.assert_allclose(camera.to_pixels(framing, corners, W, H),
+                                   camera.project(r.scene, np.c_[corners, np.zeros(3)], W, H), atol=1e-3)
     red = (img[..., 0] > 120) & (img[..., 1] < 60) & (img[..., 2] < 60)
     rows, cols = np.nonzero(red)
     # pixel indices are the floor of the continuous coordinate: their mean sits half a pixel lower

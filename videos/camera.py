@@ -75,6 +75,16 @@ def make_camera(framing: Framing, distance: float = 10.0):
     return cam
 
 
+def to_pixels(framing: Framing, points, width: int, height: int) -> np.ndarray:
+    """Pixel coordinates (column, row) of world points, shape (n, 2) -> (n, 2), from the framing
+    alone (what :func:`project` gives for the camera of :func:`make_camera`)."""
+    p = np.asarray(points, dtype=float).reshape(-1, 2)
+    view_w = framing.height * width / height
+    col = (p[:, 0] - framing.centre[0]) / view_w * width + width / 2
+    row = (framing.centre[1] - p[:, 1]) / framing.height * height + height / 2
+    return np.stack([col, row], axis=-1)
+
+
 def project(scene, points, width: int, height: int) -> np.ndarray:
     """Pixel coordinates (column, row) of world points, shape (n, 3) -> (n, 2), for an
     orthographic scene camera (the camera the last ``update_scene`` set up).

@@ -1,0 +1,89 @@
+"""What each video frame shows: both fingers' engine state and analytic pose at one common travel.
+
+The common clock is the object's centre height in the grasper frame, ``yc``
+[l] (it falls as the robot advances). The engine driver simulates each finger
+alone; its recorded track gives that finger's joint state against yc. A finger
+is at rest before its push reaches it and holds its final state after its push
+ended. The analytic pose at the same yc comes from the solver's FingerPath,
+whose travel is ``y = first_contact_yc - yc``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from compliant_grasp.models import ContactState, Finger, FingerResult
+
+FINGERS = (Finger.RIGHT, Finger.LEFT)
+
+
+@dataclass(frozen=True)
+class EngineTrack:
+    """One finger's engine push, sampled (arrays of shape (n,), yc decreasing).
+
+    yc: object centre height in the grasper frame [l].
+    th1, th2: the finger's joint deflections [rad].
+    dth1, dth2: their rates [rad/s]; base_speed: the base's speed along +y [l/s].
+    """
+
+    yc: np.ndarray
+    th1: np.ndarray
+    th2: np.ndarray
+    dth1: np.ndarray
+    dth2: np.ndarray
+    base_speed: np.ndarray
+
+    def __post_init__(self):
+        n = len(self.yc)
+        for name in ("yc", "th1", "th2", "dth1", "dth2", "base_speed"):
+            arr = np.asarray(getattr(self, name), dtype=float)
+            if arr.shape != (n,):
+                raise ValueError(f"EngineTrack.{name} has shape {arr.shape}, expected ({n},)")
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    def at(self, yc: float) -> tuple[float, float, float, float, float]:
+        """(th1, th2, dth1, dth2, base speed) at the recorded sample nearest yc: at rest before the
+        first sample, the last sample after the end."""
+        if len(self.yc) == 0 or yc > self.yc[0]:
+            return 0.0, 0.0, 0.0, 0.0, 0.0
+        i = int(np.argmin(np.abs(self.yc - yc)))
+        return (float(self.th1[i]), float(self.th2[i]), float(self.dth1[i]), float(self.dth2[i]),
+                float(self.base_speed[i]))
+
+
+def path_pose(result: FingerResult, yc: float) -> tuple[float, float, ContactState]:
+    """(th1, th2 [rad], contact state) of a finger's recorded path at centre height yc,
+    interpolated linearly in travel; rest and FREE before first contact, the final
+    state after the end."""
+    path = result.path
+    if len(path) == 0 or not math.isfinite(result.first_contact_yc):
+        return 0.0, 0.0, ContactState.FREE
+    y = result.first_contact_yc - yc
+    if y < path.y[0]:
+        return 0.0, 0.0, ContactState.FREE
+    th1 = float(np.interp(y, path.y, path.th1))
+    th2 = float(np.interp(y, path.y, path.th2))
+    return th1, th2, path.state_at(y)
+
+
+def push_window(engine_right: FingerResult, engine_left: FingerResult, deciding: Finger,
+                start_yc: float) -> tuple[float, float]:
+    """(first, last) centre height of the video's push [l]: from the engine's start to the end of
+    the deciding finger's push (or the other's, when the deciding one never touched)."""
+    fingers = {Finger.RIGHT: engine_right, Finger.LEFT: engine_left}
+    end = fingers[deciding].end_yc
+    if not math.isfinite(end):
+        ends = [f.end_yc for f in fingers.values() if math.isfinite(f.end_yc)]
+        end = min(ends) if ends else start_yc
+    return float(start_yc), float(min(end, start_yc))
+
+
+def frame_heights(start_yc: float, end_yc: float, push_frames: int, hold_frames: int) -> np.ndarray:
+    """The centre height of every frame, shape (push_frames + hold_frames,) [l]: evenly spaced over
+    the push, then the last one repeated while the outcome is shown."""
+    push = np.linspace(start_yc, end_yc, max(push_frames, 2))
+    return np.concatenate([push, np.full(max(hold_frames, 0), end_yc)])
