@@ -46,6 +46,15 @@ def frame_points(points, aspect: float, margin: float = 0.08) -> Framing:
     return Framing((float(centre[0]), float(centre[1])), float(height))
 
 
+def clear_top(framing: Framing, fraction: float) -> Framing:
+    """The framing grown upwards so its content fills the image below a top band of fraction of its height
+    (where the caption goes)."""
+    if not 0.0 <= fraction < 0.9:
+        raise ParameterError(f"fraction={fraction!r} is out of range; valid: 0 <= fraction < 0.9")
+    height = framing.height / (1.0 - fraction)
+    return Framing((framing.centre[0], framing.centre[1] + (height - framing.height) / 2), height)
+
+
 def circle_points(cx: float, cy: float, r: float, n: int = 16) -> np.ndarray:
     """n points on a circle, shape (n, 2), for framing round things."""
     a = np.linspace(0.0, 2 * np.pi, n, endpoint=False)

@@ -12,7 +12,7 @@ import numpy as np
 
 from compliant_grasp.models import FingerDesign, mirror_x, right_finger_points
 
-GHOST_RGBA = (0.05, 0.85, 1.0, 0.55)  # translucent cyan: the analytic finger
+GHOST_RGBA = (0.05, 0.85, 1.0, 0.4)  # translucent cyan: the analytic finger
 CONTACT_RGBA = (1.0, 0.85, 0.0, 1.0)  # yellow dots: the engine's contact points
 FORCE_RGBA = (1.0, 0.2, 0.6, 1.0)  # magenta arrows: the engine's contact forces on the finger
 BACKDROP_RGBA = (0.93, 0.93, 0.9, 1.0)  # the page the scene is drawn on (MuJoCo clears to black)

@@ -30,6 +30,9 @@ from .writer import check_output, write_video
 GHOST_RADIUS = 0.03  # [l]: wider than the engine's capsules, so the engine finger shows inside it
 ARROW_LENGTH = 0.35  # [l]: the largest contact force of the video is drawn this long
 CONTACT_RADIUS = 0.025  # [l]
+OBJECT_RGBA = (0.95, 0.62, 0.3, 0.85)
+FACE_RGBA = (0.3, 0.3, 0.3, 1.0)
+FINGER_RGBA = (0.1, 0.12, 0.45, 1.0)  # dark navy: the engine's finger, inside the cyan ghost
 
 
 @dataclass(frozen=True)
@@ -87,15 +90,20 @@ def _outcome_text(result: TrialResult | None) -> str:
     return f"{outcome.value} ({finger.value})"
 
 
+def _deg(angle_rad: float) -> float:
+    """Degrees rounded to 0.1 for the caption, without a '-0.0'."""
+    return round(math.degrees(angle_rad), 1) + 0.0
+
+
 def _caption(design, obj, scenario, reading, y, rows, final, engine, analytic) -> list[str]:
     """The caption lines of one frame."""
     head = (f"phi1 {design.phi1_deg:g}  phi2 {design.phi2_deg:g}  k1/k2 {design.k_ratio:g}  "
             f"r {obj.r:g}  xc {obj.xc:g}  mu {scenario.mu:g}  closure {reading.name}")
     lines = [head, f"travel y {y:+.3f} l   (cyan: analytic ghost, yellow: contacts, magenta: force on finger)"]
     for finger, (e, a) in rows.items():
-        lines.append(f"{finger.value:<5} engine   th1 {math.degrees(e[0]):+6.1f}  th2 {math.degrees(e[1]):+6.1f} deg  {e[2].value}")
+        lines.append(f"{finger.value:<5} engine   th1 {_deg(e[0]):+6.1f}  th2 {_deg(e[1]):+6.1f} deg  {e[2].value}")
         if a is not None:
-            lines.append(f"{'':<5} analytic th1 {math.degrees(a[0]):+6.1f}  th2 {math.degrees(a[1]):+6.1f} deg  {a[2].value}")
+            lines.append(f"{'':<5} analytic th1 {_deg(a[0]):+6.1f}  th2 {_deg(a[1]):+6.1f} deg  {a[2].value}")
     if final:
         lines.append(f"outcome  engine: {_outcome_text(engine)}   analytic: {_outcome_text(analytic)}")
     return lines
@@ -116,6 +124,19 @@ class _Stage:
         self._joints = {f: (self.model.joint(f"{f.value}_joint1"), self.model.joint(f"{f.value}_joint2"))
                         for f in FINGERS}
         self._object = self.model.geom("object").id
+        self._restyle()
+
+    def _restyle(self) -> None:
+        """Flat, bright lighting and high-contrast colours for a top-down view (rendering only)."""
+        m = self.model
+        m.vis.headlight.ambient[:] = 0.6
+        m.vis.headlight.diffuse[:] = 0.4
+        m.vis.headlight.specular[:] = 0.0
+        m.geom_rgba[self._object] = OBJECT_RGBA
+        m.geom_rgba[m.geom("face").id] = FACE_RGBA
+        for f in FINGERS:
+            for link in ("link1", "link2"):
+                m.geom_rgba[m.geom(f"{f.value}_{link}").id] = FINGER_RGBA
 
     def base_y(self, yc: float) -> float:
         """The base's world y when the object's centre is at yc in the grasper frame [l]."""
@@ -208,7 +229,10 @@ def render_trial(design: FingerDesign, obj: GraspObject, path, scenario: Scenari
         rows.append(row)
         contacts.append(stage.pose(yc, tracks))
 
-    framing = _framing(obj, stage, heights, np.concatenate([fingers_pts, ghosts]), width / height)
+    captioner = Captioner(width, height)
+    n_lines = 3 + len(FINGERS) * (1 if analytic is None else 2)
+    framing = camera.clear_top(_framing(obj, stage, heights, np.concatenate([fingers_pts, ghosts]), width / height),
+                               min(0.5, captioner.band_height(n_lines) / height))
     fmax = max((float(np.linalg.norm(fv)) for cs in contacts for _, fv in cs), default=0.0)
     scale = ARROW_LENGTH / fmax if fmax > 0 else 0.0
     first_yc = max((f.first_contact_yc for f in (engine.right, engine.left) if math.isfinite(f.first_contact_yc)),
@@ -220,7 +244,6 @@ def render_trial(design: FingerDesign, obj: GraspObject, path, scenario: Scenari
     cam = camera.make_camera(framing)
     option = mujoco.MjvOption()
     option.geomgroup[:] = 1  # the model's collision geoms (group 3) are its only geoms
-    captioner = Captioner(width, height)
     frames = []
     try:
         renderer = mujoco.Renderer(stage.model, height, width)
