@@ -1,0 +1,176 @@
+"""Workspaces from stored trials: ``(xc)max`` of every design under any reading, without solving.
+
+:func:`load_scans` groups one backend's stored trials into xc scans (one per
+design and radius); :func:`workspace` classifies them under a closure reading
+and fingers option through the shared :func:`models.combine_fingers` and
+reduces each scan with the shared :func:`models.xc_max_from`.
+
+With ``link1_policy=actuate`` a stored push trial without a link-1 first
+contact stands for the actuate trial (see :mod:`.sweep`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter, defaultdict
+from dataclasses import dataclass
+
+import numpy as np
+
+from compliant_grasp.models import (
+    ClosureReading, ContactSite, FingersOption, Link1Policy, Outcome, SweepGrid, xc_max_from, xc_scan,
+)
+
+from .store import ResultStore, StoredTrial, options_text
+from .sweep import actuate_reusable
+
+Cell = tuple[float, float, float, float]  # (phi1_deg, phi2_deg, k_ratio, r)
+
+
+@dataclass(frozen=True)
+class Scans:
+    """One backend's stored trials as xc scans: cell -> {xc: trial}.
+
+    backend, policy: what was loaded; options: the backend options text the rows share.
+    grid: the grid the scans are checked against (xc step, radii, ratios, angles).
+    """
+
+    backend: str
+    policy: Link1Policy
+    options: str
+    grid: SweepGrid
+    cells: dict[Cell, dict[float, StoredTrial]]
+
+    @property
+    def n_trials(self) -> int:
+        return sum(len(v) for v in self.cells.values())
+
+    def trial(self, cell: Cell, xc: float) -> StoredTrial | None:
+        return self.cells.get(cell, {}).get(round(xc, 9))
+
+
+def _cell(t: StoredTrial) -> Cell:
+    return (t.design.phi1_deg, t.design.phi2_deg, t.design.k_ratio, t.obj.r)
+
+
+def dominant_options(store: ResultStore, backend: str) -> str | None:
+    """The options text most rows of a backend share (None without rows)."""
+    counts = Counter(t.options for t in store.trials(backend))
+    return counts.most_common(1)[0][0] if counts else None
+
+
+def load_scans(store: ResultStore, backend: str, grid: SweepGrid, policy: Link1Policy = Link1Policy.PUSH,
+               options: dict | str | None = None, trials: list[StoredTrial] | None = None) -> Scans:
+    """Group a backend's stored trials (current version, given options, grid's mu) by cell.
+
+    options: a dict or stored text; None takes the options most rows share.
+    trials: the backend's rows if already loaded (saves reading the store again).
+    """
+    rows = trials if trials is not None else store.trials(backend)
+    text = options if isinstance(options, str) else (options_text(options) if options is not None else None)
+    if text is None:
+        counts = Counter(t.options for t in rows)
+        text = counts.most_common(1)[0][0] if counts else ""
+    wanted = [t for t in rows if t.options == text and t.version == store.version and t.scenario.mu == grid.mu]
+    cells: dict[Cell, dict[float, StoredTrial]] = defaultdict(dict)
+    for t in wanted:
+        if t.scenario.link1_policy is policy:
+            cells[_cell(t)][round(t.obj.xc, 9)] = t
+    if policy is Link1Policy.ACTUATE:
+        for t in wanted:
+            if t.scenario.link1_policy is Link1Policy.PUSH and actuate_reusable(t):
+                cells[_cell(t)].setdefault(round(t.obj.xc, 9), t)
+    return Scans(backend, policy, text, grid, dict(cells))
+
+
+@dataclass(frozen=True)
+class CellWorkspace:
+    """One design's workspace under a reading.
+
+    xc_max: largest grid xc with success [l], or None when none succeeds.
+    outcome_beyond: outcome at the grid value just outside (None for an engine error there).
+    xc_beyond: that grid value [l] (None when every solved value succeeds: it is then geometry-pruned).
+    first_contact_beyond: the deciding finger's first contact site there.
+    complete: whether the stored trials cover the scan down to the first success (or to xc = 0).
+    """
+
+    xc_max: float | None
+    outcome_beyond: Outcome | None
+    xc_beyond: float | None
+    first_contact_beyond: ContactSite | None
+    complete: bool
+
+    @property
+    def value(self) -> float:
+        """xc_max with None drawn as 0 (SPEC section 5: 0 when no grid value succeeds)."""
+        return 0.0 if self.xc_max is None else self.xc_max
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """Every cell's workspace for one backend under one reading."""
+
+    backend: str
+    policy: Link1Policy
+    reading: ClosureReading
+    fingers: FingersOption
+    grid: SweepGrid
+    cells: dict[Cell, CellWorkspace]
+
+    def label(self) -> str:
+        return f"{self.backend}, closure={self.reading.name}, link1_policy={self.policy.value}, fingers={self.fingers.value}"
+
+    def panel(self, k_ratio: float, r: float) -> dict[tuple[float, float], CellWorkspace]:
+        """(phi1, phi2) -> workspace for one panel of Figure 4."""
+        return {(c[0], c[1]): w for c, w in self.cells.items() if c[2] == k_ratio and c[3] == r}
+
+    def panel_array(self, k_ratio: float, r: float) -> tuple[np.ndarray, np.ndarray]:
+        """The panel as an (n, n) array over (phi1 rows, phi2 columns) [l], NaN where invalid or missing,
+        with the grid's angles [deg] of shape (n,)."""
+        angles = np.arange(0.0, 90.0 + 1e-9, self.grid.phi_step_deg)
+        out = np.full((len(angles), len(angles)), np.nan)
+        for (p1, p2), w in self.panel(k_ratio, r).items():
+            if w.complete:
+                out[int(round(p1 / self.grid.phi_step_deg)), int(round(p2 / self.grid.phi_step_deg))] = w.value
+        return out, angles
+
+    def maximum(self, k_ratio: float, r: float) -> tuple[float, list[tuple[float, float]]]:
+        """The panel's largest (xc)max [l] and the designs (phi1, phi2) [deg] that reach it."""
+        cells = {d: w.value for d, w in self.panel(k_ratio, r).items() if w.complete}
+        if not cells:
+            return math.nan, []
+        best = max(cells.values())
+        return best, sorted(d for d, v in cells.items() if v >= best - 1e-9)
+
+
+def workspace(scans: Scans, reading: ClosureReading = ClosureReading(None),
+              fingers: FingersOption = FingersOption.INDEPENDENT) -> Workspace:
+    """Classify every scan under a reading and reduce it to (xc)max and the outcome just outside."""
+    out: dict[Cell, CellWorkspace] = {}
+    grid = scans.grid
+    for k in grid.k_ratios:
+        for r in grid.radii:
+            for design in (d for d in grid.designs() if d.k_ratio == k):
+                cell = (design.phi1_deg, design.phi2_deg, k, r)
+                stored = scans.cells.get(cell, {})
+                xcs, outcomes, deciders = [], [], []
+                complete = True
+                for xc in xc_scan(design, r, grid.xc_step):
+                    t = stored.get(round(float(xc), 9))
+                    if t is None:
+                        complete = False
+                        break
+                    outcome, finger = t.trial().outcome_under(reading, fingers)
+                    xcs.append(float(xc))
+                    outcomes.append(outcome)
+                    deciders.append((t.right if finger.value == "right" else t.left).first_contact)
+                    if outcome is Outcome.SUCCESS:
+                        break
+                scan = xc_max_from(xcs, outcomes, grid.xc_step)
+                if scan.xc_max is not None:
+                    complete = True
+                i = len(scan.xcs) - (2 if scan.xc_max is not None else 1)
+                beyond_xc = xcs[i] if 0 <= i < len(xcs) else None
+                out[cell] = CellWorkspace(scan.xc_max, scan.outcome_beyond, beyond_xc,
+                                          deciders[i] if beyond_xc is not None else None, complete)
+    return Workspace(scans.backend, scans.policy, reading, fingers, grid, out)
