@@ -32,14 +32,16 @@ def test_path_pose_without_contact_is_the_rest_pose():
     assert path_pose(res, 0.5) == (0.0, 0.0, ContactState.FREE)
 
 
-def test_engine_track_takes_the_nearest_sample_and_rests_before_it():
-    yc = np.array([1.0, 0.9, 0.8])
-    track = EngineTrack(yc, [0.0, -0.1, -0.2], [0.0, 0.1, 0.2], np.zeros(3), np.zeros(3), np.full(3, 0.05))
-    assert track.at(1.2) == (0.0, 0.0, 0.0, 0.0, 0.0)
-    assert track.at(0.86)[:2] == (-0.1, 0.1)
-    assert track.at(0.1)[:2] == (-0.2, 0.2)
+def test_engine_track_follows_the_engine_path_on_the_common_clock():
+    res = _result(first_yc=1.5, travel=0.4)
+    track = EngineTrack.from_result(res, push_speed=0.05)
+    assert track.at(1.6) == (0.0, 0.0, 0.0, 0.0)  # before first contact: at rest
+    th1, th2, w1, w2 = track.at(1.3)  # travel 0.2: th1 = -0.5 y, moving at -0.5 * 0.05 rad/s
+    assert th1 == pytest.approx(-0.1, abs=1e-12) and th2 == pytest.approx(0.04, abs=1e-12)
+    assert w1 == pytest.approx(-0.025, abs=1e-12) and w2 == pytest.approx(0.01, abs=1e-12)
+    assert track.at(0.2) == (pytest.approx(-0.2, abs=1e-12), pytest.approx(0.08, abs=1e-12), 0.0, 0.0)
     with pytest.raises(ValueError, match="th1 has shape"):
-        EngineTrack(yc, [0.0], [0.0] * 3, np.zeros(3), np.zeros(3), np.zeros(3))
+        EngineTrack(1.0, [0.0, 0.1], [0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0])
 
 
 def test_frames_span_the_push_then_hold_the_end():

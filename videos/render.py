@@ -142,22 +142,20 @@ class _Stage:
         """The base's world y when the object's centre is at yc in the grasper frame [l]."""
         return self.object_y - yc
 
-    def pose(self, yc: float, tracks: dict) -> list[tuple[np.ndarray, np.ndarray]]:
-        """Set the state at centre height yc; returns the contacts as (point (2,), force on the finger or
-        face (2,)) in the world [l], [k2/l]."""
+    def pose(self, yc: float, tracks: dict, base_speed: float) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Set the state at centre height yc, the base moving at base_speed [l/s]; returns the contacts
+        as (point (2,), force on the finger or face (2,)) in the world [l], [k2/l]."""
         import mujoco
 
         m, d = self.model, self.data
         d.qpos[:] = m.qpos0
         d.qvel[:] = 0.0
         d.qpos[self._slide.qposadr[0]] = self.base_y(yc)
-        speeds = []
         for f, (j1, j2) in self._joints.items():
-            th1, th2, w1, w2, v = tracks[f].at(yc)
+            th1, th2, w1, w2 = tracks[f].at(yc)
             d.qpos[j1.qposadr[0]], d.qpos[j2.qposadr[0]] = th1, th2
             d.qvel[j1.dofadr[0]], d.qvel[j2.dofadr[0]] = w1, w2
-            speeds.append(v)
-        d.qvel[self._slide.dofadr[0]] = max(speeds)
+        d.qvel[self._slide.dofadr[0]] = base_speed
         mujoco.mj_forward(m, d)
         out, wrench = [], np.zeros(6)
         for i in range(d.ncon):
@@ -170,10 +168,11 @@ class _Stage:
 
 
 def _engine_run(design, obj, scenario, options, reading, fingers):
-    """The engine trial and each finger's recorded track."""
-    from compliant_grasp.sim import record_trial
+    """The engine trial and each finger's joint-state track from its recorded path."""
+    from compliant_grasp.sim import run_trial
 
-    return record_trial(design, obj, scenario, options, reading=reading, fingers=fingers)
+    result = run_trial(design, obj, scenario, reading=reading, fingers=fingers)
+    return result, {f: EngineTrack.from_result(getattr(result, f.value), scenario.push_speed) for f in FINGERS}
 
 
 def _analytic_run(design, obj, scenario, reading, fingers):
@@ -227,7 +226,7 @@ def render_trial(design: FingerDesign, obj: GraspObject, path, scenario: Scenari
                 ghosts[k, j] = overlay.ghost_points(design, a[0], a[1], base, left=f is Finger.LEFT)
             row[f] = (e, a)
         rows.append(row)
-        contacts.append(stage.pose(yc, tracks))
+        contacts.append(stage.pose(yc, tracks, scenario.push_speed))
 
     captioner = Captioner(width, height)
     n_lines = 3 + len(FINGERS) * (1 if analytic is None else 2)
@@ -251,7 +250,7 @@ def render_trial(design: FingerDesign, obj: GraspObject, path, scenario: Scenari
         raise RenderError(f"offscreen rendering with MUJOCO_GL={gl} failed to start: {type(e).__name__}: {e}") from e
     with renderer:
         for k, yc in enumerate(heights):
-            stage.pose(yc, tracks)
+            stage.pose(yc, tracks, scenario.push_speed)
             renderer.update_scene(stage.data, cam, option)
             overlay.add_backdrop(renderer.scene, framing.centre, framing.height * width / height)
             if analytic is not None:

@@ -1,11 +1,11 @@
 """What each video frame shows: both fingers' engine state and analytic pose at one common travel.
 
 The common clock is the object's centre height in the grasper frame, ``yc``
-[l] (it falls as the robot advances). The engine driver simulates each finger
-alone; its recorded track gives that finger's joint state against yc. A finger
-is at rest before its push reaches it and holds its final state after its push
-ended. The analytic pose at the same yc comes from the solver's FingerPath,
-whose travel is ``y = first_contact_yc - yc``.
+[l] (it falls as the robot advances). Both backends record each finger's push
+as a FingerPath whose travel is ``y = first_contact_yc - yc``; the engine
+simulates each finger alone, so its two paths are posed together on one clock.
+A finger is at rest before its push reaches it and holds its final state after
+its push ended.
 """
 
 from __future__ import annotations
@@ -22,37 +22,51 @@ FINGERS = (Finger.RIGHT, Finger.LEFT)
 
 @dataclass(frozen=True)
 class EngineTrack:
-    """One finger's engine push, sampled (arrays of shape (n,), yc decreasing).
+    """One finger's engine push as a joint-state history (arrays of shape (n,), travel increasing).
 
-    yc: object centre height in the grasper frame [l].
-    th1, th2: the finger's joint deflections [rad].
-    dth1, dth2: their rates [rad/s]; base_speed: the base's speed along +y [l/s].
+    first_yc: the object's centre height in the grasper frame at first contact [l] (NaN: never touched).
+    y: travel since first contact [l]; th1, th2: the finger's joint deflections [rad];
+    dth1, dth2: their rates [rad/s] at the push speed.
     """
 
-    yc: np.ndarray
+    first_yc: float
+    y: np.ndarray
     th1: np.ndarray
     th2: np.ndarray
     dth1: np.ndarray
     dth2: np.ndarray
-    base_speed: np.ndarray
 
     def __post_init__(self):
-        n = len(self.yc)
-        for name in ("yc", "th1", "th2", "dth1", "dth2", "base_speed"):
+        n = len(self.y)
+        for name in ("y", "th1", "th2", "dth1", "dth2"):
             arr = np.asarray(getattr(self, name), dtype=float)
             if arr.shape != (n,):
                 raise ValueError(f"EngineTrack.{name} has shape {arr.shape}, expected ({n},)")
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
 
-    def at(self, yc: float) -> tuple[float, float, float, float, float]:
-        """(th1, th2, dth1, dth2, base speed) at the recorded sample nearest yc: at rest before the
-        first sample, the last sample after the end."""
-        if len(self.yc) == 0 or yc > self.yc[0]:
-            return 0.0, 0.0, 0.0, 0.0, 0.0
-        i = int(np.argmin(np.abs(self.yc - yc)))
-        return (float(self.th1[i]), float(self.th2[i]), float(self.dth1[i]), float(self.dth2[i]),
-                float(self.base_speed[i]))
+    @classmethod
+    def from_result(cls, result: FingerResult, push_speed: float) -> "EngineTrack":
+        """The track of an engine finger's recorded path; rates by finite differences in time
+        (travel / push_speed [l/s])."""
+        p = result.path
+        if len(p) < 2:
+            z = np.zeros(len(p))
+            return cls(result.first_contact_yc, p.y, p.th1, p.th2, z, z)
+        t = p.y / push_speed
+        return cls(result.first_contact_yc, p.y, p.th1, p.th2, np.gradient(p.th1, t), np.gradient(p.th2, t))
+
+    def at(self, yc: float) -> tuple[float, float, float, float]:
+        """(th1, th2, dth1, dth2) at centre height yc, linear in travel: at rest before first contact,
+        the final state (at rest) after the end."""
+        if len(self.y) == 0 or not math.isfinite(self.first_yc):
+            return 0.0, 0.0, 0.0, 0.0
+        y = self.first_yc - yc
+        if y < self.y[0]:
+            return 0.0, 0.0, 0.0, 0.0
+        if y > self.y[-1]:
+            return float(self.th1[-1]), float(self.th2[-1]), 0.0, 0.0
+        return tuple(float(np.interp(y, self.y, v)) for v in (self.th1, self.th2, self.dth1, self.dth2))
 
 
 def path_pose(result: FingerResult, yc: float) -> tuple[float, float, ContactState]:
