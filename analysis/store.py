@@ -8,6 +8,10 @@ with their beta angles, travel, end deflections, and the path compressed), so
 that every closure reading and fingers option can be applied later without
 solving again.
 
+Messages and backend options are interned in a ``texts`` table (a sweep
+repeats a few dozen texts hundreds of thousands of times); the view
+``trials_readable`` shows them as text, and the CSV export reads it.
+
 The unique ``key`` is a hash over every parameter, the backend's options and
 the package version: a changed parameter or option never reuses a row, and a
 rerun (``INSERT OR IGNORE``) never duplicates one. WAL mode keeps committed rows
@@ -15,8 +19,9 @@ safe when a writer is killed mid-sweep.
 
 Paths are stored decimated to at most ``path_points`` steps (every step where
 the contact state changes, and the step before it, is always kept, so
-``FingerPath.state_at`` answers exactly as on the full path), as float32 and
-zlib-compressed.
+``FingerPath.state_at`` answers exactly as on the full path), travel as float64,
+the other fields as float16 (for plots; the end deflections are full-precision
+columns), zlib-compressed.
 """
 
 from __future__ import annotations
@@ -42,16 +47,23 @@ from compliant_grasp.models import (
 )
 
 DEFAULT_PATH = "results/results.sqlite"
-DEFAULT_PATH_POINTS = 16
-SCHEMA = 1
+DEFAULT_PATH_POINTS = 12
+SCHEMA = 2
 
 _STATES = list(ContactState)
 _STATE_CODE = {s: i for i, s in enumerate(_STATES)}
 _PATH_FIELDS = ("y", "th1", "th2", "px", "py", "fn", "ft")
 
 _FINGER_COLUMNS = ("ending", "first_contact", "yc0", "travel", "th1", "th2", "status", "message", "contacts", "path")
+_FINGER_TYPES = {"path": "BLOB", "message": "INTEGER", "ending": "TEXT", "first_contact": "TEXT", "status": "TEXT",
+                 "contacts": "TEXT"}
 _PARAM_COLUMNS = ("phi1_deg", "phi2_deg", "k_ratio", "k2", "link_length", "r", "xc",
                   "mu", "push_speed", "travel_limit", "link1_policy")
+
+
+_ALL_COLUMNS = ("id", "key", "backend", *_PARAM_COLUMNS, "options", "version", "outcome", "finger", "status",
+                "message", "first_contact", "theta1", "theta2",
+                *(f"{side}_{c}" for side in ("right", "left") for c in _FINGER_COLUMNS), "created")
 
 
 def package_version() -> str:
@@ -94,26 +106,26 @@ def _decimate(path: FingerPath, max_points: int) -> np.ndarray:
 
 
 def pack_path(path: FingerPath, max_points: int = DEFAULT_PATH_POINTS) -> bytes:
-    """A path as zlib(n as uint32, y as n float64, the other 6 x n fields as float32, n uint8 state codes).
+    """A path as zlib(n as uint32, y as n float64, the other 6 x n fields as float16, n uint8 state codes).
 
     y stays float64 so that ``state_at`` compares travel exactly as on the full path.
     """
     idx = _decimate(path, max_points)
     y = np.asarray(path.y)[idx].astype("<f8")
-    data = np.stack([np.asarray(getattr(path, f))[idx] for f in _PATH_FIELDS[1:]]).astype("<f4")
+    data = np.stack([np.asarray(getattr(path, f))[idx] for f in _PATH_FIELDS[1:]]).astype("<f2")
     codes = np.array([_STATE_CODE[path.state[i]] for i in idx], dtype=np.uint8)
     return zlib.compress(struct.pack("<I", len(idx)) + y.tobytes() + data.tobytes() + codes.tobytes(), 6)
 
 
 def unpack_path(blob: bytes | None) -> FingerPath:
-    """The inverse of :func:`pack_path` (float32 precision, decimated steps)."""
+    """The inverse of :func:`pack_path` (float16 precision except travel, decimated steps)."""
     if not blob:
         return FingerPath.empty()
     raw = zlib.decompress(blob)
     (n,) = struct.unpack_from("<I", raw)
     y = np.frombuffer(raw, dtype="<f8", count=n, offset=4).copy()
-    data = np.frombuffer(raw, dtype="<f4", count=6 * n, offset=4 + 8 * n).reshape(6, n).astype(float)
-    codes = np.frombuffer(raw, dtype=np.uint8, count=n, offset=4 + 32 * n)
+    data = np.frombuffer(raw, dtype="<f2", count=6 * n, offset=4 + 8 * n).reshape(6, n).astype(float)
+    codes = np.frombuffer(raw, dtype=np.uint8, count=n, offset=4 + 20 * n)
     fields = dict(zip(_PATH_FIELDS, (y, *data)))
     return FingerPath(state=tuple(_STATES[c] for c in codes), **fields)
 
@@ -136,9 +148,9 @@ def _nan(value) -> float:
     return math.nan if value is None else float(value)
 
 
-def _finger_values(f: FingerResult, max_points: int) -> list:
+def _finger_values(f: FingerResult, max_points: int, message_id) -> list:
     return [f.ending.value, f.first_contact.value, _num(f.first_contact_yc), _num(f.travel), _num(f.theta1),
-            _num(f.theta2), f.status.value, f.message, _contacts_text(f.contacts),
+            _num(f.theta2), f.status.value, message_id(f.message), _contacts_text(f.contacts),
             pack_path(f.path, max_points) if len(f.path) else None]
 
 
@@ -155,20 +167,22 @@ def finger_from_values(finger: Finger, values: Sequence, with_path: bool = True)
 def _schema_sql() -> str:
     params = ",\n".join(f"  {c} {'TEXT' if c == 'link1_policy' else 'REAL'} NOT NULL" for c in _PARAM_COLUMNS)
     fingers = ",\n".join(
-        f"  {side}_{c} {'BLOB' if c == 'path' else 'TEXT' if c in ('ending', 'first_contact', 'status', 'message', 'contacts') else 'REAL'}"
-        for side in ("right", "left") for c in _FINGER_COLUMNS)
+        f"  {side}_{c} {_FINGER_TYPES.get(c, 'REAL')}" for side in ("right", "left") for c in _FINGER_COLUMNS)
+    readable = ", ".join(
+        f"(SELECT text FROM texts WHERE id = t.{c}) AS {c}" if c.endswith("message") or c == "options" else f"t.{c}"
+        for c in _ALL_COLUMNS)
     return f"""
 CREATE TABLE IF NOT EXISTS trials (
   id INTEGER PRIMARY KEY,
   key TEXT NOT NULL UNIQUE,
   backend TEXT NOT NULL,
 {params},
-  options TEXT NOT NULL,
+  options INTEGER NOT NULL,
   version TEXT NOT NULL,
   outcome TEXT,
   finger TEXT NOT NULL,
   status TEXT NOT NULL,
-  message TEXT NOT NULL,
+  message INTEGER NOT NULL,
   first_contact TEXT NOT NULL,
   theta1 REAL,
   theta2 REAL,
@@ -176,6 +190,8 @@ CREATE TABLE IF NOT EXISTS trials (
   created TEXT NOT NULL
 );
 CREATE INDEX IF NOT EXISTS trials_design ON trials (backend, link1_policy, r, k_ratio, phi1_deg, phi2_deg);
+CREATE TABLE IF NOT EXISTS texts (id INTEGER PRIMARY KEY, text TEXT NOT NULL UNIQUE);
+CREATE VIEW IF NOT EXISTS trials_readable AS SELECT {readable} FROM trials AS t;
 """
 
 
@@ -214,6 +230,16 @@ class ResultStore:
         self._db.execute("PRAGMA synchronous=NORMAL")
         self._db.executescript(_schema_sql())
         self.version = package_version()
+        self._messages = {text: i for i, text in self._db.execute("SELECT id, text FROM texts")}
+        self._new_messages: dict[str, int] = {}
+
+    def _message_id(self, text: str) -> int:
+        """The id of a message or options text, interned on first use (written with the next commit)."""
+        i = self._messages.get(text)
+        if i is None:
+            i = self._messages[text] = len(self._messages) + 1
+            self._new_messages[text] = i
+        return i
 
     def close(self) -> None:
         self._db.close()
@@ -244,6 +270,7 @@ class ResultStore:
         """Store finished trials in one transaction; returns how many were new (duplicates are ignored)."""
         now = datetime.now(timezone.utc).isoformat(timespec="seconds")
         rows = []
+        message_id = self._message_id
         opts = options_text(options)
         for t in results:
             outcome, finger = t.outcome_under(ClosureReading(None), FingersOption.INDEPENDENT)
@@ -252,18 +279,20 @@ class ResultStore:
             rows.append([
                 self.key(t.backend, d, o, s, options), t.backend,
                 d.phi1_deg, d.phi2_deg, d.k_ratio, d.k2, d.link_length, o.r, o.xc,
-                s.mu, s.push_speed, s.travel_limit, s.link1_policy.value, opts, self.version,
-                outcome.value if outcome is not None else None, finger.value, t.status.value, t.message,
+                s.mu, s.push_speed, s.travel_limit, s.link1_policy.value, message_id(opts), self.version,
+                outcome.value if outcome is not None else None, finger.value, t.status.value, message_id(t.message),
                 deciding.first_contact.value, _num(deciding.theta1), _num(deciding.theta2),
-                *_finger_values(t.right, self.path_points), *_finger_values(t.left, self.path_points), now,
+                *_finger_values(t.right, self.path_points, message_id),
+                *_finger_values(t.left, self.path_points, message_id), now,
             ])
         if not rows:
             return 0
-        columns = ["key", "backend", *_PARAM_COLUMNS, "options", "version", "outcome", "finger", "status",
-                   "message", "first_contact", "theta1", "theta2",
-                   *(f"{side}_{c}" for side in ("right", "left") for c in _FINGER_COLUMNS), "created"]
+        columns = _ALL_COLUMNS[1:]
         sql = f"INSERT OR IGNORE INTO trials ({', '.join(columns)}) VALUES ({', '.join('?' * len(columns))})"
         with self._db:
+            self._db.executemany("INSERT OR IGNORE INTO texts (id, text) VALUES (?, ?)",
+                                 [(i, m) for m, i in self._new_messages.items()])
+            self._new_messages.clear()
             before = self._db.total_changes
             self._db.executemany(sql, rows)
             return self._db.total_changes - before
@@ -275,13 +304,16 @@ class ResultStore:
                f"FROM trials {where} ORDER BY id")
         out = []
         nf = len(_FINGER_COLUMNS)
+        texts = {i: m for m, i in self._messages.items()}
+        im = _FINGER_COLUMNS.index("message")
         designs: dict[tuple, FingerDesign] = {}
         scenarios: dict[tuple, Scenario] = {}
         for row in self._db.execute(sql, args):
             key, backend = row[0], row[1]
             p1, p2, k, k2, ll, r, xc, mu, speed, travel, policy = row[2:13]
-            options, version = row[13], row[14]
-            fv = row[15:]
+            options, version = texts[row[13]], row[14]
+            fv = list(row[15:])
+            fv[im], fv[nf + im] = texts[fv[im]], texts[fv[nf + im]]
             design = designs.get(row[2:7]) or designs.setdefault(row[2:7], FingerDesign(p1, p2, k, k2, ll))
             scenario = scenarios.get(row[9:13]) or scenarios.setdefault(
                 row[9:13], Scenario(mu=mu, push_speed=speed, travel_limit=travel, link1_policy=policy))
@@ -308,7 +340,7 @@ class ResultStore:
     def export_csv(self, stream, backend: str | None = None) -> int:
         """Write every row (paths left out) as CSV with a header; returns the number of rows."""
         skip = {"right_path", "left_path"}
-        cur = self._db.execute("SELECT * FROM trials" + (" WHERE backend = ?" if backend else "") + " ORDER BY id",
+        cur = self._db.execute("SELECT * FROM trials_readable" + (" WHERE backend = ?" if backend else "") + " ORDER BY id",
                                (backend,) if backend else ())
         names = [d[0] for d in cur.description]
         keep = [i for i, n in enumerate(names) if n not in skip]

@@ -53,9 +53,9 @@ def test_decimated_path_answers_state_at_exactly():
     assert len(small) <= 8 and len(full) > 8
     for y in np.linspace(-0.1, 0.4, 201):
         assert small.state_at(y) is full.state_at(y)
-    # float32 storage: angles to 1e-6 rad
+    # float16 storage: angles (|th| < 2 rad) to half a float16 spacing, 1e-3 rad
     i = np.searchsorted(full.y, small.y)
-    np.testing.assert_allclose(small.th1, full.th1[i], atol=1e-6)
+    np.testing.assert_allclose(small.th1, full.th1[i], atol=1e-3)
 
 
 def test_key_changes_with_every_parameter_and_option():
