@@ -51,3 +51,11 @@ def test_check_output_rejects_a_folder_under_a_file(tmp_path):
     (tmp_path / "file").write_text("x")
     with pytest.raises(ParameterError, match="cannot be created"):
         check_output(tmp_path / "file" / "a.mp4", 64, 48)
+
+
+def test_caption_lines_too_long_are_cut_to_the_frame():
+    frame = np.full((60, 100, 3), 120, dtype=np.uint8)
+    cap = Captioner(100, 60)
+    out = cap.burn(frame, ["x" * 200])
+    text_cols = np.nonzero(np.any(out[:cap.band_height(1)] > 200, axis=(0, 2)))[0]
+    assert text_cols.size and text_cols.max() < 100 - cap._pad // 2  # the text stops inside the padding

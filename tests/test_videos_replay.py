@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from compliant_grasp.models import ContactSite, ContactState, Ending, Finger, FingerPath, FingerResult
-from compliant_grasp.videos.replay import EngineTrack, frame_heights, path_pose, push_window
+from compliant_grasp.models import ContactSite, ContactState, Ending, Finger, FingerPath, FingerResult, Status
+from compliant_grasp.videos.replay import EngineTrack, end_height, frame_heights, path_pose, push_window
 
 
 def _result(finger=Finger.RIGHT, first_yc=1.5, travel=0.4, n=5):
@@ -49,10 +49,18 @@ def test_frames_span_the_push_then_hold_the_end():
     np.testing.assert_allclose(h, [1.5, 1.4, 1.3, 1.2, 1.1, 1.1, 1.1, 1.1], atol=1e-12)
 
 
-def test_push_window_ends_with_the_deciding_finger():
-    right = _result(Finger.RIGHT, first_yc=1.5, travel=0.4)  # ends at yc 1.1
-    left = _result(Finger.LEFT, first_yc=1.2, travel=0.5)  # ends at yc 0.7
-    assert push_window(right, left, Finger.RIGHT, 1.52) == (1.52, pytest.approx(1.1, abs=1e-12))
-    assert push_window(right, left, Finger.LEFT, 1.52) == (1.52, pytest.approx(0.7, abs=1e-12))
+def test_push_window_ends_with_the_deciding_fingers_of_both_backends():
+    engine = _result(Finger.RIGHT, first_yc=1.5, travel=0.4)  # ends at yc 1.1
+    analytic = _result(Finger.RIGHT, first_yc=1.5, travel=0.5)  # ends at yc 1.0
+    other = _result(Finger.LEFT, first_yc=1.2, travel=0.6)  # ends at yc 0.6
+    assert push_window([engine], [engine, other], 1.52) == (1.52, pytest.approx(1.1, abs=1e-12))
+    assert push_window([engine, analytic], [engine, other], 1.52)[1] == pytest.approx(1.0, abs=1e-12)
     none = FingerResult(Finger.LEFT, Ending.NO_CONTACT, ContactSite.NONE, math.nan, 0.0, 0.0, 0.0, ())
-    assert push_window(right, none, Finger.LEFT, 1.52)[1] == pytest.approx(1.1, abs=1e-12)
+    assert push_window([none], [none, other], 1.52)[1] == pytest.approx(0.6, abs=1e-12)
+
+
+def test_an_engine_error_ends_where_its_path_ends():
+    res = _result(first_yc=1.5, travel=0.4)
+    failed = FingerResult(Finger.RIGHT, Ending.NO_CONTACT, ContactSite.TIP, 1.5, 0.0, 0.0, 0.0, (), res.path,
+                          Status.ERROR, "penetration")
+    assert end_height(failed) == pytest.approx(1.1, abs=1e-12)

@@ -28,6 +28,14 @@ class Captioner:
         """Height of the band that n_lines of text take [px]."""
         return int(round(n_lines * self.font_px * LINE_SPACING)) + 2 * self._pad
 
+    def _fit(self, line: str, room: float) -> str:
+        """The line, cut with an ellipsis to fit room [px]."""
+        if self._font.getlength(line) <= room:
+            return line
+        while line and self._font.getlength(line + "\u2026") > room:
+            line = line[:-1]
+        return line + "\u2026"
+
     def burn(self, frame: np.ndarray, lines) -> np.ndarray:
         """A copy of frame (height, width, 3) uint8 with the lines of text composited on top."""
         from PIL import Image, ImageDraw
@@ -39,6 +47,8 @@ class Captioner:
         if not lines:
             return out
         band = min(self.height, self.band_height(len(lines)))
+        room = self.width - 2 * self._pad
+        lines = [self._fit(line, room) for line in lines]
         text_w = max(self._font.getlength(line) for line in lines)
         band_w = min(self.width, int(np.ceil(text_w)) + 2 * self._pad)
         region = Image.fromarray(out[:band, :band_w]).convert("RGBA")

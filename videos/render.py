@@ -86,7 +86,7 @@ def _outcome_text(result: TrialResult | None) -> str:
         return "-"
     outcome, finger = result.outcome_under(result.reading)
     if outcome is None:
-        return f"error ({result.message})"
+        return f"error ({result.message[:48]})"
     return f"{outcome.value} ({finger.value})"
 
 
@@ -171,7 +171,7 @@ def _engine_run(design, obj, scenario, options, reading, fingers):
     """The engine trial and each finger's joint-state track from its recorded path."""
     from compliant_grasp.sim import run_trial
 
-    result = run_trial(design, obj, scenario, reading=reading, fingers=fingers)
+    result = run_trial(design, obj, scenario, options, reading=reading, fingers=fingers)
     return result, {f: EngineTrack.from_result(getattr(result, f.value), scenario.push_speed) for f in FINGERS}
 
 
@@ -207,7 +207,8 @@ def render_trial(design: FingerDesign, obj: GraspObject, path, scenario: Scenari
     engine, tracks = _engine_run(design, obj, scenario, options, reading, fingers)
     analytic = _analytic_run(design, obj, scenario, reading, fingers) if ghost else None
     stage = _Stage(design, obj, scenario, options)
-    start_yc, end_yc = push_window(engine.right, engine.left, engine.deciding.finger, stage.object_y)
+    deciding = [engine.deciding] + ([analytic.deciding] if analytic is not None else [])
+    start_yc, end_yc = push_window(deciding, [engine.right, engine.left], stage.object_y)
     push_n, hold_n = int(round(seconds * fps)), int(round(hold_seconds * fps))
     heights = frame_heights(start_yc, end_yc, push_n, hold_n)
 

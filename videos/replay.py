@@ -84,15 +84,22 @@ def path_pose(result: FingerResult, yc: float) -> tuple[float, float, ContactSta
     return th1, th2, path.state_at(y)
 
 
-def push_window(engine_right: FingerResult, engine_left: FingerResult, deciding: Finger,
-                start_yc: float) -> tuple[float, float]:
-    """(first, last) centre height of the video's push [l]: from the engine's start to the end of
-    the deciding finger's push (or the other's, when the deciding one never touched)."""
-    fingers = {Finger.RIGHT: engine_right, Finger.LEFT: engine_left}
-    end = fingers[deciding].end_yc
-    if not math.isfinite(end):
-        ends = [f.end_yc for f in fingers.values() if math.isfinite(f.end_yc)]
-        end = min(ends) if ends else start_yc
+def end_height(result: FingerResult) -> float:
+    """The centre height where a finger's recorded push ends [l] (NaN without contact): its final
+    travel, or the last recorded step for a push that stopped on an engine error."""
+    if not math.isfinite(result.first_contact_yc):
+        return math.nan
+    last = float(result.path.y[-1]) if len(result.path) else 0.0
+    return result.first_contact_yc - max(result.travel, last)
+
+
+def push_window(deciding, others, start_yc: float) -> tuple[float, float]:
+    """(first, last) centre height of the video's push [l]: from start_yc to the lowest end of the
+    deciding FingerResults (each backend's), or of the others when no deciding one touched."""
+    ends = [e for e in map(end_height, deciding) if math.isfinite(e)]
+    if not ends:
+        ends = [e for e in map(end_height, others) if math.isfinite(e)]
+    end = min(ends) if ends else start_yc
     return float(start_yc), float(min(end, start_yc))
 
 
