@@ -170,11 +170,25 @@ class EngineOptions(_Params):
         solref: contact (time constant [s], damping ratio [-]), both > 0.
         solimp: contact impedance (dmin, dmax, width, midpoint, power).
         eps: capsule radius of the links [l], > 0; the object cylinder has radius r - eps.
-        joint_damping: damping of the finger joints [torque s/rad] (per unit k2), >= 0.
+        joint_damping: damping of each finger joint per unit of its stiffness [s], >= 0:
+            both joints relax towards equilibrium with this time constant.
         start_gap: distance [l] between the object and the rest finger when the push starts, > 0.
+        joint_inertia: rotor inertia (armature) of each finger joint per unit of its
+            stiffness [s^2], > 0: both joints oscillate at 1/sqrt(joint_inertia) rad/s,
+            critically damped when joint_damping = 2 sqrt(joint_inertia).
+        link_mass: mass of each link, a uniform rod [per unit k2 s^2/l^2], > 0; kept
+            negligible against joint_inertia so that each joint has its own time scale.
+        base_mass: mass of the grasper base on its slide [same unit], > 0.
+        drive_gain: velocity gain of the base drive [force s/l per unit k2], > 0.
+        jam_force: the base drive's force bound [k2/l], > 0: the push is jammed
+            when the drive needs this much force to keep the prescribed speed.
+        penetration_tol: deepest finger-object penetration accepted [l], > 0;
+            beyond it the trial is an engine error.
+        limit_tol: joint 1's soft range counts as reached when a1 <= limit_tol [rad], >= 0.
+        check_every: substeps between two classifications (one control step), >= 1.
     """
 
-    timestep: float = 0.002
+    timestep: float = 0.005
     integrator: str = "implicitfast"
     cone: str = "elliptic"
     impratio: float = 10.0
@@ -183,10 +197,18 @@ class EngineOptions(_Params):
     iterations: int = 100
     tolerance: float = 1e-10
     solref: tuple[float, float] = (0.01, 1.0)
-    solimp: tuple[float, float, float, float, float] = (0.95, 0.99, 0.001, 0.5, 2.0)
+    solimp: tuple[float, float, float, float, float] = (0.99, 0.9999, 0.001, 0.5, 2.0)
     eps: float = 0.01
-    joint_damping: float = 0.05
+    joint_damping: float = 0.1
     start_gap: float = 0.02
+    joint_inertia: float = 0.0025
+    link_mass: float = 1e-6
+    base_mass: float = 1.0
+    drive_gain: float = 1000.0
+    jam_force: float = 100.0
+    penetration_tol: float = 0.01
+    limit_tol: float = 1e-3
+    check_every: int = 10
 
     def __post_init__(self):
         o = "EngineOptions"
@@ -197,7 +219,7 @@ class EngineOptions(_Params):
         _check(o, "solver", self.solver, self.solver in SOLVERS, ", ".join(SOLVERS))
         ir = _finite(o, "impratio", self.impratio)
         _check(o, "impratio", ir, ir >= 1.0, "impratio >= 1")
-        for name, low in (("noslip_iterations", 0), ("iterations", 1)):
+        for name, low in (("noslip_iterations", 0), ("iterations", 1), ("check_every", 1)):
             v = getattr(self, name)
             _check(o, name, v, isinstance(v, int) and not isinstance(v, bool) and v >= low, f"integer >= {low}")
         tol = _finite(o, "tolerance", self.tolerance)
@@ -215,6 +237,11 @@ class EngineOptions(_Params):
         _check(o, "joint_damping", jd, jd >= 0.0, "joint_damping >= 0")
         g = _finite(o, "start_gap", self.start_gap)
         _check(o, "start_gap", g, g > 0.0, "start_gap > 0")
+        for name in ("joint_inertia", "link_mass", "base_mass", "drive_gain", "jam_force", "penetration_tol"):
+            v = _finite(o, name, getattr(self, name))
+            _check(o, name, v, v > 0.0, f"{name} > 0")
+        lt = _finite(o, "limit_tol", self.limit_tol)
+        _check(o, "limit_tol", lt, lt >= 0.0, "limit_tol >= 0")
 
     def check_object(self, obj: GraspObject) -> None:
         """The object cylinder has radius r - eps, so r must exceed eps."""
