@@ -90,6 +90,26 @@ def _add_readings(p):
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+def _number_list(text):
+    try:
+        values = tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of numbers") from None
+    if not values or not all(math.isfinite(v) and v > 0 for v in values):
+        raise argparse.ArgumentTypeError(f"{text!r} is out of range; valid: one or more numbers > 0")
+    return values
+
+
+def _add_sweep_grid(p):
+    p.add_argument("--phi-step", type=positive, default=5.0, help="phi1, phi2 grid step [deg] dividing 90 (default 5)")
+    p.add_argument("--k-ratio", type=_number_list, default=(0.1, 1.0, 10.0), help="k1/k2 values (default 0.1,1,10)")
+    p.add_argument("--r", type=_number_list, default=(0.1, 0.5, 0.9), help="object radii [l] (default 0.1,0.5,0.9)")
+    p.add_argument("--mu", type=nonnegative, default=2.0, help="friction coefficient (default 2)")
+    p.add_argument("--xc-step", type=positive, default=0.01, help="xc scan step [l] (default 0.01)")
+    p.add_argument("--link1-policy", choices=("push", "actuate", "both"), default="push",
+                   help="push (default) | actuate | both (actuate runs only the trials with a link-1 first contact)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="compliant-grasp", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -112,11 +132,17 @@ def build_parser() -> argparse.ArgumentParser:
         p = sub.add_parser(name, help=text)
         if name == "sweep":
             p.add_argument("--backend", choices=BACKENDS + ("both",), default="both")
+            _add_sweep_grid(p)
         p.add_argument("--store", default="results/results.sqlite", help="SQLite result store")
         if name != "sweep":
             p.add_argument("-o", "--output", default="report", help="output directory")
-        if name == "validate":
             p.add_argument("--quick", action="store_true", help="a coarser grid, labelled as such")
+
+    p = sub.add_parser("export", help="export the result store (paths left out)")
+    p.add_argument("--format", choices=("csv",), default="csv")
+    p.add_argument("--store", default="results/results.sqlite", help="SQLite result store")
+    p.add_argument("--backend", choices=BACKENDS, default=None, help="only this backend's rows")
+    p.add_argument("-o", "--output", default="-", help="output file (default: stdout)")
 
     p = sub.add_parser("render", help="render a grasp video of an engine trial, the analytic finger as a ghost")
     _add_design(p, required=False)  # required unless --gallery: checked in cmd_render
@@ -230,7 +256,47 @@ def _not_built(args):
     raise NotBuiltError(f"'{args.command}' is part of the command-line contract but is not built yet")
 
 
+def cmd_sweep(args):
+    from compliant_grasp.analysis.validate import run_sweeps
+    from compliant_grasp.models import SweepGrid
+
+    grid = SweepGrid(args.phi_step, args.k_ratio, args.r, args.mu, args.xc_step)
+    backends = BACKENDS if args.backend == "both" else (args.backend,)
+    policies = ("push", "actuate") if args.link1_policy == "both" else (args.link1_policy,)
+    summaries = run_sweeps(grid, backends, policies, args.store)
+    return 1 if any(s.errors for s in summaries) else 0
+
+
+def cmd_report(args):
+    from compliant_grasp.analysis.validate import write_report
+
+    index = write_report(args.store, args.output, quick=args.quick)
+    print(index)
+
+
+def cmd_validate(args):
+    from compliant_grasp.analysis.validate import validate
+
+    print(validate(args.store, args.output, quick=args.quick))
+
+
+def cmd_export(args):
+    from compliant_grasp.analysis.store import ResultStore
+
+    with ResultStore(args.store) as store:
+        if args.output == "-":
+            n = store.export_csv(sys.stdout, args.backend)
+        else:
+            with open(args.output, "w", newline="") as f:
+                n = store.export_csv(f, args.backend)
+    sys.stderr.write(f"{n} rows exported\n")
+
+
 COMMANDS = {
+    "sweep": cmd_sweep,
+    "report": cmd_report,
+    "validate": cmd_validate,
+    "export": cmd_export,
     "model": cmd_model,
     "trial": cmd_trial,
     "xcmax": cmd_xcmax,

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import sys
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 from compliant_grasp.models import (
@@ -245,24 +245,3 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
     progress.finish()
     summary.wall_s = time.monotonic() - t0
     return summary
-
-
-def parse_list(text: str, what: str) -> tuple[float, ...]:
-    """'0.1,1,10' -> (0.1, 1.0, 10.0) for the CLI's sub-grid options."""
-    from compliant_grasp.models import ParameterError
-
-    try:
-        values = tuple(float(v) for v in text.split(",") if v.strip())
-    except ValueError:
-        raise ParameterError(f"{what}={text!r} is not a comma-separated list of numbers") from None
-    if not values:
-        raise ParameterError(f"{what}={text!r} is empty")
-    return values
-
-
-def print_summaries(summaries: Sequence[SweepSummary], stream=None) -> None:
-    stream = stream if stream is not None else sys.stdout
-    for s in summaries:
-        stream.write(s.line() + "\n")
-        for m in s.error_messages[:5]:
-            stream.write(f"  error: {m}\n")

@@ -1,0 +1,113 @@
+"""The main job: sweep both backends over the paper's grid, then the report and the sample videos.
+
+``validate`` runs only what the store lacks (a rerun after a finished run
+solves nothing), in this order: the ``push`` sweeps of both backends, then the
+``actuate`` sweeps, which reuse every push trial without a link-1 first
+contact. ``--quick`` uses :data:`QUICK_GRID`, a coarser grid labelled as such
+in every output.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from compliant_grasp.models import NotBuiltError, Scenario, SweepGrid
+
+from .store import ResultStore
+from .sweep import SweepSummary, analytic_runner, engine_runner, run_sweep
+
+BACKENDS = ("analytic", "engine")
+PAPER_GRID = SweepGrid()
+QUICK_GRID = SweepGrid(phi_step_deg=15.0, xc_step=0.02)
+
+
+def grid_label(grid: SweepGrid) -> str:
+    """How a grid is named in every output: the paper's grid, or a quick one, with its steps."""
+    if grid == PAPER_GRID:
+        return "the paper's full grid (phi step 5 deg, xc step 0.01)"
+    quick = "QUICK coarse grid" if grid == QUICK_GRID else "sub-grid"
+    return (f"{quick} (phi step {grid.phi_step_deg:g} deg, xc step {grid.xc_step:g}, "
+            f"k1/k2 {', '.join(f'{k:g}' for k in grid.k_ratios)}, r/l {', '.join(f'{r:g}' for r in grid.radii)}, "
+            f"mu {grid.mu:g}) - not the paper's grid")
+
+
+def _runner(backend: str):
+    return analytic_runner() if backend == "analytic" else engine_runner()
+
+
+def run_sweeps(grid: SweepGrid, backends: Sequence[str], policies: Sequence[str], store_path,
+               stream=None) -> list[SweepSummary]:
+    """Run the grid for each backend and link-1 policy (push first); print and return the summaries.
+
+    A backend that is not built is reported and skipped (its summary is absent).
+    """
+    stream = stream if stream is not None else sys.stderr
+    out = []
+    with ResultStore(store_path) as store:
+        runners = {}
+        for b in backends:
+            try:
+                runners[b] = _runner(b)
+            except NotBuiltError as e:
+                stream.write(f"skipping the {b} backend: {e}\n")
+        for policy in sorted(policies, key=lambda p: p != "push"):
+            for b, runner in runners.items():
+                s = run_sweep(grid, runner, store, Scenario(link1_policy=policy), stream=stream)
+                stream.write(s.line() + "\n")
+                for m in s.error_messages[:5]:
+                    stream.write(f"  error: {m}\n")
+                out.append(s)
+    return out
+
+
+def write_report(store_path, out_dir, quick: bool = False, summaries: Sequence[SweepSummary] = (),
+                 videos: dict | None = None) -> Path:
+    """Write report/index.html, summary.json and the figures from the store; returns the index path."""
+    from .report import build_report
+
+    grid = QUICK_GRID if quick else PAPER_GRID
+    with ResultStore(store_path) as store:
+        return build_report(store, grid, out_dir, grid_label(grid), summaries=summaries, videos=videos)
+
+
+def _videos(store_path, out_dir, grid: SweepGrid, stream) -> dict:
+    """Render the sample videos when the videos package is there; say why not otherwise."""
+    try:
+        from compliant_grasp.videos import render_gallery
+    except ImportError as e:
+        return {"status": "missing", "message": f"compliant_grasp.videos has no render_gallery ({e})"}
+    from .report import gallery_examples
+
+    folder = Path(out_dir) / "videos"
+    t0 = time.monotonic()
+    try:
+        with ResultStore(store_path) as store:
+            examples = gallery_examples(store, grid)
+        gallery = render_gallery(folder, examples=examples or None)
+    except Exception as e:  # a video failure must not lose the report; it is reported instead
+        stream.write(f"videos failed: {type(e).__name__}: {e}\n")
+        return {"status": "failed", "message": f"{type(e).__name__}: {e}"}
+    return {"status": "ok", "folder": str(folder), "wall_s": time.monotonic() - t0,
+            "entries": [{"name": e.name, "file": f"videos/{Path(str(e.rendered.path)).name}"
+                         if hasattr(e.rendered, "path") else None,
+                         "design": e.design.as_dict(), "object": e.obj.as_dict()} for e in gallery.entries],
+            "contact_sheet": f"videos/{Path(str(gallery.sheet)).name}" if gallery.sheet else None,
+            "missing_classes": [c.value for c in gallery.missing]}
+
+
+def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool = True) -> Path:
+    """Sweep what is missing for both backends and both link-1 policies, then report and videos."""
+    stream = stream if stream is not None else sys.stderr
+    grid = QUICK_GRID if quick else PAPER_GRID
+    stream.write(f"validate on {grid_label(grid)}\n")
+    t0 = time.monotonic()
+    summaries = run_sweeps(grid, BACKENDS, ("push", "actuate"), store_path, stream)
+    stream.write(f"sweeps done in {time.monotonic() - t0:.1f} s\n")
+    clips = _videos(store_path, out_dir, grid, stream) if videos else {"status": "skipped",
+                                                                      "message": "videos not requested"}
+    index = write_report(store_path, out_dir, quick, summaries, clips)
+    stream.write(f"validate done in {time.monotonic() - t0:.1f} s\n")
+    return index
