@@ -163,6 +163,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="print performance figures")
     p.add_argument("--what", choices=("analytic", "engine"), required=True)
     p.add_argument("--json", action="store_true")
+
+    p = sub.add_parser("convergence", help="engine quasi-staticity: halve push speed and time step on fixed trials")
+    p.add_argument("--levels", type=int, default=3, help="halvings of each sequence (default 3)")
+    p.add_argument("-o", "--output", default=None, help="also plot th1, th2 per level to this .png")
+    p.add_argument("--json", action="store_true")
     return parser
 
 
@@ -292,7 +297,42 @@ def cmd_export(args):
     sys.stderr.write(f"{n} rows exported\n")
 
 
+def _bench_engine(args):
+    from compliant_grasp.sim.bench import bench
+
+    _print(bench(), args.json)
+
+
+def cmd_bench(args):
+    """Dispatch on --what; each backend's bench prints its own figures."""
+    handlers = {"engine": _bench_engine}
+    if args.what not in handlers:
+        raise NotBuiltError(f"bench --what {args.what} is not built yet")
+    return handlers[args.what](args)
+
+
+def cmd_convergence(args):
+    from compliant_grasp.sim.convergence import plot, study
+
+    result = study(levels=args.levels)
+    if args.output:
+        plot(result, args.output)
+    if args.json:
+        print(json.dumps(result))
+        return
+    for key, seq in result["levels"].items():
+        print(f"halving {key}:")
+        for lv in seq:
+            cells = "  ".join(f"{o}({a:+.2f},{b:+.2f})" for o, a, b in lv["rows"])
+            print(f"  {lv['name']:>10}: {cells}")
+        for v in result["verdict"][key]:
+            print(f"  {v['from']} -> {v['to']}: outcomes equal {v['outcomes_equal']}, "
+                  f"max angle change {v['max_angle_change_deg']:.3f} deg, converged {v['converged']}")
+
+
 COMMANDS = {
+    "bench": cmd_bench,
+    "convergence": cmd_convergence,
     "sweep": cmd_sweep,
     "report": cmd_report,
     "validate": cmd_validate,

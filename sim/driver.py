@@ -76,13 +76,13 @@ def _no_contact(finger: Finger) -> FingerResult:
 class _Chunk:
     """A batch of pushes stepped together; detection on bound arrays, no per-simulation work per step."""
 
-    def __init__(self, pushes: list[_Push], engine: EngineOptions, nthread: int):
+    def __init__(self, pushes: list[_Push], engine: EngineOptions, nthread: int, plain: bool = False):
         self.pushes = pushes
         self.engine = engine
         models = [finger_model(p.design, p.r, p.scenario, engine) for p in pushes]
         self.lay = layout(models[0])
         n = len(pushes)
-        self.batch = mjbatch.Batch(models[0], n, nthread)
+        self.batch = _PlainData(models[0]) if plain else mjbatch.Batch(models[0], n, nthread)
         self.batch.set_models(models)
         self.batch.reset()
         b = self.batch
@@ -116,6 +116,7 @@ class _Chunk:
         self.path = np.full((n, min(cap, 2000), 8), np.nan)
         self.npath = np.zeros(n, dtype=np.int64)
         self.ncheck = 0
+        self.steps = 0  # substeps simulated, all simulations together
 
     def run(self) -> Iterator[list[int]]:
         """Step until every push ends; yield the indices of the pushes that ended at each control step."""
@@ -124,6 +125,7 @@ class _Chunk:
             ids = np.flatnonzero(self.phase != _DONE)
             if ids.size == 0:
                 return
+            self.steps += ids.size * e.check_every
             try:
                 self.batch.step(ids.astype(np.int32), nstep=e.check_every)
             except mjbatch.SimulationError as err:
@@ -254,6 +256,45 @@ class _Chunk:
                             contacts, path)
 
 
+class _PlainData:
+    """One simulation on a plain MjData, with the part of Batch's interface the driver uses.
+
+    Stepping is a Python loop over ``mujoco.mj_step``: the slow reference the
+    batch is checked and benchmarked against.
+    """
+
+    def __init__(self, model: mujoco.MjModel):
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self._time = np.zeros(1)
+
+    def set_models(self, models) -> None:
+        (self.model,) = models
+        self.data = mujoco.MjData(self.model)
+
+    def reset(self) -> None:
+        mujoco.mj_resetData(self.model, self.data)
+        mujoco.mj_forward(self.model, self.data)
+
+    def forward(self) -> None:
+        mujoco.mj_forward(self.model, self.data)
+
+    def bind(self, name: str) -> np.ndarray:
+        return self._time if name == "time" else getattr(self.data, name)[None]
+
+    @property
+    def warning(self) -> np.ndarray:
+        return np.array([[[w.number, w.lastinfo] for w in self.data.warning]], dtype=float)
+
+    def step(self, ids, nstep: int = 1) -> None:
+        for _ in range(nstep):
+            mujoco.mj_step(self.model, self.data)
+        self._time[0] = self.data.time
+
+    def error(self, sim: int) -> str:
+        return ""
+
+
 def _select(c: Contacts, rows: np.ndarray) -> Contacts:
     """Some rows of a classification."""
     return Contacts(**{k: getattr(c, k)[rows] for k in Contacts.__dataclass_fields__})
@@ -274,12 +315,14 @@ def _pushes(specs: Sequence[Spec], engine: EngineOptions) -> tuple[list[_Push], 
 
 
 def run_trials(specs: Iterable[Spec], engine: EngineOptions | None = None, nthread: int = 0,
-               max_sims: int = MAX_SIMS) -> Iterator[list[TrialResult]]:
+               max_sims: int = MAX_SIMS, plain: bool = False, stats: dict | None = None) -> Iterator[list[TrialResult]]:
     """Run trials on the batch; yield each group of trials as soon as both their pushes have ended.
 
     specs: (design, object, scenario) triples. nthread: batch threads (0: all CPUs).
+    plain: run each push alone in a Python loop over mj_step instead (the reference).
+    stats: if given, ``stats['steps']`` accumulates the substeps simulated.
     Results are bit-identical at any thread count and chunking (each simulation
-    is independent, and detection only reads its own rows).
+    is independent, and detection only reads its own rows), and to ``plain``.
     """
     engine = engine or EngineOptions()
     specs = list(specs)
@@ -295,9 +338,10 @@ def run_trials(specs: Iterable[Spec], engine: EngineOptions | None = None, nthre
     ready = [made(t) for t, w in waiting.items() if w == 0]
     if ready:
         yield ready
-    for start in range(0, len(pushes), max_sims):
-        chunk = _Chunk(pushes[start:start + max_sims], engine, nthread)
-        for ended in chunk.run():
+    size = 1 if plain else max_sims
+    for start in range(0, len(pushes), size):
+        chunk = _Chunk(pushes[start:start + size], engine, nthread, plain=plain)
+        for ended in _counted(chunk, stats):
             ready = []
             for i in ended:
                 p = chunk.pushes[i]
@@ -307,3 +351,12 @@ def run_trials(specs: Iterable[Spec], engine: EngineOptions | None = None, nthre
                     ready.append(made(p.trial))
             if ready:
                 yield ready
+
+
+def _counted(chunk: _Chunk, stats: dict | None) -> Iterator[list[int]]:
+    steps = 0
+    for ended in chunk.run():
+        if stats is not None:
+            stats["steps"] = stats.get("steps", 0) + chunk.steps - steps
+            steps = chunk.steps
+        yield ended

@@ -1,0 +1,88 @@
+"""Quasi-staticity, shown: a fixed set of trials rerun while halving the push speed and the time step.
+
+Each level halves the speed (and, separately, the time step) of the one before.
+A level is converged when the next halving changes no outcome and moves th1, th2
+at the end of every push by less than ``ANGLE_TOL_DEG``; the chosen setting is
+the coarsest converged level of each sequence.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from compliant_grasp.models import TWO_POINT, EngineOptions, FingerDesign, GraspObject, Scenario
+
+from .driver import run_trials
+
+ANGLE_TOL_DEG = 0.5
+CONVERGENCE_TRIALS = ((25, 45, 0.1, 0.9, 0.4), (10, 25, 0.1, 0.9, 0.4), (25, 40, 0.1, 0.9, 0.4),
+                      (25, 45, 0.1, 0.5, 0.3), (45, 30, 1.0, 0.5, 0.2), (25, 45, 10.0, 0.9, 0.2))
+
+
+@dataclass(frozen=True)
+class Level:
+    """One setting's results: per trial (outcome, th1 [deg], th2 [deg]) of the deciding finger."""
+
+    name: str
+    push_speed: float
+    timestep: float
+    rows: tuple
+
+
+def _run(speed: float, engine: EngineOptions, name: str) -> Level:
+    specs = [(FingerDesign(p1, p2, k), GraspObject(r, xc), Scenario(push_speed=speed))
+             for p1, p2, k, r, xc in CONVERGENCE_TRIALS]
+    results = {(t.design, t.obj): t for g in run_trials(specs, engine) for t in g}
+    rows = []
+    for d, o, _ in specs:
+        t = results[(d, o)]
+        f = t.deciding
+        outcome = t.outcome.value if t.outcome is not None else f"error: {t.message}"
+        rows.append((outcome, math.degrees(f.theta1), math.degrees(f.theta2)))
+    return Level(name, speed, engine.timestep, tuple(rows))
+
+
+def study(engine: EngineOptions | None = None, speed: float | None = None, levels: int = 3) -> dict:
+    """Both halving sequences from (speed, engine.timestep); returns the levels and the verdicts."""
+    engine = engine or EngineOptions()
+    speed = speed or Scenario().push_speed
+    seqs = {
+        "push_speed": [_run(speed / 2 ** i, engine, f"v={speed / 2 ** i:g}") for i in range(levels)],
+        "timestep": [_run(speed, engine.replace(timestep=engine.timestep / 2 ** i), f"dt={engine.timestep / 2 ** i:g}")
+                     for i in range(levels)],
+    }
+    verdict = {}
+    for key, seq in seqs.items():
+        verdict[key] = []
+        for a, b in zip(seq, seq[1:]):
+            same = all(x[0] == y[0] for x, y in zip(a.rows, b.rows))
+            dmax = max(max(abs(x[1] - y[1]), abs(x[2] - y[2])) for x, y in zip(a.rows, b.rows))
+            verdict[key].append({"from": a.name, "to": b.name, "outcomes_equal": same, "max_angle_change_deg": dmax,
+                                 "converged": same and dmax < ANGLE_TOL_DEG})
+    return {"trials": [list(t) for t in CONVERGENCE_TRIALS], "reading": TWO_POINT.name,
+            "levels": {k: [{"name": l.name, "push_speed": l.push_speed, "timestep": l.timestep,
+                            "rows": [list(r) for r in l.rows]} for l in seq] for k, seq in seqs.items()},
+            "verdict": verdict}
+
+
+def plot(result: dict, path) -> None:
+    """th1, th2 at the end of each trial against each halving level."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for ax, (key, seq) in zip(axes, result["levels"].items()):
+        names = [lv["name"] for lv in seq]
+        for k, trial in enumerate(result["trials"]):
+            label = "{}/{}/{} r={} xc={}".format(*trial)
+            ax.plot(names, [lv["rows"][k][1] for lv in seq], "o-", label=f"th1 {label}")
+            ax.plot(names, [lv["rows"][k][2] for lv in seq], "x--")
+        ax.set_title(f"halving {key}")
+        ax.set_ylabel("deflection at the end [deg]")
+    axes[0].legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
