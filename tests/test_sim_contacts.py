@@ -1,0 +1,89 @@
+"""Contact classification on placed geometry: labels, contact points and beta angles."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from compliant_grasp.models import EngineOptions, FingerDesign, Scenario
+from compliant_grasp.models.geometry import contact_beta, right_finger_points
+from compliant_grasp.sim.contacts import classify
+from compliant_grasp.sim.model import finger_model, layout
+
+ENGINE = EngineOptions()
+DEPTH = 1e-4  # placed penetration [l]
+
+
+def _classify(design, r, th, centre):
+    model = finger_model(design, r, Scenario(), ENGINE)
+    lay = layout(model)
+    data = mujoco.MjData(model)
+    data.qpos[lay.j1_q], data.qpos[lay.j2_q] = th
+    data.mocap_pos[0] = [centre[0], centre[1], 0.0]
+    mujoco.mj_forward(model, data)
+    return classify(data.sensordata[None], data.qpos[None], lay, np.array([design.phi1]), np.array([design.phi2]),
+                    np.array([centre]), np.array([r]), np.array([design.k2]))
+
+
+def _normal(a):
+    return np.array([-math.sin(a), math.cos(a)])
+
+
+DESIGN = FingerDesign(30, 40, 1.0)
+TH = (-0.1, 0.2)
+
+
+def test_object_on_link1():
+    a1 = DESIGN.phi1 + TH[0]
+    r = 0.1
+    centre = 0.5 * np.array([math.cos(a1), math.sin(a1)]) + (r - DEPTH) * _normal(a1)
+    c = _classify(DESIGN, r, TH, centre)
+    assert c.touch1[0] and not c.touch2[0]
+    assert c.beta1[0] == pytest.approx(a1, abs=1e-6)
+    np.testing.assert_allclose(c.p1[0], 0.5 * np.array([math.cos(a1), math.sin(a1)]), atol=2 * DEPTH)
+
+
+def test_object_on_link2_side():
+    joint2, _ = right_finger_points(DESIGN, *TH)
+    a2 = DESIGN.phi1 + DESIGN.phi2 + sum(TH)
+    r = 0.1
+    centre = joint2 + 0.5 * np.array([math.cos(a2), math.sin(a2)]) + (r - DEPTH) * _normal(a2)
+    c = _classify(DESIGN, r, TH, centre)
+    assert c.touch2[0] and not c.touch1[0] and not c.tip[0]
+    assert c.beta2[0] == pytest.approx(a2, abs=1e-6)
+
+
+def test_object_on_the_tip():
+    _, tip = right_finger_points(DESIGN, *TH)
+    a2 = DESIGN.phi1 + DESIGN.phi2 + sum(TH)
+    r = 0.1
+    direction = np.array([math.cos(a2), math.sin(a2)]) + _normal(a2)
+    direction /= np.linalg.norm(direction)
+    centre = tip + (r - DEPTH) * direction
+    c = _classify(DESIGN, r, TH, centre)
+    assert c.touch2[0] and c.tip[0] and not c.touch1[0]
+    np.testing.assert_allclose(c.p2[0], tip, atol=2 * DEPTH)
+    assert c.beta2[0] == pytest.approx(contact_beta(tip, centre), abs=1e-3)
+
+
+def test_object_in_the_knee_touches_both_links():
+    """A circle tangent to both links (the inner side of the knee) is a two-point contact with betas a1, a2."""
+    joint2, _ = right_finger_points(DESIGN, *TH)
+    a1 = DESIGN.phi1 + TH[0]
+    a2 = a1 + DESIGN.phi2 + TH[1]
+    r = 0.3
+    rr = r - DEPTH
+    n1, n2 = _normal(a1), _normal(a2)
+    centre = np.linalg.solve(np.stack([n1, n2]), [rr, rr + joint2 @ n2])
+    c = _classify(DESIGN, r, TH, centre)
+    assert c.touch1[0] and c.touch2[0] and not c.tip[0]
+    assert c.beta1[0] == pytest.approx(a1, abs=1e-6)
+    assert c.beta2[0] == pytest.approx(a2, abs=1e-6)
+    assert c.pen[0] == pytest.approx(DEPTH, abs=1e-9)
+
+
+def test_far_object_touches_nothing():
+    c = _classify(DESIGN, 0.1, TH, np.array([0.0, 3.0]))
+    assert not (c.touch1[0] or c.touch2[0] or c.face[0])
+    assert np.isnan(c.p1[0]).all() and c.pen[0] == 0.0

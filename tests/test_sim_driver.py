@@ -1,0 +1,91 @@
+"""The engine push: endings, link-1 policies, health errors, batch vs plain loop."""
+
+import math
+
+import numpy as np
+import pytest
+
+from compliant_grasp.models import (
+    ContactSite, EngineOptions, Ending, FingerDesign, GraspObject, Outcome, Scenario, Status,
+)
+from compliant_grasp import sim
+from compliant_grasp.sim.driver import run_trials
+
+ENGINE = EngineOptions()
+
+
+def test_actuate_closes_link2_onto_the_object():
+    """First contact on link 1 with 'actuate': the base stops, joint 2 turns inward until link 2 touches."""
+    design, obj = FingerDesign(45, 45, 1.0), GraspObject(0.1, 0.3)
+    result = sim.run_trial(design, obj, Scenario(link1_policy="actuate"), ENGINE)
+    right = result.right
+    assert right.first_contact is ContactSite.LINK1
+    assert right.ending is Ending.TWO_POINT
+    assert right.theta2 > math.radians(45)  # closed inward
+    assert {c.site for c in right.contacts} == {ContactSite.LINK1, ContactSite.LINK2}
+    assert "actuate" in {s.value for s in right.path.state}
+    # the base stopped: the travel after first contact is a small fraction of the radius
+    assert right.travel < 0.02
+
+
+def test_push_policy_on_link1_reaches_the_deflection_limit():
+    """Same trial with 'push': link 1 deflects (th2 stays 0) until a1 = 0 within limit_tol."""
+    design, obj = FingerDesign(45, 45, 1.0), GraspObject(0.1, 0.3)
+    right = sim.run_trial(design, obj, Scenario(), ENGINE).right
+    assert right.ending is Ending.DEFLECTION_LIMIT
+    assert design.phi1 + right.theta1 <= ENGINE.limit_tol + 1e-12
+    assert abs(right.theta2) < math.radians(0.1)
+
+
+def test_deliberately_unstable_setting_is_an_error_not_an_outcome():
+    unstable = EngineOptions(integrator="euler", timestep=0.05, joint_inertia=1e-7, joint_damping=0.0,
+                             solref=(0.1, 1.0))
+    result = sim.run_trial(FingerDesign(25, 45, 1.0), GraspObject(0.9, 0.4), Scenario(), unstable)
+    assert result.status is Status.ERROR
+    assert result.outcome is None
+    assert "warning" in result.message or "penetration" in result.message or "non-finite" in result.message
+
+
+def test_geometry_prunes_pushes_that_cannot_touch():
+    result = sim.run_trial(FingerDesign(25, 45, 1.0), GraspObject(0.1, 2.5), Scenario(), ENGINE)
+    assert result.outcome is Outcome.NO_CONTACT
+    assert len(result.right.path) == 0 and len(result.left.path) == 0
+
+
+def test_left_finger_is_the_mirrored_right_finger():
+    design = FingerDesign(25, 45, 1.0)
+    a = sim.run_trial(design, GraspObject(0.5, 0.3), Scenario(), ENGINE)
+    b = sim.run_trial(design, GraspObject(0.5, -0.3), Scenario(), ENGINE)
+    assert a.left.ending is b.right.ending and a.left.travel == b.right.travel
+    for ca, cb in zip(a.left.contacts, b.right.contacts):
+        assert ca.x == -cb.x and ca.y == cb.y and ca.beta_rad == cb.beta_rad
+
+
+SPECS = [(FingerDesign(p1, p2, k), GraspObject(r, xc), Scenario())
+         for p1, p2, k, r, xc in ((25, 45, 0.1, 0.9, 0.4), (10, 25, 1.0, 0.5, 0.2), (45, 45, 1.0, 0.1, 0.3),
+                                  (30, 30, 10.0, 0.5, 0.6))]
+
+
+def _by_key(groups):
+    return {(t.design, t.obj): t for g in groups for t in g}
+
+
+def _same(a, b):
+    for f in ("right", "left"):
+        fa, fb = getattr(a, f), getattr(b, f)
+        assert (fa.ending, fa.status, fa.message, fa.first_contact) == (fb.ending, fb.status, fb.message, fb.first_contact)
+        assert (fa.travel, fa.theta1, fa.theta2, fa.contacts) == (fb.travel, fb.theta1, fb.theta2, fb.contacts)
+        for name in ("y", "th1", "th2", "px", "py", "fn", "ft"):
+            np.testing.assert_array_equal(getattr(fa.path, name), getattr(fb.path, name))
+        assert fa.path.state == fb.path.state
+
+
+@pytest.mark.parametrize("nthread", [1, 2])
+def test_batch_equals_one_by_one_bit_for_bit(nthread):
+    """The batch (all trials at once, small chunks too) equals a plain mj_step loop per push, exactly."""
+    plain = _by_key(run_trials(SPECS, ENGINE, plain=True))
+    batched = _by_key(run_trials(SPECS, ENGINE, nthread=nthread))
+    chunked = _by_key(run_trials(SPECS, ENGINE, nthread=nthread, max_sims=3))
+    for key, ref in plain.items():
+        _same(batched[key], ref)
+        _same(chunked[key], ref)
