@@ -54,7 +54,9 @@ def _values(ws: Workspace, k: float, r: float) -> dict[tuple[float, float], floa
 
 
 def _has(ws: Workspace, ks=K_RATIOS, rs=RADII) -> bool:
-    return all(_values(ws, k, r) for k in ks for r in rs)
+    """Whether every needed panel exists and each of its designs' scans is complete."""
+    panels = [ws.panel(k, r) for k in ks for r in rs]
+    return all(p and all(w.complete for w in p.values()) for p in panels)
 
 
 def optimum_region(ws: Workspace, k: float, r: float, band: float = OPTIMUM_BAND) -> list[tuple[float, float]]:
@@ -72,7 +74,7 @@ def _span(values) -> float:
 
 
 def _missing(cid, claim, test) -> ClaimResult:
-    return ClaimResult(cid, claim, test, None, {}, "the grid lacks the panels this claim needs")
+    return ClaimResult(cid, claim, test, None, {}, "the stored scans lack (complete) panels this claim needs")
 
 
 def claim_max_independent_of_k(ws: Workspace) -> ClaimResult:

@@ -5,10 +5,11 @@ scenario. Its xc values come from :func:`models.xc_scan` (outside in, pruned by
 geometry). A backend runner either takes whole scans at once (the analytic
 solver: every xc of every cell is solved, so every reading can be applied
 later), or a few xc values per cell per round (the engine): a cell then stops
-at its first success under the strictest reading, ``equator`` with
-``common_stop``. Every weaker reading or fingers option succeeds there too, so
-the stored trials still give every reading's ``(xc)max`` and the outcome just
-outside it.
+at its first success under the runner's ``stop`` reading, as the paper's scan
+does. Every weaker reading succeeds there too, so the stored trials give the
+``(xc)max`` of the stop reading and of every weaker one, and the outcome just
+outside it; stricter readings need whole scans (``stop=None``), which
+:func:`run_sweep` can run for chosen cells only.
 
 With ``link1_policy=actuate`` only trials whose first contact is on link 1 push
 differently (SPEC section 2, item 3); a stored ``push`` trial of the same
@@ -24,14 +25,13 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 from compliant_grasp.models import (
-    EQUATOR, ContactSite, FingerDesign, FingersOption, GraspObject, Link1Policy, NotBuiltError, Outcome,
+    TWO_POINT, ClosureReading, ContactSite, FingerDesign, FingersOption, GraspObject, Link1Policy, NotBuiltError, Outcome,
     Scenario, SweepGrid, TrialResult, xc_scan,
 )
 
 from .store import ResultStore, StoredTrial
 
 Spec = tuple[FingerDesign, GraspObject, Scenario]
-STRICTEST = (EQUATOR, FingersOption.COMMON_STOP)
 
 
 @dataclass
@@ -43,12 +43,14 @@ class Runner:
     run: maps a list of trials to an iterator of lists of finished results
         (each list is committed at once; yield as soon as results finish).
     chunk: xc values per cell per round, or None for whole scans at once.
+    stop: with a chunk, the (reading, fingers) whose first success ends a scan.
     """
 
     name: str
     options: dict | None
     run: Callable[[list[Spec]], Iterator[list[TrialResult]]]
     chunk: int | None = None
+    stop: tuple[ClosureReading, FingersOption] = (TWO_POINT, FingersOption.INDEPENDENT)
 
 
 def analytic_runner() -> Runner:
@@ -72,8 +74,9 @@ def analytic_runner() -> Runner:
     return Runner("analytic", options, run, None)
 
 
-def engine_runner(engine_options=None, chunk: int = 8) -> Runner:
-    """The MuJoCo driver's batch sweep, a few xc values per cell per round."""
+def engine_runner(engine_options=None, chunk: int = 8, stop=(TWO_POINT, FingersOption.INDEPENDENT)) -> Runner:
+    """The MuJoCo driver's batch sweep, chunk xc values per cell per round, each scan ending at
+    its first success under stop (the paper's scan, under the default reading)."""
     try:
         from compliant_grasp import sim
     except ModuleNotFoundError as e:
@@ -88,7 +91,7 @@ def engine_runner(engine_options=None, chunk: int = 8) -> Runner:
     def run(specs: list[Spec]) -> Iterator[list[TrialResult]]:
         yield from batch(specs, opts)
 
-    return Runner("engine", opts.as_dict(), run, chunk)
+    return Runner("engine", opts.as_dict(), run, chunk, stop)
 
 
 def actuate_reusable(push: StoredTrial | TrialResult) -> bool:
@@ -96,10 +99,10 @@ def actuate_reusable(push: StoredTrial | TrialResult) -> bool:
     return ContactSite.LINK1 not in (push.right.first_contact, push.left.first_contact)
 
 
-def strict_success(trial: StoredTrial | TrialResult) -> bool:
-    """Success under the strictest reading (equator, common_stop); paths are not needed for it."""
+def succeeds(trial: StoredTrial | TrialResult, stop: tuple[ClosureReading, FingersOption]) -> bool:
+    """Success under a (reading, fingers) pair; judging success never needs the path."""
     t = trial.trial() if isinstance(trial, StoredTrial) else trial
-    return t.outcome_under(*STRICTEST)[0] is Outcome.SUCCESS
+    return t.outcome_under(*stop)[0] is Outcome.SUCCESS
 
 
 @dataclass
@@ -163,7 +166,7 @@ def cells(grid: SweepGrid) -> list[tuple[FingerDesign, float]]:
 
 
 def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Scenario | None = None,
-              stream=None, every_s: float = 10.0, commit_s: float = 0.2) -> SweepSummary:
+              stream=None, every_s: float = 10.0, commit_s: float = 0.2, only=None) -> SweepSummary:
     """Run every trial of the grid the store lacks; commit finished results at least every commit_s seconds.
 
     A kill loses at most the trials in flight and those finished in the last
@@ -173,12 +176,15 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
     grid: the designs, radii and xc step; its mu overrides the scenario's.
     scenario: push speed, travel limit and link-1 policy (default: the paper's).
     stream: where progress goes (default stderr).
+    only: (phi1, phi2, k_ratio, r) cells to run, or None for every cell of the grid.
     """
     scenario = (scenario or Scenario()).replace(mu=grid.mu)
     policy = scenario.link1_policy
     push_scenario = scenario.replace(link1_policy=Link1Policy.PUSH)
     t0 = time.monotonic()
-    scans = [(d, r, list(xc_scan(d, r, grid.xc_step))) for d, r in cells(grid)]
+    wanted = None if only is None else set(only)
+    scans = [(d, r, list(xc_scan(d, r, grid.xc_step))) for d, r in cells(grid)
+             if wanted is None or (d.phi1_deg, d.phi2_deg, d.k_ratio, r) in wanted]
     summary = SweepSummary(runner.name, policy.value, len(scans))
 
     stored: dict[str, StoredTrial | TrialResult] = {s.key: s for s in store.trials(runner.name)}
@@ -217,7 +223,7 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
                 else:
                     summary.skipped_stored += 1
                 progress.advance(1)
-                if runner.chunk is not None and strict_success(hit):
+                if runner.chunk is not None and succeeds(hit, runner.stop):
                     finished.add(i)
                     break
             if pos[i] >= len(xcs):
@@ -233,7 +239,7 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
                 if t.status.value == "error":
                     summary.errors += 1
                     summary.error_messages.append(f"{t.design} {t.obj}: {t.message}")
-                if runner.chunk is not None and key in owner and strict_success(t):
+                if runner.chunk is not None and key in owner and succeeds(t, runner.stop):
                     finished.add(owner[key])
             if time.monotonic() - last >= commit_s:
                 store.put(pending, runner.options)

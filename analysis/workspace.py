@@ -144,14 +144,20 @@ class Workspace:
 
 
 def workspace(scans: Scans, reading: ClosureReading = ClosureReading(None),
-              fingers: FingersOption = FingersOption.INDEPENDENT) -> Workspace:
-    """Classify every scan under a reading and reduce it to (xc)max and the outcome just outside."""
+              fingers: FingersOption = FingersOption.INDEPENDENT, only=None) -> Workspace:
+    """Classify every scan under a reading and reduce it to (xc)max and the outcome just outside.
+
+    only: the cells (phi1, phi2, k_ratio, r) to compute, or None for the whole grid.
+    """
     out: dict[Cell, CellWorkspace] = {}
     grid = scans.grid
+    wanted = None if only is None else set(only)
     for k in grid.k_ratios:
         for r in grid.radii:
             for design in (d for d in grid.designs() if d.k_ratio == k):
                 cell = (design.phi1_deg, design.phi2_deg, k, r)
+                if wanted is not None and cell not in wanted:
+                    continue
                 stored = scans.cells.get(cell, {})
                 xcs, outcomes, deciders = [], [], []
                 complete = True

@@ -53,11 +53,11 @@ def fake_trial(design, obj, scenario, backend="fake", shift=0.0) -> TrialResult:
     return TrialResult(backend, design, obj, scenario, right, left)
 
 
-def fake_runner(name="fake", options=None, chunk=None, delay=0.0, shift=0.0) -> Runner:
+def fake_runner(name="fake", options=None, chunk=None, delay=0.0, shift=0.0, stop=None) -> Runner:
     def run(specs):
         for d, o, s in specs:
             if delay:
                 time.sleep(delay)
             yield [fake_trial(d, o, s, name, shift)]
 
-    return Runner(name, options, run, chunk)
+    return Runner(name, options, run, chunk) if stop is None else Runner(name, options, run, chunk, stop)

@@ -88,11 +88,12 @@ def test_rerun_skips_everything_and_changed_option_misses_the_cache(tmp_path):
     assert changed.trials_run == n and changed.skipped_stored == 0
 
 
-def test_chunked_scan_stops_at_the_strictest_success(tmp_path):
+def test_chunked_scan_stops_at_the_first_success_of_its_stop_reading(tmp_path):
     grid = SweepGrid(phi_step_deg=90.0, k_ratios=(1.0,), radii=(0.5,), xc_step=0.01)
     with ResultStore(tmp_path / "s.sqlite") as store:
         whole = run_sweep(grid, fake_runner(name="a"), store, stream=open("/dev/null", "w"))
-        chunked = run_sweep(grid, fake_runner(name="b", chunk=4), store, stream=open("/dev/null", "w"))
+        chunked = run_sweep(grid, fake_runner(name="b", chunk=4, stop=(ClosureReading(90.0), FingersOption.COMMON_STOP)),
+                            store, stream=open("/dev/null", "w"))
         rows_a = {(t.design, t.obj.xc): t for t in store.trials("a")}
         rows_b = {(t.design, t.obj.xc): t for t in store.trials("b")}
     assert chunked.trials_run < whole.trials_run
