@@ -23,7 +23,7 @@ from .writer import check_folder
 
 CLASSES = (Outcome.SUCCESS, Outcome.INCOMPLETE_CLOSURE, Outcome.DEFLECTION_LIMIT, Outcome.RELEASED,
            Outcome.JAMMED, Outcome.NO_CONTACT)
-OPTIMUM = (FingerDesign(25.0, 45.0, 0.1), GraspObject(0.9, 0.3))  # the paper's near-optimum design (SPEC 6)
+OPTIMUM = (FingerDesign(25.0, 45.0, 0.1), GraspObject(0.9, 0.4))  # the paper's near-optimum design (SPEC 6), a long push
 # searched first: the paper's named designs, then a coarse pass over the grid
 NAMED = ((25.0, 45.0), (10.0, 25.0), (25.0, 40.0))
 

@@ -28,8 +28,8 @@ from .replay import FINGERS, EngineTrack, frame_heights, path_pose, push_window
 from .writer import check_output, write_video
 
 GHOST_RADIUS = 0.03  # [l]: wider than the engine's capsules, so the engine finger shows inside it
-ARROW_LENGTH = 0.35  # [l]: the largest contact force of the video is drawn this long
-CONTACT_RADIUS = 0.025  # [l]
+ARROW_LENGTH = 0.3  # [l]: a typical contact force (the 75th percentile of the video) is drawn this long
+CONTACT_RADIUS = 0.035  # [l]
 OBJECT_RGBA = (0.95, 0.62, 0.3, 0.85)
 FACE_RGBA = (0.3, 0.3, 0.3, 1.0)
 FINGER_RGBA = (0.1, 0.12, 0.45, 1.0)  # dark navy: the engine's finger, inside the cyan ghost
@@ -233,8 +233,10 @@ def render_trial(design: FingerDesign, obj: GraspObject, path, scenario: Scenari
     n_lines = 3 + len(FINGERS) * (1 if analytic is None else 2)
     framing = camera.clear_top(_framing(obj, stage, heights, np.concatenate([fingers_pts, ghosts]), width / height),
                                min(0.5, captioner.band_height(n_lines) / height))
-    fmax = max((float(np.linalg.norm(fv)) for cs in contacts for _, fv in cs), default=0.0)
-    scale = ARROW_LENGTH / fmax if fmax > 0 else 0.0
+    forces = [float(np.linalg.norm(fv)) for cs in contacts for _, fv in cs]
+    # the typical force sets the scale: the final (limit or two-point) forces can be far larger
+    typical = float(np.percentile(forces, 75)) if forces else 0.0
+    scale = ARROW_LENGTH / typical if typical > 0 else 0.0
     first_yc = max((f.first_contact_yc for f in (engine.right, engine.left) if math.isfinite(f.first_contact_yc)),
                    default=start_yc)
 
@@ -259,8 +261,10 @@ def render_trial(design: FingerDesign, obj: GraspObject, path, scenario: Scenari
                     overlay.add_ghost(renderer.scene, ghosts[k, j], GHOST_RADIUS)
             for point, force in contacts[k]:
                 overlay.add_sphere(renderer.scene, point, CONTACT_RADIUS, overlay.CONTACT_RGBA)
-                if scale * np.linalg.norm(force) > 2 * CONTACT_RADIUS:
-                    overlay.add_arrow(renderer.scene, point, point + scale * force, 0.012, overlay.FORCE_RGBA)
+                length = scale * float(np.linalg.norm(force))
+                if length > 2 * CONTACT_RADIUS:
+                    tip = point + force * min(length, 2 * ARROW_LENGTH) / float(np.linalg.norm(force))
+                    overlay.add_arrow(renderer.scene, point, tip, 0.012, overlay.FORCE_RGBA)
             final = k >= push_n
             lines = _caption(design, obj, scenario, reading, first_yc - yc, rows[k], final, engine, analytic)
             frames.append(captioner.burn(renderer.render(), lines))
