@@ -1,0 +1,705 @@
+"""The compiled quasi-static push of one right finger (SPEC sections 2 and 4).
+
+Everything here is scalar code compiled by numba (``cache=True``); the plain
+reading of the same equations, in full residual form, is :mod:`.statics`, and
+:mod:`.reference` steps a finger with it, slowly, to cross-check this kernel.
+
+Each contact state reduces to at most one unknown, solved by Newton's method
+from the previous step's value (never a jump: a step whose solution moves the
+finger by more than ``dth_max`` is halved, and a path that cannot be continued
+by ever smaller steps is ``jammed``):
+
+- tip sticking: the tip stays on one material point of the object, so the
+  configuration is the two-link inverse kinematics of a known point (no unknown);
+- tip sliding: unknown ``b``, the contact angle around the object; the tip is
+  ``C + r (sin b, -cos b)``, the configuration its inverse kinematics, and the
+  torque balance must give ``f_t = sigma mu f_n``;
+- link 2 rolling or sliding: unknown ``a1``; link 2 is the tangent from joint 2
+  to the circle, ``f_n = -k2 th2 / s2`` (friction has no moment about joint 2),
+  and either the rolling constraint ``s2 - s2_0 = r (a2 - a2_0)`` or the base
+  torque balance with ``f_t = sigma mu f_n`` fixes ``a1``;
+- link 1: ``th2 = 0`` (no moment about joint 2) and link 1 is the tangent from
+  the base, in closed form; friction along link 1 passes through the base, so
+  it never changes the equilibrium, and rolling would over-constrain the one
+  degree of freedom left: the contact always slides.
+
+Units: lengths in link lengths, angles in radians, forces per unit k2
+(``k1 = k_ratio``, ``k2 = 1``). Frames: the right finger's grasper frame, base at
+the origin; the object's centre is ``(xc, yc0 - y)`` after travel y.
+
+Sign conventions: ``n`` is the unit normal from the object's centre to the
+contact (the direction of the normal force on the finger), ``t = rot90(n)``
+(along a link, towards its far end), ``f_n = F . n``, ``f_t = F . t``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# Contact states: the order of models.outcomes.ContactState.
+FREE, TIP_STICK, TIP_SLIDE, LINK2_ROLL, LINK2_SLIDE, LINK1_ROLL, LINK1_SLIDE, ACTUATE, TWO_POINT = range(9)
+# Endings: the order of models.results.Ending, then an internal error.
+END_TWO_POINT, END_DEFLECTION_LIMIT, END_RELEASED, END_JAMMED, END_NO_CONTACT, END_ERROR = range(6)
+# Contact sites: the order of models.outcomes.ContactSite.
+SITE_LINK1, SITE_LINK2, SITE_TIP, SITE_NONE = range(4)
+
+# Why a push ended (index into solver.MESSAGES).
+(MSG_NONE, MSG_TWO_POINT, MSG_A1_ZERO, MSG_A1_PI, MSG_FACE, MSG_FACE_AT_CONTACT, MSG_FN_ZERO, MSG_PASSED,
+ MSG_NO_CONTINUATION, MSG_CHATTER, MSG_NO_CONTACT, MSG_FACE_FIRST, MSG_STEP_LIMIT, MSG_ACTUATED) = range(14)
+
+# Events, in priority order when two cross within one bisection interval.
+(EV_NONE, EV_A1_ZERO, EV_A1_PI, EV_SECOND, EV_FN, EV_PASSED, EV_TIP_TO_LINK2, EV_LINK2_TO_TIP, EV_LINK2_KNEE,
+ EV_LINK1_KNEE, EV_CONE, EV_SLIP, EV_NO_SOLUTION) = range(13)
+
+# Parameter vector p.
+P_PHI1, P_PHI2, P_KR, P_R, P_XC, P_MU, P_YC0 = range(7)
+# State references: tip stick offset d0 = T - C, rolling start (s0, a0), friction sign, IK branch.
+R_D0X, R_D0Y, R_S0, R_A0, R_SIGMA, R_BRANCH = range(6)
+# Solution record: q, th1, th2, a1, a2, fn, ft, aux (b or s), slip coordinate, px, py, residual.
+Q, TH1, TH2, A1, A2, FN, FT, AUX, SLIPC, PX, PY, RES = range(12)
+NSOL = 12
+
+GEOM_TOL = 1e-12  # geometric event tolerance [l, rad]
+SLIP_TOL = 1e-9  # a slip rate [l per l of travel] below this is no slip
+Y_TOL = 1e-12  # event location in travel [l]
+NEWTON_TOL = 1e-13  # residual, relative to 1 + f_n
+H_MIN = 1e-10  # smallest travel increment before declaring no continuation [l]
+CHATTER = 6  # state switches, each within CHATTER_TRAVEL of the last, before declaring jammed
+CHATTER_TRAVEL = 1e-6  # [l]: a stick-slip cycle at a self-locking point advances by tolerances only
+
+
+@njit(cache=True)
+def wrap(a):
+    """An angle in [-pi, pi) [rad]."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True)
+def tip_ik(tx, ty, branch):
+    """Two-link inverse kinematics (unit links) of tip (tx, ty): ok, a1, a2; branch +1 bends the knee outward."""
+    cg = 0.5 * (tx * tx + ty * ty) - 1.0
+    if cg > 1.0 or cg < -1.0:
+        return False, 0.0, 0.0
+    gam = branch * math.acos(cg)
+    a1 = math.atan2(ty, tx) - 0.5 * gam
+    return True, a1, a1 + gam
+
+
+@njit(cache=True)
+def tip_force(a1, a2, th1, th2, kr, nx, ny):
+    """Contact force at the tip from the torque balance: ok, f_n, f_t (normal n = (nx, ny)).
+
+    k1 th1 = (T x F)_z and k2 th2 = ((T - J) x F)_z, a 2x2 system of
+    determinant sin(a2 - a1); a straight finger carries only a zero load.
+    """
+    c2 = math.cos(a2)
+    s2 = math.sin(a2)
+    tx = math.cos(a1) + c2
+    ty = math.sin(a1) + s2
+    t1 = kr * th1
+    det = tx * s2 - ty * c2
+    if abs(det) < 1e-13:
+        if abs(t1) + abs(th2) < 1e-13:
+            return True, 0.0, 0.0
+        return False, 0.0, 0.0
+    fx = (t1 * c2 - tx * th2) / det
+    fy = (s2 * t1 - ty * th2) / det
+    return True, fx * nx + fy * ny, -fx * ny + fy * nx
+
+
+@njit(cache=True)
+def evaluate(kind, q, y, p, ref, out):
+    """Fill out (length NSOL) with the configuration and forces of state kind at travel y; False if undefined."""
+    phi1 = p[P_PHI1]
+    phi2 = p[P_PHI2]
+    kr = p[P_KR]
+    r = p[P_R]
+    mu = p[P_MU]
+    cx = p[P_XC]
+    cy = p[P_YC0] - y
+    out[Q] = q
+    out[RES] = 0.0
+    if kind == TIP_STICK or kind == TIP_SLIDE:
+        if kind == TIP_STICK:
+            tx = cx + ref[R_D0X]
+            ty = cy + ref[R_D0Y]
+        else:
+            tx = cx + r * math.sin(q)
+            ty = cy - r * math.cos(q)
+        ok, a1, a2 = tip_ik(tx, ty, ref[R_BRANCH])
+        if not ok:
+            return False
+        gam = a2 - a1
+        th1 = wrap(a1 - phi1)
+        a1 = phi1 + th1
+        a2 = a1 + gam
+        th2 = gam - phi2
+        nx = (tx - cx) / r
+        ny = (ty - cy) / r
+        ok, fn, ft = tip_force(a1, a2, th1, th2, kr, nx, ny)
+        if not ok:
+            return False
+        b = math.atan2(nx, -ny)
+        out[AUX] = b
+        if kind == TIP_SLIDE:
+            out[RES] = ft - ref[R_SIGMA] * mu * fn
+            out[SLIPC] = r * b
+        else:
+            out[SLIPC] = 0.0
+        out[PX] = tx
+        out[PY] = ty
+    elif kind == LINK2_ROLL or kind == LINK2_SLIDE:
+        a1 = q
+        th1 = a1 - phi1
+        jx = math.cos(a1)
+        jy = math.sin(a1)
+        dx = cx - jx
+        dy = cy - jy
+        d2 = dx * dx + dy * dy
+        if d2 <= r * r * (1.0 + 1e-12):
+            return False
+        d = math.sqrt(d2)
+        gam = wrap(math.atan2(dy, dx) - math.asin(r / d) - a1)
+        a2 = a1 + gam
+        th2 = gam - phi2
+        s = math.sqrt(d2 - r * r)
+        fn = -th2 / s
+        sg = math.sin(gam)
+        cg = math.cos(gam)
+        if kind == LINK2_ROLL:
+            out[RES] = s - ref[R_S0] - r * (a2 - ref[R_A0])
+            # k1 th1 = -fn (cos(gam) + s) + ft sin(gam): a straight finger's friction has no moment either
+            ft = (kr * th1 + fn * (cg + s)) / sg if abs(sg) > 1e-12 else math.inf
+        else:
+            ft = ref[R_SIGMA] * mu * fn
+            out[RES] = kr * th1 + fn * (cg + s) - ft * sg
+        out[AUX] = s
+        out[SLIPC] = r * a2 - s
+        out[PX] = jx + s * math.cos(a2)
+        out[PY] = jy + s * math.sin(a2)
+    elif kind == LINK1_SLIDE:
+        r2 = cx * cx + cy * cy
+        if r2 <= r * r * (1.0 + 1e-12):
+            return False
+        rr = math.sqrt(r2)
+        th1 = wrap(math.atan2(cy, cx) - math.asin(r / rr) - phi1)
+        a1 = phi1 + th1
+        th2 = 0.0
+        a2 = a1 + phi2
+        s = math.sqrt(r2 - r * r)
+        fn = -kr * th1 / s
+        # slip of link 1's material point over the object, d(r a1 - s)/dy, in closed form
+        rate = r * (-cx / r2 - r * cy / (r2 * s)) + cy / s
+        ft = 0.0 if rate == 0.0 else -math.copysign(mu * fn, rate)
+        out[AUX] = s
+        out[SLIPC] = r * a1 - s
+        out[PX] = s * math.cos(a1)
+        out[PY] = s * math.sin(a1)
+    else:
+        return False
+    out[TH1] = th1
+    out[TH2] = th2
+    out[A1] = a1
+    out[A2] = a2
+    out[FN] = fn
+    out[FT] = ft
+    return True
+
+
+@njit(cache=True)
+def has_unknown(kind):
+    return kind == TIP_SLIDE or kind == LINK2_ROLL or kind == LINK2_SLIDE
+
+
+@njit(cache=True)
+def solve(kind, q0, y, p, ref, out, work):
+    """Solve state kind at travel y by Newton's method from q0 (a forward-difference derivative)."""
+    if not has_unknown(kind):
+        return evaluate(kind, q0, y, p, ref, out)
+    q = q0
+    for _ in range(40):
+        if not evaluate(kind, q, y, p, ref, out):
+            return False
+        res = out[RES]
+        if abs(res) <= NEWTON_TOL * (1.0 + abs(out[FN])):
+            return True
+        e = 1e-8
+        if not evaluate(kind, q + e, y, p, ref, work):
+            e = -e
+            if not evaluate(kind, q + e, y, p, ref, work):
+                return False
+        slope = (work[RES] - res) / e
+        if slope == 0.0 or not math.isfinite(slope):
+            return False
+        dq = -res / slope
+        if dq > 0.05:
+            dq = 0.05
+        elif dq < -0.05:
+            dq = -0.05
+        q += dq
+        if abs(dq) < 1e-15:
+            return evaluate(kind, q, y, p, ref, out) and abs(out[RES]) <= 1e3 * NEWTON_TOL * (1.0 + abs(out[FN]))
+    return False
+
+
+@njit(cache=True)
+def slip_rate(kind, sol, y, p, ref, work):
+    """d(slip coordinate)/dy of a sliding state [l per l of travel]: the finger's material point over the object.
+
+    Tip: r db/dy along t; link 2: r da2/dy - ds2/dy along the link (SPEC 2: the
+    sliding of the link's material point over the object). The unknown's rate
+    comes from the implicit function theorem, dq/dy = -R_y / R_q.
+    """
+    e = 1e-7
+    q = sol[Q]
+    if not evaluate(kind, q + e, y, p, ref, work):
+        return math.nan
+    rq = (work[RES] - sol[RES]) / e
+    if not evaluate(kind, q, y + e, p, ref, work):
+        return math.nan
+    ry = (work[RES] - sol[RES]) / e
+    if rq == 0.0:
+        return math.nan
+    dq = -ry / rq
+    if not evaluate(kind, q + e * dq, y + e, p, ref, work):
+        return math.nan
+    return (work[SLIPC] - sol[SLIPC]) / e
+
+
+@njit(cache=True)
+def seg_closest(ax, ay, bx, by, cx, cy):
+    """Distance from (cx, cy) to segment a-b, the parameter t in [0, 1] and the closest point."""
+    ex = bx - ax
+    ey = by - ay
+    t = ((cx - ax) * ex + (cy - ay) * ey) / (ex * ex + ey * ey)
+    t = min(1.0, max(0.0, t))
+    qx = ax + t * ex
+    qy = ay + t * ey
+    return math.hypot(cx - qx, cy - qy), t, qx, qy
+
+
+@njit(cache=True)
+def second_gap(kind, sol, y, p):
+    """Distance from the object to the link not in contact, minus r [l] (negative: a second contact)."""
+    cx = p[P_XC]
+    cy = p[P_YC0] - y
+    jx = math.cos(sol[A1])
+    jy = math.sin(sol[A1])
+    if kind == LINK1_SLIDE:
+        d, _, _, _ = seg_closest(jx, jy, jx + math.cos(sol[A2]), jy + math.sin(sol[A2]), cx, cy)
+    else:
+        d, _, _, _ = seg_closest(0.0, 0.0, jx, jy, cx, cy)
+    return d - p[P_R]
+
+
+@njit(cache=True)
+def violation(kind, sol, y, p, ref, work):
+    """The first violated event of state kind at a solved point (EV_NONE when the state holds)."""
+    a1 = sol[A1]
+    if a1 < -GEOM_TOL:
+        return EV_A1_ZERO
+    if a1 > math.pi + GEOM_TOL:
+        return EV_A1_PI
+    if second_gap(kind, sol, y, p) < -GEOM_TOL:
+        return EV_SECOND
+    fn = sol[FN]
+    sliding = kind == TIP_SLIDE or kind == LINK2_SLIDE or kind == LINK1_SLIDE
+    if sliding and fn < -GEOM_TOL:
+        return EV_FN
+    if kind == TIP_STICK or kind == TIP_SLIDE:
+        b = sol[AUX]
+        if b < -0.5 * math.pi - GEOM_TOL or b < sol[A2] - math.pi - GEOM_TOL:
+            return EV_PASSED
+        if b > sol[A2] + GEOM_TOL:
+            return EV_TIP_TO_LINK2
+    elif kind == LINK2_ROLL or kind == LINK2_SLIDE:
+        if sol[AUX] > 1.0 + GEOM_TOL:
+            return EV_LINK2_TO_TIP
+        if sol[AUX] < 1e-9:
+            return EV_LINK2_KNEE
+    elif kind == LINK1_SLIDE:
+        if sol[AUX] > 1.0 + GEOM_TOL:
+            return EV_LINK1_KNEE
+    if kind == TIP_STICK or kind == LINK2_ROLL:
+        if p[P_MU] * fn - abs(sol[FT]) < -GEOM_TOL * (1.0 + abs(fn)):
+            return EV_CONE
+    elif kind == TIP_SLIDE or kind == LINK2_SLIDE:
+        rate = slip_rate(kind, sol, y, p, ref, work)
+        if not math.isfinite(rate):
+            return EV_NO_SOLUTION
+        if ref[R_SIGMA] * rate > SLIP_TOL:
+            return EV_SLIP
+    return EV_NONE
+
+
+@njit(cache=True)
+def first_contact(phi1, phi2, r, xc):
+    """Where the circle descending along x = xc first meets the rest finger: site, yc0, parameter.
+
+    Each segment's first touch is its tangent point on the upper side (when the
+    foot lies on the segment) or an end point; the highest over the segments
+    wins. The parameter is s along the link, or the tip's contact angle b.
+    """
+    a2 = phi1 + phi2
+    jx = math.cos(phi1)
+    jy = math.sin(phi1)
+    tx = jx + math.cos(a2)
+    ty = jy + math.sin(a2)
+    best = -math.inf
+    site = SITE_NONE
+    param = 0.0
+    c1 = math.cos(phi1)
+    if c1 > 1e-12:
+        s = (xc + r * math.sin(phi1)) / c1
+        if 0.0 <= s <= 1.0:
+            best = s * jy + r * c1
+            site = SITE_LINK1
+            param = s
+    c2 = math.cos(a2)
+    if c2 > 1e-12:
+        s = (xc - jx + r * math.sin(a2)) / c2
+        if 0.0 <= s <= 1.0:
+            yc = jy + s * math.sin(a2) + r * c2
+            if yc > best:
+                best = yc
+                site = SITE_LINK2
+                param = s
+    if abs(xc - tx) <= r:
+        yc = ty + math.sqrt(r * r - (xc - tx) ** 2)
+        if yc > best:
+            best = yc
+            site = SITE_TIP
+            param = math.asin((tx - xc) / r)
+    # the knee and the base are end points too; neither is ever first for phi2 >= 0 except at ties
+    for ex, ey, es in ((jx, jy, SITE_LINK1), (0.0, 0.0, SITE_NONE)):
+        if abs(xc - ex) <= r:
+            yc = ey + math.sqrt(r * r - (xc - ex) ** 2)
+            if yc > best + 1e-12:
+                best = yc
+                site = es
+                param = 1.0
+    return site, best, param
+
+
+@njit(cache=True)
+def _record(n, y, kind, sol, ys, th1s, th2s, states, pxs, pys, fns, fts):
+    ys[n] = y
+    th1s[n] = sol[TH1]
+    th2s[n] = sol[TH2]
+    states[n] = kind
+    pxs[n] = sol[PX]
+    pys[n] = sol[PY]
+    fns[n] = sol[FN]
+    fts[n] = sol[FT]
+    return n + 1
+
+
+@njit(cache=True)
+def _enter(kind, sol, y, p, ref, work):
+    """Set the references of state kind entered at the solved point sol; its unknown's start value."""
+    cx = p[P_XC]
+    cy = p[P_YC0] - y
+    gam = sol[A2] - sol[A1]
+    ref[R_BRANCH] = 1.0 if gam >= 0.0 else -1.0
+    if kind == TIP_STICK:
+        tx = math.cos(sol[A1]) + math.cos(sol[A2])
+        ty = math.sin(sol[A1]) + math.sin(sol[A2])
+        d = math.hypot(tx - cx, ty - cy)
+        ref[R_D0X] = p[P_R] * (tx - cx) / d
+        ref[R_D0Y] = p[P_R] * (ty - cy) / d
+        return 0.0
+    if kind == TIP_SLIDE:
+        tx = math.cos(sol[A1]) + math.cos(sol[A2])
+        ty = math.sin(sol[A1]) + math.sin(sol[A2])
+        return math.atan2(tx - cx, -(ty - cy))
+    if kind == LINK2_ROLL:
+        evaluate(LINK2_SLIDE, sol[A1], y, p, ref, work)
+        ref[R_S0] = work[AUX]
+        ref[R_A0] = work[A2]
+        return sol[A1]
+    if kind == LINK2_SLIDE:
+        return sol[A1]
+    return 0.0
+
+
+@njit(cache=True)
+def push(phi1, phi2, kr, r, xc, mu, actuate, h_max, dth_max,
+         ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, info):
+    """One right finger's push; fills the path arrays and returns the number of recorded steps.
+
+    phi1, phi2 [rad], kr = k1/k2, r and xc [l], mu [-], actuate: link-1 policy
+    'actuate' when True; h_max: largest travel increment [l]; dth_max: largest
+    change of th1 or th2 in one step [rad]. Path arrays of shape (nmax,);
+    contacts (2, 4): site, x, y, beta [rad] of the final contacts; info (8,):
+    ending, first-contact site, yc0, number of contacts, message, travel,
+    number of state switches, steps tried.
+    """
+    nmax = ys.shape[0]
+    p = np.empty(7)
+    p[P_PHI1] = phi1
+    p[P_PHI2] = phi2
+    p[P_KR] = kr
+    p[P_R] = r
+    p[P_XC] = xc
+    p[P_MU] = mu
+    ref = np.zeros(6)
+    ref[R_BRANCH] = 1.0
+    sol = np.zeros(NSOL)
+    trial = np.zeros(NSOL)
+    mid = np.zeros(NSOL)
+    work = np.zeros(NSOL)
+    info[:] = 0.0
+    contacts[:, :] = 0.0
+    site, yc0, param = first_contact(phi1, phi2, r, xc)
+    info[1] = site
+    info[2] = yc0
+    if site == SITE_NONE or yc0 < r - GEOM_TOL:
+        info[0] = END_NO_CONTACT
+        info[1] = SITE_NONE
+        info[2] = math.nan
+        info[4] = MSG_FACE_FIRST if site != SITE_NONE else MSG_NO_CONTACT
+        return 0
+    p[P_YC0] = yc0
+    a2r = phi1 + phi2
+    jx = math.cos(phi1)
+    jy = math.sin(phi1)
+    if site == SITE_LINK1:
+        kind = LINK1_SLIDE
+        px, py = param * jx, param * jy
+    elif site == SITE_LINK2:
+        kind = LINK2_ROLL
+        px, py = jx + param * math.cos(a2r), jy + param * math.sin(a2r)
+        ref[R_S0] = param
+        ref[R_A0] = a2r
+    else:
+        kind = TIP_STICK
+        px, py = jx + math.cos(a2r), jy + math.sin(a2r)
+        ref[R_D0X] = px - xc
+        ref[R_D0Y] = py - yc0
+    sol[:] = 0.0
+    sol[Q] = phi1
+    sol[A1] = phi1
+    sol[A2] = a2r
+    sol[PX] = px
+    sol[PY] = py
+    n = _record(0, 0.0, kind, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
+    contacts[0, 0] = site
+    contacts[0, 1] = px
+    contacts[0, 2] = py
+    contacts[0, 3] = math.atan2(px - xc, -(py - yc0))
+    info[3] = 1
+    if yc0 - r <= GEOM_TOL:
+        info[0] = END_DEFLECTION_LIMIT
+        info[4] = MSG_FACE_AT_CONTACT
+        return n
+    if site == SITE_LINK1 and actuate:
+        return _actuate(p, param, ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, info, n)
+    if not evaluate(kind, sol[Q], 0.0, p, ref, sol):
+        info[0] = END_ERROR
+        return n
+    y = 0.0
+    y_face = yc0 - r
+    h = 0.1 * h_max
+    q_prev = sol[Q]
+    y_prev = -1.0
+    last_switch = -1.0
+    chatter = 0
+    switches = 0
+    tried = 0
+    while True:
+        if n >= nmax - 2:
+            info[0] = END_ERROR
+            info[4] = MSG_STEP_LIMIT
+            break
+        y_new = min(y + h, y_face)
+        guess = sol[Q]
+        if y_prev >= 0.0 and has_unknown(kind) and states[n - 1] == kind:
+            guess = sol[Q] + (sol[Q] - q_prev) / (y - y_prev) * (y_new - y)
+        tried += 1
+        ok = solve(kind, guess, y_new, p, ref, trial, work)
+        if ok:
+            ok = abs(trial[TH1] - sol[TH1]) <= dth_max and abs(trial[TH2] - sol[TH2]) <= dth_max
+        if not ok:
+            if y_new - y > H_MIN:
+                h = 0.5 * (y_new - y)
+                continue
+            ev = EV_NO_SOLUTION
+        else:
+            ev = violation(kind, trial, y_new, p, ref, work)
+        if ev == EV_NONE:
+            q_prev = sol[Q]
+            y_prev = y
+            sol[:] = trial
+            y = y_new
+            n = _record(n, y, kind, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
+            if y >= y_face:
+                info[0] = END_DEFLECTION_LIMIT
+                info[4] = MSG_FACE
+                break
+            h = min(1.6 * h, h_max)
+            continue
+        # locate the event: the largest travel at which the state still holds
+        lo = y
+        hi = y_new
+        while hi - lo > Y_TOL:
+            ym = 0.5 * (lo + hi)
+            if solve(kind, sol[Q], ym, p, ref, mid, work) and \
+                    abs(mid[TH1] - sol[TH1]) <= dth_max and abs(mid[TH2] - sol[TH2]) <= dth_max:
+                e = violation(kind, mid, ym, p, ref, work)
+                if e == EV_NONE:
+                    lo = ym
+                    sol[:] = mid
+                    continue
+                ev = e
+            else:
+                ev = EV_NO_SOLUTION
+            hi = ym
+        if lo > y:
+            y_prev = -1.0
+            y = lo
+            n = _record(n, y, kind, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
+        # what happens there
+        if ev == EV_A1_ZERO or ev == EV_A1_PI:
+            info[0] = END_DEFLECTION_LIMIT
+            info[4] = MSG_A1_ZERO if ev == EV_A1_ZERO else MSG_A1_PI
+            break
+        if ev == EV_SECOND:
+            _two_point(kind, sol, y, p, contacts, info)
+            states[n - 1] = TWO_POINT
+            info[0] = END_TWO_POINT
+            info[4] = MSG_TWO_POINT
+            break
+        if ev == EV_FN or ev == EV_PASSED:
+            info[0] = END_RELEASED
+            info[4] = MSG_FN_ZERO if ev == EV_FN else MSG_PASSED
+            break
+        if ev == EV_NO_SOLUTION and y_face - y <= 1e-9:
+            # the tangent from the base degenerates as the object reaches the face (xc = 0 on link 1)
+            info[0] = END_DEFLECTION_LIMIT
+            info[4] = MSG_FACE
+            break
+        if ev == EV_NO_SOLUTION:
+            info[0] = END_JAMMED
+            info[4] = MSG_NO_CONTINUATION
+            break
+        if ev == EV_CONE:
+            # leave the cone on the side the force is heading: the one sliding direction through this point
+            solve(kind, sol[Q], hi, p, ref, mid, work)
+            new = TIP_SLIDE if kind == TIP_STICK else LINK2_SLIDE
+            ref[R_SIGMA] = 1.0 if mid[FT] >= 0.0 else -1.0
+        elif ev == EV_SLIP:
+            new = TIP_STICK if kind == TIP_SLIDE else LINK2_ROLL
+        elif ev == EV_TIP_TO_LINK2 or ev == EV_LINK1_KNEE:
+            new = LINK2_ROLL
+        elif ev == EV_LINK2_TO_TIP:
+            new = TIP_STICK
+        else:  # EV_LINK2_KNEE: a straight finger's contact passes the knee onto link 1
+            new = LINK1_SLIDE
+        if y - last_switch < CHATTER_TRAVEL:
+            chatter += 1
+        else:
+            chatter = 0
+        last_switch = y
+        switches += 1
+        if chatter >= CHATTER:
+            info[0] = END_JAMMED
+            info[4] = MSG_CHATTER
+            break
+        q0 = _enter(new, sol, y, p, ref, work)
+        if not solve(new, q0, y, p, ref, trial, work):
+            info[0] = END_JAMMED
+            info[4] = MSG_NO_CONTINUATION
+            break
+        kind = new
+        sol[:] = trial
+        n = _record(n, y, kind, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
+        h = max(min(h, 1e-3 * h_max), 1e3 * H_MIN)
+    if info[0] != END_TWO_POINT and info[0] != END_ERROR:
+        contacts[0, 0] = SITE_LINK1 if kind == LINK1_SLIDE else (SITE_LINK2 if kind == LINK2_ROLL or kind == LINK2_SLIDE else SITE_TIP)
+        contacts[0, 1] = sol[PX]
+        contacts[0, 2] = sol[PY]
+        contacts[0, 3] = math.atan2(sol[PX] - xc, -(sol[PY] - (yc0 - y)))
+        info[3] = 1
+    info[5] = y
+    info[6] = switches
+    info[7] = tried
+    return n
+
+
+@njit(cache=True)
+def _two_point(kind, sol, y, p, contacts, info):
+    """The two contacts of a two-point contact: the one in progress, then the other link's."""
+    cx = p[P_XC]
+    cy = p[P_YC0] - y
+    jx = math.cos(sol[A1])
+    jy = math.sin(sol[A1])
+    contacts[0, 0] = SITE_LINK1 if kind == LINK1_SLIDE else (SITE_TIP if kind == TIP_STICK or kind == TIP_SLIDE else SITE_LINK2)
+    contacts[0, 1] = sol[PX]
+    contacts[0, 2] = sol[PY]
+    contacts[0, 3] = math.atan2(sol[PX] - cx, -(sol[PY] - cy))
+    if kind == LINK1_SLIDE:
+        _, t, qx, qy = seg_closest(jx, jy, jx + math.cos(sol[A2]), jy + math.sin(sol[A2]), cx, cy)
+        contacts[1, 0] = SITE_TIP if t >= 1.0 - 1e-9 else SITE_LINK2
+    else:
+        _, t, qx, qy = seg_closest(0.0, 0.0, jx, jy, cx, cy)
+        contacts[1, 0] = SITE_LINK1
+    contacts[1, 1] = qx
+    contacts[1, 2] = qy
+    contacts[1, 3] = math.atan2(qx - cx, -(qy - cy))
+    info[3] = 2
+
+
+@njit(cache=True)
+def _actuate(p, s1, ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, info, n):
+    """Link-1 policy 'actuate': the robot stops at first contact, joint 2 turns inward until link 2 touches.
+
+    Seen from joint 2 the object's centre is at distance D and angle delta;
+    the turning link meets the circle first along its length when the tangent
+    from joint 2 (angle delta - asin(r/D), foot sqrt(D^2 - r^2)) falls on it,
+    else with its tip (|J + u(a) - C| = r, the law of cosines).
+    """
+    phi1 = p[P_PHI1]
+    phi2 = p[P_PHI2]
+    r = p[P_R]
+    cx = p[P_XC]
+    cy = p[P_YC0]
+    jx = math.cos(phi1)
+    jy = math.sin(phi1)
+    dx = cx - jx
+    dy = cy - jy
+    d = math.hypot(dx, dy)
+    delta = math.atan2(dy, dx)
+    foot = math.sqrt(max(0.0, d * d - r * r))
+    if foot <= 1.0:
+        a = delta - math.asin(r / d)
+        qx = jx + foot * math.cos(a)
+        qy = jy + foot * math.sin(a)
+        contacts[1, 0] = SITE_LINK2
+    else:
+        a = delta - math.acos((1.0 + d * d - r * r) / (2.0 * d))
+        qx = jx + math.cos(a)
+        qy = jy + math.sin(a)
+        contacts[1, 0] = SITE_TIP
+    a = phi1 + phi2 + wrap(a - phi1 - phi2)
+    contacts[0, 0] = SITE_LINK1
+    contacts[0, 1] = s1 * jx
+    contacts[0, 2] = s1 * jy
+    contacts[0, 3] = math.atan2(s1 * jx - cx, -(s1 * jy - cy))
+    contacts[1, 1] = qx
+    contacts[1, 2] = qy
+    contacts[1, 3] = math.atan2(qx - cx, -(qy - cy))
+    steps = 8
+    sol = np.zeros(NSOL)
+    sol[PX] = s1 * jx
+    sol[PY] = s1 * jy
+    for i in range(1, steps + 1):
+        sol[TH2] = (a - phi1 - phi2) * i / steps
+        n = _record(n, 0.0, ACTUATE, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
+    states[n - 1] = TWO_POINT
+    info[0] = END_TWO_POINT
+    info[3] = 2
+    info[4] = MSG_ACTUATED
+    return n

@@ -1,0 +1,205 @@
+"""The analytic quasi-static solver: one trial, one scan (the analytic backend's public entry points).
+
+Each finger's push is solved once by the compiled kernel (:mod:`.kernel`); the
+closure reading and the fingers option only classify the recorded pushes
+(:mod:`compliant_grasp.models.results`), so one solve serves every reading.
+The left finger at xc is the right finger at -xc, mirrored in the y axis.
+
+Frames and units: lengths in link lengths, angles in radians, forces per unit
+k2. Path points and contact points are in the grasper frame of their step (base
+at the origin; the world frame translated by the travel), x mirrored for the
+left finger.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from compliant_grasp.models import (
+    TWO_POINT, ClosureReading, ContactPoint, ContactSite, ContactState, Ending, Finger, FingerDesign,
+    FingerPath, FingerResult, FingersOption, GraspObject, Link1Policy, ParameterError, Scenario, Status,
+    TrialResult, XcMax, xc_max_from, xc_scan,
+)
+
+from . import kernel
+
+BACKEND = "analytic"
+NMAX = 20000  # recorded steps per push; a push needs a few hundred
+
+_STATES = tuple(ContactState)
+_SITES = (ContactSite.LINK1, ContactSite.LINK2, ContactSite.TIP, ContactSite.NONE)
+_ENDINGS = (Ending.TWO_POINT, Ending.DEFLECTION_LIMIT, Ending.RELEASED, Ending.JAMMED, Ending.NO_CONTACT)
+
+MESSAGES = {
+    kernel.MSG_NONE: "",
+    kernel.MSG_TWO_POINT: "two-point contact",
+    kernel.MSG_A1_ZERO: "the finger reached the robot face (phi1 + th1 = 0)",
+    kernel.MSG_A1_PI: "the finger curled onto the robot face (phi1 + th1 = 180 deg)",
+    kernel.MSG_FACE: "the object, touching the finger, reached the robot face",
+    kernel.MSG_FACE_AT_CONTACT: "the object touches the finger only at the robot face",
+    kernel.MSG_FN_ZERO: "released: the normal force fell to zero",
+    kernel.MSG_PASSED: "released: the object passed the tip on the outside",
+    kernel.MSG_NO_CONTINUATION: "jammed: no quasi-static state continues the path",
+    kernel.MSG_CHATTER: "jammed: no contact state or friction direction continues the path",
+    kernel.MSG_NO_CONTACT: "the object never touches the finger",
+    kernel.MSG_FACE_FIRST: "the object reaches the robot face before touching the finger",
+    kernel.MSG_STEP_LIMIT: f"the push needed more than {NMAX} steps",
+    kernel.MSG_ACTUATED: "two-point contact by actuating joint 2 (link-1 policy 'actuate')",
+}
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Step-size control of the push (SPEC item 4 of the solver issue).
+
+    Every state is solved exactly at each step, so the step only decides how
+    finely events are looked for; each event found is then located by bisection
+    to 1e-12 in travel.
+
+    Attributes:
+        h_max: largest travel increment [l], > 0.
+        dth_max_deg: largest change of th1 or th2 in one step [deg], > 0.
+    """
+
+    h_max: float = 0.01
+    dth_max_deg: float = 1.0
+
+    def __post_init__(self):
+        for name in ("h_max", "dth_max_deg"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
+                raise ParameterError(f"SolverOptions.{name}={v!r} is out of range; valid: a finite number > 0")
+        if self.h_max > 0.1:
+            raise ParameterError(f"SolverOptions.h_max={self.h_max!r} is out of range; valid: 0 < h_max <= 0.1")
+
+    def halved(self) -> "SolverOptions":
+        """Both step limits halved: the step-size certification's comparison."""
+        return SolverOptions(self.h_max / 2, self.dth_max_deg / 2)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+DEFAULT_OPTIONS = SolverOptions()
+SOLVER_OPTIONS = DEFAULT_OPTIONS.as_dict()  # the sweep stores these with every analytic row
+
+
+class _Buffers:
+    """Preallocated path arrays, reused across pushes (a push copies out what it recorded)."""
+
+    def __init__(self, nmax: int = NMAX):
+        self.ys = np.empty(nmax)
+        self.th1 = np.empty(nmax)
+        self.th2 = np.empty(nmax)
+        self.states = np.empty(nmax, dtype=np.int64)
+        self.px = np.empty(nmax)
+        self.py = np.empty(nmax)
+        self.fn = np.empty(nmax)
+        self.ft = np.empty(nmax)
+        self.contacts = np.empty((2, 4))
+        self.info = np.empty(8)
+
+
+_BUFFERS = None
+
+
+def _buffers() -> _Buffers:
+    global _BUFFERS
+    if _BUFFERS is None:
+        _BUFFERS = _Buffers()
+    return _BUFFERS
+
+
+def push_right(design: FingerDesign, r: float, xc: float, scenario: Scenario,
+               options: SolverOptions = DEFAULT_OPTIONS, finger: Finger = Finger.RIGHT) -> FingerResult:
+    """The right finger's push against an object of radius r [l] at xc [l]; finger=LEFT mirrors the record.
+
+    For the left finger pass the object's -xc: the left finger at xc is the
+    right finger at -xc, mirrored in the y axis.
+    """
+    b = _buffers()
+    n = kernel.push(design.phi1, design.phi2, design.k_ratio, float(r), float(xc), scenario.mu,
+                    scenario.link1_policy is Link1Policy.ACTUATE, options.h_max, math.radians(options.dth_max_deg),
+                    b.ys, b.th1, b.th2, b.states, b.px, b.py, b.fn, b.ft, b.contacts, b.info)
+    info = b.info
+    sign = -1.0 if finger is Finger.LEFT else 1.0
+    code = int(info[0])
+    message = MESSAGES[int(info[4])]
+    if design.degenerate and code != kernel.END_NO_CONTACT:
+        message = f"{message} (degenerate design {design.degenerate}: tiny perturbations can change the outcome)"
+    if code == kernel.END_ERROR:
+        return FingerResult(finger, Ending.JAMMED, _SITES[int(info[1])], float(info[2]), float(info[5]),
+                            0.0, 0.0, (), FingerPath.empty(), Status.ERROR, message or "internal solver error")
+    path = FingerPath(b.ys[:n].copy(), b.th1[:n].copy(), b.th2[:n].copy(),
+                      tuple(_STATES[s] for s in b.states[:n]), sign * b.px[:n], b.py[:n].copy(),
+                      b.fn[:n].copy(), b.ft[:n].copy())
+    contacts = tuple(ContactPoint(_SITES[int(c[0])], sign * float(c[1]), float(c[2]), float(c[3]))
+                     for c in b.contacts[: int(info[3])])
+    return FingerResult(
+        finger=finger, ending=_ENDINGS[code], first_contact=_SITES[int(info[1])],
+        first_contact_yc=float(info[2]), travel=float(info[5]),
+        theta1=float(b.th1[n - 1]) if n else 0.0, theta2=float(b.th2[n - 1]) if n else 0.0,
+        contacts=contacts, path=path, message=message,
+    )
+
+
+def run_trial(design: FingerDesign, obj: GraspObject, scenario: Scenario, reading: ClosureReading = TWO_POINT,
+              fingers: FingersOption = FingersOption.INDEPENDENT, options: SolverOptions | None = None) -> TrialResult:
+    """One trial: both fingers' pushes (the left one as the right one at -xc) and how they combine."""
+    opts = options or DEFAULT_OPTIONS
+    right = push_right(design, obj.r, obj.xc, scenario, opts, Finger.RIGHT)
+    left = push_right(design, obj.r, -obj.xc, scenario, opts, Finger.LEFT)
+    return TrialResult(BACKEND, design, obj, scenario, right, left, ClosureReading.parse(reading),
+                       FingersOption.parse(fingers))
+
+
+def run_trials(specs: Iterable[tuple[FingerDesign, GraspObject, Scenario]],
+               options: SolverOptions | None = None) -> list[TrialResult]:
+    """Many trials under the default reading (the sweep's batch entry point); reclassify with outcome_under."""
+    return [run_trial(d, o, s, options=options) for d, o, s in specs]
+
+
+def xc_max(design: FingerDesign, r: float, scenario: Scenario, reading: ClosureReading = TWO_POINT,
+           fingers: FingersOption = FingersOption.INDEPENDENT, options: SolverOptions | None = None,
+           step: float = 0.01) -> XcMax:
+    """(xc)max per SPEC section 5: scan xc from outside in (pruned by geometry) to the first success."""
+    reading = ClosureReading.parse(reading)
+    fingers = FingersOption.parse(fingers)
+    xcs, outcomes = [], []
+    for xc in xc_scan(design, r, step):
+        trial = run_trial(design, GraspObject(r, float(xc)), scenario, reading, fingers, options)
+        xcs.append(float(xc))
+        outcomes.append(trial.outcome)
+        if trial.outcome is not None and trial.outcome.value == "success":
+            break
+    return xc_max_from(xcs, outcomes, step)
+
+
+def scan_trials(design: FingerDesign, r: float, scenario: Scenario,
+                readings: Sequence[tuple[ClosureReading, FingersOption]] = ((TWO_POINT, FingersOption.INDEPENDENT),),
+                options: SolverOptions | None = None, step: float = 0.01):
+    """Scan xc from outside in until every (reading, fingers) pair has found its first success.
+
+    Returns (trials, xcmaxes): the TrialResults solved, outermost first, and one
+    XcMax per pair, in the order given.
+    """
+    pairs = [(ClosureReading.parse(c), FingersOption.parse(f)) for c, f in readings]
+    trials = []
+    done = [False] * len(pairs)
+    for xc in xc_scan(design, r, step):
+        t = run_trial(design, GraspObject(r, float(xc)), scenario, options=options)
+        trials.append(t)
+        for i, (c, f) in enumerate(pairs):
+            if not done[i] and t.outcome_under(c, f)[0] is not None and t.outcome_under(c, f)[0].value == "success":
+                done[i] = True
+        if all(done):
+            break
+    xcs = [t.obj.xc for t in trials]
+    maxes = []
+    for c, f in pairs:
+        maxes.append(xc_max_from(xcs, [t.outcome_under(c, f)[0] for t in trials], step))
+    return trials, maxes
