@@ -1,8 +1,9 @@
 """A gallery: one video per outcome class from the paper's grid, the paper's optimum, and a contact sheet.
 
 Examples are found with the analytic solver (fast) on the paper's grid
-(SPEC section 5), then rendered with the engine; each entry records both
-backends' outcomes, so an example whose engine outcome differs says so.
+(SPEC section 5), confirmed with the engine where it agrees within a few
+tries, then rendered; each entry records both backends' outcomes, so an
+example whose engine outcome differs says so.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from compliant_grasp.models import (
-    TWO_POINT, ClosureReading, FingerDesign, FingersOption, GraspObject, Outcome, Scenario, SweepGrid, xc_scan,
+    EQUATOR, TWO_POINT, ClosureReading, FingerDesign, FingersOption, GraspObject, Outcome, Scenario, SweepGrid, xc_scan,
 )
 
 from .render import Rendered, check_size, render_trial
@@ -42,7 +43,7 @@ class Entry:
         eng = r.engine_outcome.value if r.engine_outcome else "error"
         ana = r.analytic_outcome.value if r.analytic_outcome else "-"
         return (f"{self.name}: {r.path}  phi1={d.phi1_deg:g} phi2={d.phi2_deg:g} k1/k2={d.k_ratio:g} "
-                f"r={o.r:g} xc={o.xc:g}  engine={eng} analytic={ana}")
+                f"r={o.r:g} xc={o.xc:g}  closure={r.engine.reading.name}  engine={eng} analytic={ana}")
 
 
 @dataclass(frozen=True)
@@ -70,23 +71,44 @@ def candidates(grid: SweepGrid = SweepGrid(), coarse_deg: float = 15.0, xc_step:
 
 
 def find_examples(outcome_of: Callable[[FingerDesign, GraspObject], Outcome | None], classes=CLASSES,
-                  pool=None, budget: int = 4000) -> dict[Outcome, tuple[FingerDesign, GraspObject]]:
-    """The first trial of pool (default :func:`candidates`) per outcome class, by outcome_of;
-    stops when every class has one or after budget trials."""
-    found = {}
+                  pool=None, budget: int = 4000, confirm: Callable | None = None, tries: int = 4
+                  ) -> dict[Outcome, tuple[FingerDesign, GraspObject]]:
+    """The first trial of pool (default :func:`candidates`) per outcome class, by outcome_of.
+
+    confirm: a second classifier (the engine); a class takes the first trial both agree on, or,
+    after ``tries`` disagreements, its first trial. Stops when every class has one or after
+    budget trials.
+    """
+    found, fallback, misses = {}, {}, {}
     for n, (design, obj) in enumerate(pool if pool is not None else candidates()):
         if n >= budget or len(found) == len(classes):
             break
         outcome = outcome_of(design, obj)
-        if outcome in classes and outcome not in found:
+        if outcome not in classes or outcome in found:
+            continue
+        fallback.setdefault(outcome, (design, obj))
+        if confirm is None or confirm(design, obj) is outcome:
             found[outcome] = (design, obj)
+        else:
+            misses[outcome] = misses.get(outcome, 0) + 1
+            if misses[outcome] >= tries:
+                found[outcome] = fallback[outcome]
+    found = {**fallback, **found}
     return {c: found[c] for c in classes if c in found}
 
 
-def _analytic_outcome(scenario, reading, fingers):
-    from compliant_grasp.analysis.solver import run_trial
+def _outcomes(scenario, reading, fingers):
+    """(analytic, engine) classifiers of one trial under a reading."""
+    from compliant_grasp import sim
+    from compliant_grasp.analysis import solver
 
-    return lambda design, obj: run_trial(design, obj, scenario, reading=reading, fingers=fingers).outcome
+    def analytic(design, obj):
+        return solver.run_trial(design, obj, scenario, reading=reading, fingers=fingers).outcome
+
+    def engine(design, obj):
+        return sim.run_trial(design, obj, scenario, reading=reading, fingers=fingers).outcome
+
+    return analytic, engine
 
 
 def contact_sheet(entries, path, columns: int = 3) -> Path:
@@ -110,19 +132,30 @@ def render_gallery(folder, scenario: Scenario | None = None, *, reading: Closure
     """Render one video per outcome class found on the paper's grid, plus the paper's optimum,
     into folder (``<class>.mp4``, ``optimum.mp4``), and ``contact_sheet.png`` of their final frames.
 
-    examples: {Outcome: (design, obj)} to render instead of searching (e.g. from a sweep's store).
+    examples: {Outcome: (design, obj)} to render instead of searching (e.g. from a sweep's store);
+        the search takes, per class, the first grid trial (outside in) on which the engine agrees
+        with the analytic solver. Under ``two_point`` no two-point contact fails closure, so the
+        incomplete-closure example is searched and rendered under ``equator`` (its caption says so).
     render_kw: passed to :func:`render_trial` (fps, width, height, gl, ghost, seconds, ...).
     """
     scenario = scenario or Scenario()
     check_size(render_kw.get("width", 640), render_kw.get("height", 480), render_kw.get("fps", 30),
                render_kw.get("seconds", 4.0), render_kw.get("hold_seconds", 1.0))
     folder = check_folder(folder)
+    readings = {c: reading for c in CLASSES}
     if examples is None:
-        examples = find_examples(_analytic_outcome(scenario, reading, fingers))
-    jobs = [(c.value, *examples[c]) for c in CLASSES if c in examples] + [("optimum", *OPTIMUM)]
+        analytic, engine = _outcomes(scenario, reading, fingers)
+        examples = find_examples(analytic, confirm=engine)
+        if Outcome.INCOMPLETE_CLOSURE not in examples and reading != EQUATOR:
+            # two_point passes every two-point contact: incomplete closure exists only under a stricter reading
+            analytic, engine = _outcomes(scenario, EQUATOR, fingers)
+            extra = find_examples(analytic, (Outcome.INCOMPLETE_CLOSURE,), confirm=engine)
+            examples = {**examples, **extra}
+            readings[Outcome.INCOMPLETE_CLOSURE] = EQUATOR
+    jobs = [(c.value, readings[c], *examples[c]) for c in CLASSES if c in examples] + [("optimum", reading, *OPTIMUM)]
     entries = []
-    for name, design, obj in jobs:
-        rendered = render_trial(design, obj, folder / f"{name}{ext}", scenario, reading=reading, fingers=fingers,
+    for name, job_reading, design, obj in jobs:
+        rendered = render_trial(design, obj, folder / f"{name}{ext}", scenario, reading=job_reading, fingers=fingers,
                                 **render_kw)
         entries.append(Entry(name, design, obj, rendered))
     sheet = contact_sheet(entries, folder / "contact_sheet.png")
