@@ -110,6 +110,19 @@ def _add_sweep_grid(p):
                    help="push (default) | actuate | both (actuate runs only the trials with a link-1 first contact)")
 
 
+def _add_executor(p):
+    p.add_argument("--executor", choices=("local", "ray"), default="local",
+                   help="local (default): solve in this process | ray: solve as Ray tasks (needs the [cluster] extra)")
+    p.add_argument("--ray-address", default=None,
+                   help="an existing Ray cluster's address (e.g. auto); default: start a local Ray instance")
+    p.add_argument("--ray-cpus", type=_typed(int, lambda v: v >= 1, "an integer >= 1"), default=None,
+                   help="CPUs of the local Ray instance (default: all)")
+    p.add_argument("--ray-task-trials", type=_typed(int, lambda v: v >= 1, "an integer >= 1"), default=512,
+                   help="trials per Ray task (default 512)")
+    p.add_argument("--ray-task-cpus", type=positive, default=1.0,
+                   help="CPUs each Ray task reserves (default 1; the engine batch uses all of its node's threads)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="compliant-grasp", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -133,6 +146,7 @@ def build_parser() -> argparse.ArgumentParser:
         if name == "sweep":
             p.add_argument("--backend", choices=BACKENDS + ("both",), default="both")
             _add_sweep_grid(p)
+            _add_executor(p)
         p.add_argument("--store", default="results/results.sqlite", help="SQLite result store")
         if name != "sweep":
             p.add_argument("-o", "--output", default="report", help="output directory")
@@ -262,13 +276,17 @@ def _not_built(args):
 
 
 def cmd_sweep(args):
+    from compliant_grasp.analysis.executors import make_executor
     from compliant_grasp.analysis.validate import run_sweeps
     from compliant_grasp.models import SweepGrid
 
     grid = SweepGrid(args.phi_step, args.k_ratio, args.r, args.mu, args.xc_step)
     backends = BACKENDS if args.backend == "both" else (args.backend,)
     policies = ("push", "actuate") if args.link1_policy == "both" else (args.link1_policy,)
-    summaries = run_sweeps(grid, backends, policies, args.store)
+    with make_executor(args.executor, args.ray_address, args.ray_cpus, args.ray_task_trials,
+                       args.ray_task_cpus) as executor:
+        summaries = run_sweeps(grid, backends, policies, args.store, executor=executor)
+        sys.stderr.write(executor.line() + "\n")
     return 1 if any(s.errors for s in summaries) else 0
 
 

@@ -39,10 +39,12 @@ def _runner(backend: str):
 
 
 def run_sweeps(grid: SweepGrid, backends: Sequence[str], policies: Sequence[str], store_path,
-               stream=None) -> list[SweepSummary]:
+               stream=None, executor=None) -> list[SweepSummary]:
     """Run the grid for each backend and link-1 policy (push first); print and return the summaries.
 
     A backend that is not built is reported and skipped (its summary is absent).
+    executor: an entered executor of :mod:`.executors` whose ``wrap`` spreads
+        each runner's solving (None: solve in this process).
     """
     stream = stream if stream is not None else sys.stderr
     out = []
@@ -50,7 +52,7 @@ def run_sweeps(grid: SweepGrid, backends: Sequence[str], policies: Sequence[str]
         runners = {}
         for b in backends:
             try:
-                runners[b] = _runner(b)
+                runners[b] = _runner(b) if executor is None else executor.wrap(_runner(b))
             except NotBuiltError as e:
                 stream.write(f"skipping the {b} backend: {e}\n")
         for policy in sorted(policies, key=lambda p: p != "push"):

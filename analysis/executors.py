@@ -1,0 +1,177 @@
+"""Where a sweep's trials are solved: in this process (``local``) or as Ray tasks (``ray``).
+
+An executor only moves the solving. The sweep (:func:`.sweep.run_sweep`) still
+decides which trials the store lacks, and the driver process alone writes every
+finished result into the store, so a Ray sweep resumes, skips and keys its rows
+exactly as a local one does and gives the same table.
+
+With ``ray`` each round of the sweep is cut into tasks of ``task_trials``
+trials; a task runs the backend's own batch function on a worker and returns
+its results, which the driver commits as tasks finish (in completion order; the
+store does not depend on it). ``address`` connects to an existing cluster
+(``ray.init(address=...)``, e.g. ``auto`` on a cluster node or
+``ray://head:10001``); without it a local Ray instance with ``num_cpus`` worker
+CPUs is started, and shut down afterwards. Workers must have this package
+installed (``pip install -e ".[cluster]"``).
+
+Ray is an optional dependency (the ``[cluster]`` extra); it is imported only
+when a Ray executor is entered.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, replace
+
+from compliant_grasp.models import FingerResult, NotBuiltError, ParameterError, TrialResult
+
+from .store import DEFAULT_PATH_POINTS, pack_path, unpack_path
+from .sweep import Runner, Spec
+
+EXECUTORS = ("local", "ray")
+TASK_TRIALS = 512  # trials per Ray task: about 0.1 s of analytic work, a few s of engine work
+
+
+def _slim(trial: TrialResult, path_points: int) -> TrialResult:
+    """The trial with its paths reduced to what the store keeps (pack then unpack: the stored blob is unchanged).
+
+    Decimating a path already at most path_points long keeps every point, and
+    float16 values survive a second cast, so the driver stores the same bytes
+    as from the full path while a task returns a few hundred bytes per finger.
+    """
+
+    def slim(f: FingerResult) -> FingerResult:
+        return replace(f, path=unpack_path(pack_path(f.path, path_points))) if len(f.path) else f
+
+    return replace(trial, right=slim(trial.right), left=slim(trial.left))
+
+
+def _solve(run, specs: list[Spec], path_points: int) -> list[TrialResult]:
+    """One task: every trial of specs through the backend's run function, paths slimmed."""
+    return [_slim(t, path_points) for group in run(specs) for t in group]
+
+
+@dataclass
+class ExecutorStats:
+    """What an executor did: tasks submitted, trials solved, seconds spent waiting for tasks."""
+
+    tasks: int = 0
+    trials: int = 0
+    wall_s: float = 0.0
+
+
+class LocalExecutor:
+    """Solve in this process: the runner unchanged."""
+
+    name = "local"
+
+    def __init__(self):
+        self.stats = ExecutorStats()
+
+    def __enter__(self) -> "LocalExecutor":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        pass
+
+    def wrap(self, runner: Runner) -> Runner:
+        return runner
+
+    def line(self) -> str:
+        return "executor local"
+
+
+class RayExecutor:
+    """Solve as Ray tasks; use as a context manager (connects on enter, shuts a local instance down on exit).
+
+    address: an existing cluster's address, or None to start a local instance.
+    num_cpus: CPUs of the local instance (ignored with address; None: all).
+    task_trials: trials per task, >= 1.
+    task_cpus: CPUs each task reserves (the engine's batch uses every thread
+        of its worker's machine; reserve that many on a cluster to avoid
+        oversubscription), > 0.
+    path_points: path points the store keeps (see :func:`_slim`).
+    """
+
+    name = "ray"
+
+    def __init__(self, address: str | None = None, num_cpus: int | None = None, task_trials: int = TASK_TRIALS,
+                 task_cpus: float = 1.0, path_points: int = DEFAULT_PATH_POINTS, stream=None):
+        if not (isinstance(task_trials, int) and task_trials >= 1):
+            raise ParameterError(f"task_trials={task_trials!r} is out of range; valid: an integer >= 1")
+        if not task_cpus > 0:
+            raise ParameterError(f"task_cpus={task_cpus!r} is out of range; valid: > 0")
+        if num_cpus is not None and not (isinstance(num_cpus, int) and num_cpus >= 1):
+            raise ParameterError(f"num_cpus={num_cpus!r} is out of range; valid: an integer >= 1")
+        self.address, self.num_cpus = address, num_cpus
+        self.task_trials, self.task_cpus, self.path_points = task_trials, task_cpus, path_points
+        self.stream = stream if stream is not None else sys.stderr
+        self.stats = ExecutorStats()
+        self._ray = None
+        self._started = False
+
+    def __enter__(self) -> "RayExecutor":
+        try:
+            import ray
+        except ImportError:
+            raise NotBuiltError("the ray executor needs Ray: pip install -e \".[cluster]\"") from None
+        self._started = not ray.is_initialized()
+        if self._started:
+            kw = dict(include_dashboard=False, log_to_driver=False, configure_logging=False)
+            if self.address:
+                ray.init(address=self.address, **kw)
+            else:
+                ray.init(num_cpus=self.num_cpus, **kw)
+        self._ray = ray
+        self._remote = ray.remote(num_cpus=self.task_cpus)(_solve)
+        cpus = ray.cluster_resources().get("CPU", 0)
+        where = f"cluster at {self.address}" if self.address else "a local Ray instance"
+        self.stream.write(f"executor ray: {where}, {cpus:g} CPUs, {self.task_trials} trials per task\n")
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._started and self._ray is not None:
+            self._ray.shutdown()
+        self._ray = None
+
+    def wrap(self, runner: Runner) -> Runner:
+        """The runner with its run function spread over Ray tasks (every other field kept)."""
+        if self._ray is None:
+            raise RuntimeError("RayExecutor.wrap needs the executor entered (use it as a context manager)")
+        ray, remote = self._ray, self._remote
+        run_ref = ray.put(runner.run)
+
+        def run(specs: list[Spec]) -> Iterator[list[TrialResult]]:
+            t0 = time.monotonic()
+            size = self.task_trials
+            pending = [remote.remote(run_ref, specs[i:i + size], self.path_points)
+                       for i in range(0, len(specs), size)]
+            self.stats.tasks += len(pending)
+            try:
+                while pending:
+                    done, pending = ray.wait(pending, num_returns=1)
+                    results = ray.get(done[0])
+                    self.stats.trials += len(results)
+                    yield results
+            finally:
+                for ref in pending:  # the sweep stopped early: do not leave work running
+                    ray.cancel(ref)
+                self.stats.wall_s += time.monotonic() - t0
+
+        return replace(runner, run=run)
+
+    def line(self) -> str:
+        s = self.stats
+        return f"executor ray: {s.tasks} tasks, {s.trials} trials, {s.wall_s:.1f} s in tasks"
+
+
+def make_executor(name: str = "local", address: str | None = None, num_cpus: int | None = None,
+                  task_trials: int = TASK_TRIALS, task_cpus: float = 1.0, stream=None):
+    """The executor named ``local`` or ``ray`` (see :class:`RayExecutor` for the rest)."""
+    if name == "local":
+        return LocalExecutor()
+    if name == "ray":
+        return RayExecutor(address, num_cpus, task_trials, task_cpus, stream=stream)
+    raise ParameterError(f"executor={name!r} is not known; valid: {', '.join(EXECUTORS)}")

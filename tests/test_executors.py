@@ -1,0 +1,64 @@
+"""Executors: a Ray sweep writes the same store as a local one; slimmed paths store the same bytes."""
+
+import sqlite3
+import sys
+import time
+
+import pytest
+
+from compliant_grasp.analysis.executors import RayExecutor, _slim, make_executor
+from compliant_grasp.analysis.solver import run_trial
+from compliant_grasp.analysis.store import ResultStore, pack_path
+from compliant_grasp.analysis.validate import run_sweeps
+from compliant_grasp.models import FingerDesign, GraspObject, NotBuiltError, ParameterError, Scenario, SweepGrid
+
+TINY = SweepGrid(phi_step_deg=45.0, k_ratios=(1.0,), radii=(0.5,), xc_step=0.05)
+
+
+def _table(path):
+    """Every row's content by key, interned texts resolved (ids and timestamps left out)."""
+    with sqlite3.connect(path) as db:
+        cur = db.execute("SELECT * FROM trials_readable ORDER BY key")
+        names = [d[0] for d in cur.description]
+        return [tuple(v for n, v in zip(names, row) if n not in ("id", "created")) for row in cur]
+
+
+@pytest.mark.parametrize("xc", [0.0, 0.3, 0.55])
+def test_slimmed_trial_stores_the_same_path_bytes(xc):
+    t = run_trial(FingerDesign(25, 45, 0.1), GraspObject(0.9, xc), Scenario())
+    slim = _slim(t, 12)
+    for full, small in ((t.right, slim.right), (t.left, slim.left)):
+        assert len(small.path) <= 12
+        assert pack_path(small.path, 12) == pack_path(full.path, 12)
+    assert slim.outcome == t.outcome
+
+
+def test_unknown_executor_names_the_choices():
+    with pytest.raises(ParameterError, match="local, ray"):
+        make_executor("dask")
+
+
+def test_ray_missing_is_reported_with_the_install_hint(monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)
+    with pytest.raises(NotBuiltError, match=r"\[cluster\]"):
+        with RayExecutor(num_cpus=1):
+            pass
+
+
+def test_ray_sweep_equals_local_sweep(tmp_path):
+    pytest.importorskip("ray", reason="Ray is the optional [cluster] extra; install it to run this test")
+    local, remote = tmp_path / "local.sqlite", tmp_path / "ray.sqlite"
+    t0 = time.monotonic()
+    run_sweeps(TINY, ("analytic", "engine"), ("push",), local, stream=open("/dev/null", "w"))
+    t_local = time.monotonic() - t0
+    t0 = time.monotonic()
+    with RayExecutor(num_cpus=2, task_trials=16) as ex:
+        run_sweeps(TINY, ("analytic", "engine"), ("push",), remote, stream=open("/dev/null", "w"), executor=ex)
+        stats = ex.stats
+    t_ray = time.monotonic() - t0
+    rows = _table(local)
+    print(f"ray: {stats.tasks} tasks, {stats.trials} trials, {t_ray:.1f} s (local {t_local:.1f} s)")
+    with ResultStore(local) as s:
+        assert s.count("analytic") > 50 and s.count("engine") > 20
+    assert stats.tasks > 4 and stats.trials == len(rows)
+    assert _table(remote) == rows
