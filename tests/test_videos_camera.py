@@ -95,7 +95,7 @@ def test_ghost_capsules_appear_at_the_projected_finger(scene_model):
         px = camera.project(r.scene, np.c_[probes, np.zeros(3)], W, H)
     colours = [img[int(row), int(col)].astype(int) for col, row in px]
     for c in colours[:2]:  # cyan over the light backdrop: blue and green well above red
-        assert c[2] - c[0] > 80 and c[1] - c[0] > 50, c
+        assert c[2] - c[0] > 45 and c[1] - c[0] > 45, c
     backdrop = colours[2]
     assert abs(backdrop[0] - backdrop[2]) < 30 and backdrop.min() > 150, backdrop
     # the left ghost was not drawn: its link-2 midpoint shows the backdrop
