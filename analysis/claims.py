@@ -143,16 +143,13 @@ def claim_figure5_examples(ws: Workspace) -> ClaimResult:
              "phi1 = 25, phi2 = 40 near xc/l = 0.40 by incomplete closure.")
     test = ("for every k1/k2 at r/l = 0.9: (10, 25) has |(xc)max - 0.40| <= 0.05 and outcome just outside "
             "deflection_limit; (25, 40) the same with incomplete_closure")
-    if not _has(ws, rs=(0.9,)):
+    if not _has(ws, rs=(0.9,)) or not all(d in ws.panel(k, 0.9) for k in K_RATIOS for d in ((10.0, 25.0), (25.0, 40.0))):
         return _missing("figure5_examples", claim, test)
     numbers, ok = {}, True
     for k in K_RATIOS:
         panel = ws.panel(k, 0.9)
         for design, expected in (((10.0, 25.0), Outcome.DEFLECTION_LIMIT), ((25.0, 40.0), Outcome.INCOMPLETE_CLOSURE)):
-            w = panel.get(design)
-            if w is None or not w.complete:
-                ok = False
-                continue
+            w = panel[design]
             good = abs(w.value - 0.40) <= 0.05 + 1e-9 and w.outcome_beyond is expected
             ok &= good
             numbers[f"k={k:g} ({design[0]:g}, {design[1]:g})"] = {
@@ -234,7 +231,7 @@ def claim_near_optimum(ws: Workspace) -> ClaimResult:
     test = (f"at k1/k2 = 0.1: (25, 45) lies in the r/l = 0.9 optimum region (within {OPTIMUM_BAND} of the maximum) "
             "and within 0.05 of the r/l = 0.5 maximum; at phi2 = 45, r/l = 0.9 the phi1 values around 25 whose "
             "(xc)max is within 0.05 of (25, 45)'s span at least 25 deg")
-    if not _has(ws, ks=(0.1,), rs=(0.5, 0.9)):
+    if not _has(ws, ks=(0.1,), rs=(0.5, 0.9)) or (25.0, 45.0) not in ws.panel(0.1, 0.9):
         return _missing("near_optimum", claim, test)
     p9, p5 = ws.panel(0.1, 0.9), ws.panel(0.1, 0.5)
     here9, here5 = p9[(25.0, 45.0)].value, p5[(25.0, 45.0)].value

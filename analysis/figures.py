@@ -211,7 +211,8 @@ def path_overlays(cases: list[dict], folder: Path, name: str, what_ran: str) -> 
         ax.set_title(case["title"], fontsize=8)
         ax.set_xlabel("travel y since first contact [l]")
         ax.set_ylabel("deflection [deg]")
-        ax.legend(fontsize=6)
+        if ax.lines:
+            ax.legend(fontsize=6)
         ax.grid(alpha=0.3)
     for ax in list(axes.flat)[n:]:
         ax.axis("off")

@@ -9,7 +9,7 @@ stored trials; only ``actuate`` has its own (stored) sweep.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -37,6 +37,8 @@ class StudyRow:
     fingers: FingersOption
     maxima: dict[tuple[float, float], tuple[float, list[tuple[float, float]]]]  # (k, r) -> (max, designs)
     claims: list[ClaimResult]
+    complete_share: float  # share of the grid's scans complete under this reading
+    workspace: Workspace = field(repr=False, compare=False)
 
     @property
     def holds(self) -> int:
@@ -45,6 +47,7 @@ class StudyRow:
     def to_json(self) -> dict:
         return {"backend": self.backend, "link1_policy": self.policy.value, "closure": self.reading.name,
                 "fingers": self.fingers.value, "claims_holding": self.holds,
+                "complete_share": self.complete_share,
                 "maxima": [{"k_ratio": k, "r": r, "xc_max": v, "at": [list(d) for d in ds]}
                            for (k, r), (v, ds) in self.maxima.items()],
                 "claims": {c.id: c.verdict_text for c in self.claims}}
@@ -52,7 +55,8 @@ class StudyRow:
 
 def study_row(ws: Workspace) -> StudyRow:
     maxima = {(k, r): ws.maximum(k, r) for r in ws.grid.radii for k in ws.grid.k_ratios}
-    return StudyRow(ws.backend, ws.policy, ws.reading, ws.fingers, maxima, evaluate(ws))
+    share = sum(w.complete for w in ws.cells.values()) / len(ws.cells) if ws.cells else 0.0
+    return StudyRow(ws.backend, ws.policy, ws.reading, ws.fingers, maxima, evaluate(ws), share, ws)
 
 
 def reading_study(scans: list[Scans], readings=READINGS, fingers=tuple(FingersOption)) -> list[StudyRow]:

@@ -20,8 +20,8 @@ safe when a writer is killed mid-sweep.
 Paths are stored decimated to at most ``path_points`` steps (every step where
 the contact state changes, and the step before it, is always kept, so
 ``FingerPath.state_at`` answers exactly as on the full path), travel as float64,
-the other fields as float16 (for plots; the end deflections are full-precision
-columns), zlib-compressed.
+deflections and contact point as float16 and forces as float32 (for plots; the
+end deflections are full-precision columns), zlib-compressed.
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ from compliant_grasp.models import (
 
 DEFAULT_PATH = "results/results.sqlite"
 DEFAULT_PATH_POINTS = 12
-SCHEMA = 2
+SCHEMA = 3
 
 _STATES = list(ContactState)
 _STATE_CODE = {s: i for i, s in enumerate(_STATES)}
@@ -106,15 +106,18 @@ def _decimate(path: FingerPath, max_points: int) -> np.ndarray:
 
 
 def pack_path(path: FingerPath, max_points: int = DEFAULT_PATH_POINTS) -> bytes:
-    """A path as zlib(n as uint32, y as n float64, the other 6 x n fields as float16, n uint8 state codes).
+    """A path as zlib(n as uint32, y as n float64, th1 th2 px py as 4 x n float16, fn ft as 2 x n float32,
+    n uint8 state codes).
 
     y stays float64 so that ``state_at`` compares travel exactly as on the full path.
     """
     idx = _decimate(path, max_points)
     y = np.asarray(path.y)[idx].astype("<f8")
-    data = np.stack([np.asarray(getattr(path, f))[idx] for f in _PATH_FIELDS[1:]]).astype("<f2")
+    small = np.stack([np.asarray(getattr(path, f))[idx] for f in _PATH_FIELDS[1:5]]).astype("<f2")
+    forces = np.stack([np.asarray(getattr(path, f))[idx] for f in _PATH_FIELDS[5:]]).astype("<f4")
     codes = np.array([_STATE_CODE[path.state[i]] for i in idx], dtype=np.uint8)
-    return zlib.compress(struct.pack("<I", len(idx)) + y.tobytes() + data.tobytes() + codes.tobytes(), 6)
+    return zlib.compress(struct.pack("<I", len(idx)) + y.tobytes() + small.tobytes() + forces.tobytes()
+                         + codes.tobytes(), 6)
 
 
 def unpack_path(blob: bytes | None) -> FingerPath:
@@ -124,9 +127,10 @@ def unpack_path(blob: bytes | None) -> FingerPath:
     raw = zlib.decompress(blob)
     (n,) = struct.unpack_from("<I", raw)
     y = np.frombuffer(raw, dtype="<f8", count=n, offset=4).copy()
-    data = np.frombuffer(raw, dtype="<f2", count=6 * n, offset=4 + 8 * n).reshape(6, n).astype(float)
-    codes = np.frombuffer(raw, dtype=np.uint8, count=n, offset=4 + 20 * n)
-    fields = dict(zip(_PATH_FIELDS, (y, *data)))
+    small = np.frombuffer(raw, dtype="<f2", count=4 * n, offset=4 + 8 * n).reshape(4, n).astype(float)
+    forces = np.frombuffer(raw, dtype="<f4", count=2 * n, offset=4 + 16 * n).reshape(2, n).astype(float)
+    codes = np.frombuffer(raw, dtype=np.uint8, count=n, offset=4 + 24 * n)
+    fields = dict(zip(_PATH_FIELDS, (y, *small, *forces)))
     return FingerPath(state=tuple(_STATES[c] for c in codes), **fields)
 
 

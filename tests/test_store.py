@@ -173,3 +173,11 @@ def test_export_csv_has_a_row_per_trial(tmp_path):
     rows = list(csv.DictReader(io.StringIO(buf.getvalue())))
     assert len(rows) == n and "right_path" not in rows[0] and rows[0]["backend"] == "fake"
     assert {r["outcome"] for r in rows} <= {"success", "released", "no_contact", "deflection_limit"}
+
+
+def test_large_forces_survive_packing():
+    t = fake_trial(FingerDesign(25, 45, 0.1), GraspObject(0.5, 0.1), Scenario())
+    p = t.right.path
+    big = type(p)(p.y, p.th1, p.th2, p.state, p.px, p.py, p.fn * 1e6, p.ft * 1e6)
+    back = unpack_path(pack_path(big))
+    assert np.all(np.isfinite(back.fn)) and back.fn.max() == pytest.approx(1e6, rel=1e-6)
