@@ -174,6 +174,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--link1-policy", type=_choice_of(Link1Policy, "link1_policy"), default=Link1Policy.PUSH)
     p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT)
 
+    p = sub.add_parser("optimum", help="the continuous design optimum per panel (analytic, confirmed in the engine)")
+    p.add_argument("--k-ratio", type=_number_list, default=(0.1, 1.0, 10.0), help="k1/k2 values (default 0.1,1,10)")
+    p.add_argument("--r", type=_number_list, default=(0.1, 0.5, 0.9), help="object radii [l] (default 0.1,0.5,0.9)")
+    p.add_argument("--mu", type=nonnegative, default=2.0, help="friction coefficient (default 2)")
+    p.add_argument("--closure", type=_closure, action="append", default=None,
+                   help="closure reading, repeatable (default: two_point and equator)")
+    p.add_argument("--link1-policy", type=_choice_of(Link1Policy, "link1_policy"), default=Link1Policy.PUSH)
+    p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT)
+    p.add_argument("--grid-step", type=positive, default=5.0, help="first grid step [deg] dividing 90 (default 5)")
+    p.add_argument("--no-engine", action="store_true", help="skip the engine confirmation")
+    p.add_argument("-o", "--output", default="results/optimum.json", help="JSON output (the report reads it)")
+
     p = sub.add_parser("bench", help="print performance figures")
     p.add_argument("--what", choices=("analytic", "engine"), required=True)
     p.add_argument("--json", action="store_true")
@@ -348,7 +360,25 @@ def cmd_convergence(args):
                   f"max angle change {v['max_angle_change_deg']:.3f} deg, converged {v['converged']}")
 
 
+def cmd_optimum(args):
+    from compliant_grasp.analysis.optimum import DEFAULT_READINGS, OptimumSettings, optimum_study, write_studies
+
+    scenario = Scenario(mu=args.mu, link1_policy=args.link1_policy)
+    settings = OptimumSettings(grid_step_deg=args.grid_step)
+    studies = [optimum_study(args.k_ratio, args.r, scenario, reading, args.fingers, settings, not args.no_engine)
+               for reading in (args.closure or DEFAULT_READINGS)]
+    write_studies(studies, args.output)
+    for st in studies:
+        for p in st.panels:
+            eng = (p.engine or {}).get("continuous", {}).get("xc_max")
+            print(f"{st.reading} k1/k2={p.k_ratio:g} r/l={p.r:g}: optimum ({p.continuous[0]:.1f}, "
+                  f"{p.continuous[1]:.1f}) deg, (xc)max {p.continuous[2]:.3f} (engine {eng}); "
+                  f"paper (25, 45): {p.paper[0]:.2f}; sweet spot {p.sweet.designs} designs")
+    print(args.output)
+
+
 COMMANDS = {
+    "optimum": cmd_optimum,
     "bench": cmd_bench,
     "convergence": cmd_convergence,
     "sweep": cmd_sweep,
