@@ -166,7 +166,7 @@ def cells(grid: SweepGrid) -> list[tuple[FingerDesign, float]]:
 
 
 def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Scenario | None = None,
-              stream=None, every_s: float = 10.0, commit_s: float = 0.2, only=None) -> SweepSummary:
+              stream=None, every_s: float = 10.0, commit_s: float = 0.2, only=None, xcs=None) -> SweepSummary:
     """Run every trial of the grid the store lacks; commit finished results at least every commit_s seconds.
 
     A kill loses at most the trials in flight and those finished in the last
@@ -177,13 +177,15 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
     scenario: push speed, travel limit and link-1 policy (default: the paper's).
     stream: where progress goes (default stderr).
     only: (phi1, phi2, k_ratio, r) cells to run, or None for every cell of the grid.
+    xcs: a function (design, r) -> the xc values to scan (descending, a subset of
+        ``xc_scan``'s), or None for the whole scan (the sensitivity study's window).
     """
     scenario = (scenario or Scenario()).replace(mu=grid.mu)
     policy = scenario.link1_policy
     push_scenario = scenario.replace(link1_policy=Link1Policy.PUSH)
     t0 = time.monotonic()
     wanted = None if only is None else set(only)
-    scans = [(d, r, list(xc_scan(d, r, grid.xc_step))) for d, r in cells(grid)
+    scans = [(d, r, list(xc_scan(d, r, grid.xc_step) if xcs is None else xcs(d, r))) for d, r in cells(grid)
              if wanted is None or (d.phi1_deg, d.phi2_deg, d.k_ratio, r) in wanted]
     summary = SweepSummary(runner.name, policy.value, len(scans))
 
