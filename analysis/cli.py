@@ -186,6 +186,30 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-engine", action="store_true", help="skip the engine confirmation")
     p.add_argument("-o", "--output", default="results/optimum.json", help="JSON output (the report reads it)")
 
+    p = sub.add_parser("sensitivity", help="engine-setting sensitivity on a validation subset, against the analytic solver")
+    p.add_argument("--subset", choices=("small", "issue"), default="small",
+                   help="small (default: 6 designs x k1/k2 0.1,1 x r/l 0.5,0.9, windowed scans) | issue "
+                        "(40 designs x 2 k x 3 r, full scans: a cluster's job)")
+    p.add_argument("--design", choices=("oat", "factorial"), default="oat",
+                   help="oat (default: one factor at a time, 13 settings) | factorial (1728 settings)")
+    p.add_argument("--setting", action="append", default=None, help="run only this setting (repeatable), e.g. baseline")
+    p.add_argument("--closure", type=_closure, default=ClosureReading(None), help="closure reading (default two_point)")
+    p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT)
+    p.add_argument("--threads", type=_typed(int, lambda v: v >= 0, "an integer >= 0"), default=0,
+                   help="engine batch threads (default 0: all CPUs)")
+    p.add_argument("--store", default="results/results.sqlite", help="SQLite result store")
+    p.add_argument("-o", "--output", default="results/sensitivity.json", help="JSON output (the report reads it)")
+
+    p = sub.add_parser("study", help="the friction study or the width-normalised workspace (analytic, via the store)")
+    p.add_argument("which", choices=("friction", "width"))
+    p.add_argument("--phi-step", type=positive, default=10.0, help="phi1, phi2 grid step [deg] dividing 90 (default 10)")
+    p.add_argument("--mu", type=_number_list, default=(0.2, 0.5, 1.0, 2.0),
+                   help="friction: the mu values (default 0.2,0.5,1,2; the reference 2 is always added)")
+    p.add_argument("--closure", type=_closure, default=ClosureReading(None), help="closure reading (default two_point)")
+    p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT)
+    p.add_argument("--store", default="results/results.sqlite", help="SQLite result store")
+    p.add_argument("-o", "--output", default=None, help="JSON output (default results/<which>.json)")
+
     p = sub.add_parser("bench", help="print performance figures")
     p.add_argument("--what", choices=("analytic", "engine"), required=True)
     p.add_argument("--json", action="store_true")
@@ -377,7 +401,41 @@ def cmd_optimum(args):
     print(args.output)
 
 
+def cmd_sensitivity(args):
+    from compliant_grasp.analysis.sensitivity import SUBSETS, sensitivity
+    from compliant_grasp.analysis.store import ResultStore
+    from compliant_grasp.analysis.studies import write_json
+
+    with ResultStore(args.store) as store:
+        study = sensitivity(store, SUBSETS[args.subset], args.design, args.closure, args.fingers, args.setting,
+                            args.threads)
+    write_json(study, args.output)
+    for r in study.ranked():
+        print(f"{r.name}: agreement {r.agreement}, (xc)max error median {r.xc_error_median} worst {r.xc_error_worst}, "
+              f"creep {r.creep_median}, overshoot {r.overshoot_deg_worst} deg, {r.steps_per_trial} substeps/trial")
+    print(f"recommended: {study.recommended} ({study.why}); {study.wall_s:.0f} s")
+    print(args.output)
+
+
+def cmd_study(args):
+    from compliant_grasp.analysis.store import ResultStore
+    from compliant_grasp.analysis.studies import friction_study, width_study, write_json
+    from compliant_grasp.models import SweepGrid
+
+    grid = SweepGrid(phi_step_deg=args.phi_step)
+    with ResultStore(args.store) as store:
+        if args.which == "friction":
+            study = friction_study(store, grid, args.mu, args.closure, args.fingers)
+        else:
+            study = width_study(store, grid, args.closure, args.fingers)
+    out = args.output or f"results/{args.which}.json"
+    write_json(study, out)
+    print(out)
+
+
 COMMANDS = {
+    "sensitivity": cmd_sensitivity,
+    "study": cmd_study,
     "optimum": cmd_optimum,
     "bench": cmd_bench,
     "convergence": cmd_convergence,

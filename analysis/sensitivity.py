@@ -1,0 +1,505 @@
+"""Engine-setting sensitivity: which MuJoCo settings reproduce the quasi-static mechanics, at what cost.
+
+A fixed validation *subset* (:class:`Subset`: designs x stiffness ratios x
+radii) is run on the analytic solver once and on the engine under each
+*setting* (:class:`Setting`: engine options and push speed) of a grid over the
+factors of :data:`FACTORS` (the issue's list: cone, impratio, noslip
+iterations, time step, solver tolerance, integrator, push speed, capsule
+radius eps, solref time constant). ``design='oat'`` varies one factor at a time
+around the baseline (the driver's defaults; 1 + 13 settings); ``'factorial'``
+runs every combination (1728 settings: a cluster's job).
+
+Every trial goes through the result store (:func:`.sweep.run_sweep`), keyed on
+its engine options and push speed, so a rerun solves only what is missing, and
+the baseline setting reuses the main sweep's engine rows. The engine's cost
+(substeps and wall time per trial) is booked per setting in the store's file
+(table ``sensitivity_cost``) as trials are simulated.
+
+Engine scans follow the paper's (outside in, step ``xc_step``, ending at the
+first success under the reading) but, with ``Subset.window``, start ``window``
+[l] outside the analytic (xc)max instead of at the finger's reach: the engine's
+edge is then found exactly unless it lies beyond the window (its first trial
+succeeds: counted as *censored*, error at least the window). ``window=None``
+scans from the reach, as the paper does.
+
+Per setting (all under one closure reading and fingers option):
+
+- outcome agreement: the share of the engine's trials whose outcome equals the
+  analytic outcome at the same xc;
+- (xc)max error: |engine - analytic| per cell (no success counts as 0), median
+  and worst;
+- tip creep: on ``creep_cases`` trials whose analytic right finger sticks at
+  the tip (rerun with full paths), how far the engine's tip moves in the world
+  over the analytic sticking interval (a sticking tip does not move) [l], and
+  the largest joint-angle gap to the analytic path there [deg];
+- joint-limit overshoot: how far ``a1 = phi1 + th1`` went below 0 [deg] at the
+  end of every engine push ended by the deflection limit;
+- cost: substeps per trial and wall seconds per trial (contaminated by other
+  load on the machine, stated as measured).
+
+The recommendation rule (:func:`recommend`): among the settings whose outcome
+agreement is within ``AGREEMENT_SLACK`` of the best and whose worst (xc)max
+error is within ``XC_SLACK`` of the best worst error, the cheapest in substeps
+per trial.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import sqlite3
+import statistics
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from compliant_grasp.models import (
+    TWO_POINT, ClosureReading, ContactState, EngineOptions, FingerDesign, FingersOption, GraspObject, NotBuiltError,
+    Outcome, ParameterError, Scenario, SweepGrid, TrialResult, right_finger_points, xc_max_from, xc_scan,
+)
+
+from .store import ResultStore, options_text
+from .sweep import Runner, analytic_runner, run_sweep
+from .workspace import load_scans, workspace
+
+# Each factor's alternatives to the baseline (the baseline's own value is read from EngineOptions()/Scenario()).
+FACTORS: dict[str, tuple] = {
+    "cone": ("elliptic", "pyramidal"),
+    "impratio": (1.0, 10.0, 100.0),
+    "noslip_iterations": (0, 3),
+    "timestep": (0.0025, 0.005, 0.01),
+    "tolerance": (1e-10, 1e-6),
+    "integrator": ("implicitfast", "euler"),
+    "push_speed": (0.025, 0.05, 0.1),
+    "eps": (0.005, 0.01),
+    "solref_timeconst": (0.01, 0.02),
+}
+DESIGNS = ("oat", "factorial")
+AGREEMENT_SLACK = 0.01  # share of trials
+XC_SLACK = 0.01  # [l]
+CHUNK = 4  # engine xc values per cell per round
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One engine setting: the engine options and the push speed [l/s]; name lists what differs from the baseline."""
+
+    name: str
+    engine: EngineOptions
+    push_speed: float
+
+    def scenario(self, base: Scenario | None = None) -> Scenario:
+        return (base or Scenario()).replace(push_speed=self.push_speed)
+
+    def factors(self) -> dict:
+        e = self.engine
+        return {"cone": e.cone, "impratio": e.impratio, "noslip_iterations": e.noslip_iterations,
+                "timestep": e.timestep, "tolerance": e.tolerance, "integrator": e.integrator,
+                "push_speed": self.push_speed, "eps": e.eps, "solref_timeconst": e.solref[0]}
+
+
+def _setting(values: dict, base: dict) -> Setting:
+    changed = [f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in values.items() if v != base[k]]
+    e = EngineOptions()
+    engine = e.replace(cone=values["cone"], impratio=float(values["impratio"]),
+                       noslip_iterations=int(values["noslip_iterations"]), timestep=float(values["timestep"]),
+                       tolerance=float(values["tolerance"]), integrator=values["integrator"],
+                       eps=float(values["eps"]), solref=(float(values["solref_timeconst"]), e.solref[1]))
+    return Setting(", ".join(changed) or "baseline", engine, float(values["push_speed"]))
+
+
+def settings(design: str = "oat", factors: dict[str, tuple] = FACTORS) -> list[Setting]:
+    """The settings of a design: 'oat' (baseline, then one factor at a time) or 'factorial' (every combination)."""
+    base = Setting("baseline", EngineOptions(), Scenario().push_speed).factors()
+    values = {k: tuple(dict.fromkeys((base[k],) + tuple(v))) for k, v in factors.items()}
+    if design == "oat":
+        out = [_setting(base, base)]
+        for k, vs in values.items():
+            out += [_setting(base | {k: v}, base) for v in vs if v != base[k]]
+        return out
+    if design == "factorial":
+        keys = list(values)
+        return [_setting(dict(zip(keys, combo)), base) for combo in itertools.product(*(values[k] for k in keys))]
+    raise ParameterError(f"design={design!r} is not known; valid: {', '.join(DESIGNS)}")
+
+
+@dataclass(frozen=True)
+class Subset:
+    """The validation subset: designs (phi1, phi2) [deg] on the phi_step grid x k_ratios x radii.
+
+    xc_step: the scan step [l]; window: engine scans start this far outside the
+    analytic (xc)max [l] (None: at the finger's reach, as the paper scans).
+    creep_cases: trials rerun with full paths for the tip creep.
+    """
+
+    name: str
+    designs: tuple[tuple[float, float], ...]
+    k_ratios: tuple[float, ...]
+    radii: tuple[float, ...]
+    xc_step: float = 0.01
+    window: float | None = 0.1
+    phi_step_deg: float = 5.0
+    creep_cases: int = 4
+
+    def __post_init__(self):
+        for p1, p2 in self.designs:
+            FingerDesign(p1, p2)
+            if any(abs(v / self.phi_step_deg - round(v / self.phi_step_deg)) > 1e-9 for v in (p1, p2)):
+                raise ParameterError(f"Subset.designs: ({p1}, {p2}) is not on the {self.phi_step_deg:g} deg grid")
+        if self.window is not None and not self.window > 0:
+            raise ParameterError(f"Subset.window={self.window!r} is out of range; valid: > 0 or None")
+
+    @property
+    def grid(self) -> SweepGrid:
+        return SweepGrid(self.phi_step_deg, self.k_ratios, self.radii, 2.0, self.xc_step)
+
+    def cells(self) -> list[tuple[float, float, float, float]]:
+        return [(p1, p2, k, r) for r in self.radii for k in self.k_ratios for p1, p2 in self.designs]
+
+    def describe(self) -> str:
+        w = "full scans from the reach" if self.window is None else f"engine scans from {self.window:g} l outside the analytic edge"
+        return (f"subset '{self.name}': {len(self.designs)} designs x k1/k2 {', '.join(f'{k:g}' for k in self.k_ratios)}"
+                f" x r/l {', '.join(f'{r:g}' for r in self.radii)} = {len(self.cells())} cells, xc step "
+                f"{self.xc_step:g}, {w}")
+
+
+# The paper's named designs, a tip-sticking region design, and designs across the triangle.
+SMALL = Subset("small", ((25.0, 45.0), (10.0, 25.0), (25.0, 40.0), (35.0, 45.0), (45.0, 15.0), (15.0, 60.0)),
+               (0.1, 1.0), (0.5, 0.9))
+# The issue's suggestion: 40 designs (the 10 deg grid without its degenerate edges, and the named four) x 3 radii
+# x k1/k2 0.1 and 1, full scans. Some hours of engine time per setting on 2 cores: run it on a cluster.
+ISSUE = Subset("issue", tuple(sorted({(float(a), float(b)) for a in range(10, 90, 10) for b in range(10, 90 - a + 1, 10)}
+                                     | {(25.0, 45.0), (10.0, 25.0), (25.0, 40.0), (35.0, 45.0)})),
+               (0.1, 1.0), (0.1, 0.5, 0.9), window=None)
+SUBSETS = {"small": SMALL, "issue": ISSUE}
+
+
+class CostBook:
+    """Engine cost per setting, booked as trials are simulated: in the store's file, or in memory for ':memory:'."""
+
+    def __init__(self, store: ResultStore):
+        self._mem: dict[str, list] = {}
+        self._db = None
+        if store.path != ":memory:":
+            self._db = sqlite3.connect(store.path, timeout=30.0)
+            self._db.execute("CREATE TABLE IF NOT EXISTS sensitivity_cost (setting TEXT PRIMARY KEY, "
+                             "trials INTEGER NOT NULL, steps INTEGER NOT NULL, wall_s REAL NOT NULL)")
+        self.version = store.version
+
+    def _key(self, setting: Setting) -> str:
+        return json.dumps({"options": options_text(setting.engine.as_dict()), "push_speed": setting.push_speed,
+                           "version": self.version}, sort_keys=True)
+
+    def add(self, setting: Setting, trials: int, steps: int, wall_s: float) -> None:
+        key = self._key(setting)
+        if self._db is None:
+            t = self._mem.setdefault(key, [0, 0, 0.0])
+            t[0] += trials
+            t[1] += steps
+            t[2] += wall_s
+            return
+        with self._db:
+            self._db.execute("INSERT INTO sensitivity_cost VALUES (?, ?, ?, ?) ON CONFLICT(setting) DO UPDATE SET "
+                             "trials = trials + excluded.trials, steps = steps + excluded.steps, "
+                             "wall_s = wall_s + excluded.wall_s", (key, trials, steps, wall_s))
+
+    def get(self, setting: Setting) -> tuple[int, int, float]:
+        key = self._key(setting)
+        if self._db is None:
+            return tuple(self._mem.get(key, (0, 0, 0.0)))
+        row = self._db.execute("SELECT trials, steps, wall_s FROM sensitivity_cost WHERE setting = ?", (key,)).fetchone()
+        return tuple(row) if row else (0, 0, 0.0)
+
+    def close(self) -> None:
+        if self._db is not None:
+            self._db.close()
+
+
+def _engine_runner(setting: Setting, book: CostBook, stop, nthread: int) -> Runner:
+    """The engine's batch for one setting, booking substeps and wall time (options as the main sweep stores them)."""
+    try:
+        from compliant_grasp import sim
+    except ModuleNotFoundError as e:
+        raise NotBuiltError(f"the engine backend is not built yet ({e})") from None
+
+    def run(specs):
+        stats, t0, n = {}, time.monotonic(), 0
+        try:
+            for group in sim.run_trials(specs, setting.engine, nthread, stats=stats):
+                n += len(group)
+                yield group
+        finally:
+            book.add(setting, n, int(stats.get("steps", 0)), time.monotonic() - t0)
+
+    return Runner("engine", setting.engine.as_dict(), run, CHUNK, stop)
+
+
+def _window(subset: Subset, analytic_max: dict):
+    """The xcs function of run_sweep: each cell's scan from window outside its analytic (xc)max."""
+
+    def xcs(design: FingerDesign, r: float):
+        full = xc_scan(design, r, subset.xc_step)
+        if subset.window is None:
+            return list(full)
+        top = analytic_max[(design.phi1_deg, design.phi2_deg, design.k_ratio, r)] + subset.window
+        return [float(x) for x in full if x <= top + 1e-9]
+
+    return xcs
+
+
+def _stick_interval(path) -> tuple[float, float] | None:
+    """The first tip-sticking interval of a path [l of travel], or None."""
+    idx = [i for i, s in enumerate(path.state) if s is ContactState.TIP_STICK]
+    if not idx:
+        return None
+    i0 = idx[0]
+    i1 = i0
+    while i1 + 1 < len(path) and path.state[i1 + 1] is ContactState.TIP_STICK:
+        i1 += 1
+    return float(path.y[i0]), float(path.y[min(i1 + 1, len(path) - 1)])
+
+
+def _tip_world(design: FingerDesign, th1, th2, y) -> np.ndarray:
+    """Tip positions in the world frame (the grasper advanced by y) [l], shape (n, 2)."""
+    _, tip = right_finger_points(design, np.asarray(th1), np.asarray(th2))
+    return tip + np.stack([np.zeros_like(np.asarray(y, dtype=float)), np.asarray(y, dtype=float)], axis=-1)
+
+
+def creep(analytic: TrialResult, engine: TrialResult) -> dict | None:
+    """The engine's right-finger tip creep over the analytic sticking interval (see the module docstring)."""
+    a, e = analytic.right.path, engine.right.path
+    span = _stick_interval(a)
+    if span is None or len(e) < 2:
+        return None
+    y0, y1 = span
+    y1 = min(y1, float(e.y[-1]))
+    if y1 <= y0:
+        return None
+    ys = np.linspace(y0, y1, 41)
+    th_e = np.interp(ys, e.y, e.th1), np.interp(ys, e.y, e.th2)
+    th_a = np.interp(ys, a.y, a.th1), np.interp(ys, a.y, a.th2)
+    w = _tip_world(engine.design, *th_e, ys)
+    gap = max(float(np.max(np.abs(th_e[0] - th_a[0]))), float(np.max(np.abs(th_e[1] - th_a[1]))))
+    return {"phi1_deg": engine.design.phi1_deg, "phi2_deg": engine.design.phi2_deg, "k_ratio": engine.design.k_ratio,
+            "r": engine.obj.r, "xc": engine.obj.xc, "interval": [y0, y1],
+            "creep": float(np.linalg.norm(w[-1] - w[0])), "path_gap_deg": math.degrees(gap)}
+
+
+def _creep_specs(subset: Subset, scenario: Scenario, n: int) -> list[tuple]:
+    """Up to n subset trials whose analytic right finger sticks at the tip longest (solved here, cheap)."""
+    from .solver import run_trial
+
+    found = []
+    for p1, p2, k, r in subset.cells():
+        design = FingerDesign(p1, p2, k)
+        for xc in xc_scan(design, r, 0.05):
+            t = run_trial(design, GraspObject(r, float(xc)), scenario)
+            span = _stick_interval(t.right.path)
+            if span is not None and span[1] - span[0] > 0.02:
+                found.append((span[1] - span[0], (p1, p2, k, r, float(xc)), t))
+    found.sort(key=lambda x: -x[0])
+    chosen, seen = [], set()
+    for _, (p1, p2, k, r, xc), t in found:  # one case per design, the longest first
+        if (p1, p2) not in seen:
+            seen.add((p1, p2))
+            chosen.append(t)
+        if len(chosen) == n:
+            break
+    return chosen
+
+
+@dataclass(frozen=True)
+class SettingResult:
+    """One setting's measurements (see the module docstring); None where nothing was measurable."""
+
+    name: str
+    factors: dict
+    trials: int
+    agreement: float | None
+    xc_error_median: float | None
+    xc_error_worst: float | None
+    censored: int
+    errors: int
+    creep_median: float | None
+    creep_worst: float | None
+    path_gap_deg_worst: float | None
+    overshoot_deg_median: float | None
+    overshoot_deg_worst: float | None
+    steps_per_trial: float | None
+    wall_s_per_trial: float | None
+    cells: list = field(default_factory=list)
+    creep_cases: list = field(default_factory=list)
+
+    def to_json(self) -> dict:
+        return asdict(self)
+
+
+def _median(v):
+    return statistics.median(v) if v else None
+
+
+def evaluate_setting(store: ResultStore, subset: Subset, setting: Setting, analytic_scans, analytic_ws,
+                     reading: ClosureReading, fingers: FingersOption, creep_cases, book: CostBook,
+                     nthread: int = 0) -> SettingResult:
+    """Measure one setting from the stored trials (its engine sweep must have run)."""
+    from compliant_grasp import sim
+
+    scenario = setting.scenario()
+    text = options_text(setting.engine.as_dict())
+    rows = [t for t in store.trials("engine") if t.options == text and t.scenario == scenario
+            and t.version == store.version]
+    by_cell: dict = {}
+    for t in rows:
+        by_cell.setdefault((t.design.phi1_deg, t.design.phi2_deg, t.design.k_ratio, t.obj.r), {})[round(t.obj.xc, 9)] = t
+    agree = total = censored = errors = 0
+    xc_err, overshoot, cells = [], [], []
+    xcs_of = _window(subset, {c: (w.xc_max or 0.0) for c, w in analytic_ws.cells.items()})
+    for cell in subset.cells():
+        stored = by_cell.get(cell, {})
+        design = FingerDesign(cell[0], cell[1], cell[2])
+        xcs, outcomes = [], []
+        for xc in xcs_of(design, cell[3]):
+            t = stored.get(round(xc, 9))
+            if t is None:
+                break
+            tr = t.trial()
+            o = tr.outcome_under(reading, fingers)[0]
+            xcs.append(xc)
+            outcomes.append(o)
+            if o is None:
+                errors += 1
+            ta = analytic_scans.trial(cell, xc)
+            if ta is not None:
+                total += 1
+                agree += ta.trial().outcome_under(reading, fingers)[0] is o
+            for f in (t.right, t.left):
+                if f.ending.value == "deflection_limit" and f.status.value == "ok":
+                    overshoot.append(max(0.0, -math.degrees(design.phi1 + f.theta1)))
+            if o is Outcome.SUCCESS:
+                break
+        scan = xc_max_from(xcs, outcomes, subset.xc_step)
+        a = analytic_ws.cells[cell]
+        cut = subset.window is not None and bool(xcs) and outcomes[0] is Outcome.SUCCESS and xcs[0] < \
+            float(xc_scan(design, cell[3], subset.xc_step)[0])
+        censored += cut
+        err = abs((scan.xc_max or 0.0) - a.value)
+        xc_err.append(err)
+        cells.append({"cell": list(cell), "analytic": a.xc_max, "engine": scan.xc_max, "error": err,
+                      "censored": cut, "engine_beyond": scan.outcome_beyond.value if scan.outcome_beyond else None,
+                      "analytic_beyond": a.outcome_beyond.value if a.outcome_beyond else None})
+    creeps = []
+    if creep_cases:
+        specs = [(t.design, t.obj, scenario) for t in creep_cases]
+        stats, t0 = {}, time.monotonic()
+        engine = {(t.design, t.obj.xc): t for g in sim.run_trials(specs, setting.engine, nthread, stats=stats) for t in g}
+        for ta in creep_cases:
+            te = engine.get((ta.design, ta.obj.xc))
+            c = creep(ta, te) if te is not None and te.status.value == "ok" else None
+            if c is not None:
+                creeps.append(c)
+    n, steps, wall = book.get(setting)
+    cv = [c["creep"] for c in creeps]
+    return SettingResult(
+        setting.name, setting.factors(), total, agree / total if total else None, _median(xc_err),
+        max(xc_err) if xc_err else None, censored, errors, _median(cv), max(cv) if cv else None,
+        max((c["path_gap_deg"] for c in creeps), default=None), _median(overshoot), max(overshoot, default=None),
+        steps / n if n else None, wall / n if n else None, cells, creeps)
+
+
+def pareto(results: Sequence[SettingResult]) -> list[str]:
+    """Names of the settings no other setting beats in both outcome agreement (higher) and substeps per trial (lower)."""
+    ok = [r for r in results if r.agreement is not None and r.steps_per_trial is not None]
+    front = []
+    for r in ok:
+        if not any((o.agreement >= r.agreement and o.steps_per_trial < r.steps_per_trial) or
+                   (o.agreement > r.agreement and o.steps_per_trial <= r.steps_per_trial) for o in ok):
+            front.append(r.name)
+    return front
+
+
+def recommend(results: Sequence[SettingResult]) -> tuple[str | None, str]:
+    """The recommended setting by the module docstring's rule, and the rule's numbers in words."""
+    ok = [r for r in results if r.agreement is not None and r.steps_per_trial is not None
+          and r.xc_error_worst is not None]
+    if not ok:
+        return None, "no setting has measurements"
+    best_agree = max(r.agreement for r in ok)
+    best_worst = min(r.xc_error_worst for r in ok)
+    good = [r for r in ok if r.agreement >= best_agree - AGREEMENT_SLACK - 1e-12
+            and r.xc_error_worst <= best_worst + XC_SLACK + 1e-12]
+    pick = min(good, key=lambda r: (r.steps_per_trial, -r.agreement))
+    why = (f"the cheapest ({pick.steps_per_trial:.0f} substeps per trial) of the {len(good)} settings whose outcome "
+           f"agreement is within {AGREEMENT_SLACK:g} of the best ({best_agree:.3f}) and whose worst (xc)max error is "
+           f"within {XC_SLACK:g} l of the best worst error ({best_worst:.3f} l)")
+    return pick.name, why
+
+
+@dataclass(frozen=True)
+class SensitivityStudy:
+    subset: str
+    design: str
+    reading: str
+    fingers: str
+    results: tuple[SettingResult, ...]
+    pareto: list[str]
+    recommended: str | None
+    why: str
+    wall_s: float
+
+    def ranked(self) -> list[SettingResult]:
+        """Best first: outcome agreement, then median and worst (xc)max error, then cost."""
+        key = lambda r: (-(r.agreement or 0.0), r.xc_error_median if r.xc_error_median is not None else 9.0,  # noqa: E731
+                         r.xc_error_worst if r.xc_error_worst is not None else 9.0, r.steps_per_trial or math.inf)
+        return sorted(self.results, key=key)
+
+    def to_json(self) -> dict:
+        return {"subset": self.subset, "design": self.design, "closure": self.reading, "fingers": self.fingers,
+                "results": [r.to_json() for r in self.ranked()], "pareto": self.pareto,
+                "recommended": self.recommended, "why": self.why, "wall_s": self.wall_s,
+                "rule": {"agreement_slack": AGREEMENT_SLACK, "xc_slack": XC_SLACK}}
+
+
+def sensitivity(store: ResultStore, subset: Subset = SMALL, design: str = "oat", reading: ClosureReading = TWO_POINT,
+                fingers: FingersOption = FingersOption.INDEPENDENT, only_settings: Sequence[str] | None = None,
+                nthread: int = 0, stream=None) -> SensitivityStudy:
+    """Run (what the store lacks of) the subset under every setting of the design, and measure each.
+
+    only_settings: names of the settings to run (default: all of the design).
+    nthread: the engine batch's threads (0: all CPUs).
+    """
+    stream = stream if stream is not None else sys.stderr
+    reading, fingers = ClosureReading.parse(reading), FingersOption.parse(fingers)
+    t0 = time.monotonic()
+    grid, cells = subset.grid, subset.cells()
+    runner = analytic_runner()
+    s = run_sweep(grid, runner, store, Scenario(), stream=stream, only=cells)
+    stream.write(s.line() + f" ({subset.describe()})\n")
+    a_scans = load_scans(store, "analytic", grid, options=runner.options)
+    a_ws = workspace(a_scans, reading, fingers, only=cells)
+    chosen = settings(design)
+    if only_settings:
+        names = {x.name for x in chosen}
+        unknown = [n for n in only_settings if n not in names]
+        if unknown:
+            raise ParameterError(f"settings {unknown} are not in the '{design}' design; valid: {sorted(names)}")
+        chosen = [x for x in chosen if x.name in set(only_settings)]
+    cases = _creep_specs(subset, Scenario(), subset.creep_cases)
+    book = CostBook(store)
+    results = []
+    try:
+        xcs = _window(subset, {c: (w.xc_max or 0.0) for c, w in a_ws.cells.items()})
+        for i, setting in enumerate(chosen):
+            summary = run_sweep(grid, _engine_runner(setting, book, (reading, fingers), nthread), store,
+                                setting.scenario(), stream=stream, only=cells, xcs=xcs)
+            stream.write(f"[{i + 1}/{len(chosen)}] {setting.name}: {summary.line()}\n")
+            results.append(evaluate_setting(store, subset, setting, a_scans, a_ws, reading, fingers, cases, book,
+                                            nthread))
+    finally:
+        book.close()
+    name, why = recommend(results)
+    return SensitivityStudy(subset.name, design, reading.name, fingers.value, tuple(results), pareto(results), name,
+                            why, time.monotonic() - t0)
