@@ -95,7 +95,8 @@ def _overlay_cases(scans: dict[str, Scans], default: dict) -> list[dict]:
     return [{"title": t, "cell": c, "xc": xc} for t, c, xc in picks]
 
 
-def _overlay_results(cases: list[dict], scans: dict[str, Scans], reading, rerun: bool) -> list[dict]:
+def _overlay_results(cases: list[dict], scans: dict[str, Scans], reading, rerun: bool,
+                     store: ResultStore) -> list[dict]:
     """Fill each case with both backends' deciding finger, rerun at full resolution when asked and possible."""
     specs = [(FingerDesign(c["cell"][0], c["cell"][1], c["cell"][2]), GraspObject(c["cell"][3], c["xc"]), Scenario())
              for c in cases]
@@ -125,6 +126,7 @@ def _overlay_results(cases: list[dict], scans: dict[str, Scans], reading, rerun:
             t = runs[b][i] if b in runs else None
             if t is None and b in scans:
                 stored = scans[b].trial(c["cell"], c["xc"])
+                stored = store.get(stored.key) if stored is not None else None  # with its (decimated) paths
                 t = stored.trial() if stored is not None else None
             if t is None:
                 continue
@@ -238,7 +240,7 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, grid_label: str, 
         figs.append(figures.difference_map(default["analytic"], default["engine"], out, "figure4_difference", what_ran))
     for b, ws in default.items():
         figs.append(figures.figure5(ws, out, f"figure5_{b}", what_ran))
-    cases = _overlay_results(_overlay_cases(push, default), push, reading, rerun_overlays)
+    cases = _overlay_results(_overlay_cases(push, default), push, reading, rerun_overlays, store)
     if cases:
         how = "overlay trials rerun at full path resolution" if rerun_overlays else \
             "overlay paths as stored (decimated to 12 steps per finger)"
@@ -257,6 +259,15 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, grid_label: str, 
 
     engine_options = json.loads(push["engine"].options) if "engine" in push and push["engine"].options else None
     convergence = _convergence(store)
+    conv_fig = None
+    if convergence:
+        try:
+            from compliant_grasp.sim.convergence import plot
+
+            plot(convergence, out / "convergence.png")
+            conv_fig = "convergence.png"
+        except ImportError:
+            pass
 
     summary = {
         "generated": datetime.now(timezone.utc).isoformat(timespec="seconds"),
@@ -330,6 +341,10 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, grid_label: str, 
     else:
         parts.append("<p>No engine trials in the store.</p>")
     parts.append(_convergence_html(convergence))
+    if conv_fig:
+        parts.append(f"<figure><img src='{conv_fig}' alt='convergence'><figcaption>Engine convergence: th1 (circles) "
+                     "and th2 (crosses) at the end of each convergence trial against each halving level of the push "
+                     "speed (left) and the time step (right), as plotted by the engine driver.</figcaption></figure>")
 
     parts.append("<h2 id='reading-study'>Reading study (SPEC section 3)</h2>")
     parts.append("<p>Each row reclassifies the stored pushes under one closure reading and fingers option (the "

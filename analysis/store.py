@@ -140,7 +140,9 @@ def _contacts_text(contacts: Sequence[ContactPoint]) -> str:
 
 def parse_contacts(text: str) -> tuple[ContactPoint, ...]:
     """Contacts as stored: [[site, x, y, beta_rad], ...]."""
-    return tuple(ContactPoint(ContactSite(s), x, y, b) for s, x, y, b in json.loads(text or "[]"))
+    if not text or text == "[]":
+        return ()
+    return tuple(ContactPoint(_SITE[s], x, y, b) for s, x, y, b in json.loads(text))
 
 
 def _num(value: float) -> float | None:
@@ -158,13 +160,19 @@ def _finger_values(f: FingerResult, max_points: int, message_id) -> list:
             pack_path(f.path, max_points) if len(f.path) else None]
 
 
+_SITE = {s.value: s for s in ContactSite}
+_ENDING = {e.value: e for e in Ending}
+_STATUS = {s.value: s for s in Status}
+_EMPTY_PATH = FingerPath.empty()
+
+
 def finger_from_values(finger: Finger, values: Sequence, with_path: bool = True) -> FingerResult:
     """A FingerResult from its stored columns (in ``_FINGER_COLUMNS`` order)."""
     ending, first, yc0, travel, th1, th2, status, message, contacts, path = values
     return FingerResult(
-        finger=finger, ending=Ending(ending), first_contact=ContactSite(first), first_contact_yc=_nan(yc0),
+        finger=finger, ending=_ENDING[ending], first_contact=_SITE[first], first_contact_yc=_nan(yc0),
         travel=_nan(travel), theta1=_nan(th1), theta2=_nan(th2), contacts=parse_contacts(contacts),
-        path=unpack_path(path) if with_path else FingerPath.empty(), status=Status(status), message=message or "",
+        path=unpack_path(path) if with_path and path else _EMPTY_PATH, status=_STATUS[status], message=message or "",
     )
 
 

@@ -9,6 +9,7 @@ in every output.
 
 from __future__ import annotations
 
+import json
 import sys
 import time
 from collections.abc import Sequence
@@ -100,6 +101,25 @@ def _videos(store_path, out_dir, grid: SweepGrid, stream) -> dict:
             "missing_classes": [c.value for c in gallery.missing]}
 
 
+def convergence(store_path, stream) -> dict | None:
+    """The engine's convergence study, run once and cached as convergence.json next to the store."""
+    path = Path(store_path).with_name("convergence.json")
+    if path.exists():
+        return json.loads(path.read_text())
+    try:
+        from compliant_grasp.sim import convergence as conv
+    except ImportError as e:
+        stream.write(f"no convergence study: {e}\n")
+        return None
+    t0 = time.monotonic()
+    result = conv.study()
+    result["wall_s"] = time.monotonic() - t0
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(result, indent=1))
+    stream.write(f"convergence study done in {result['wall_s']:.1f} s\n")
+    return result
+
+
 def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool = True) -> Path:
     """Sweep what is missing for both backends and both link-1 policies, then report and videos."""
     stream = stream if stream is not None else sys.stderr
@@ -108,6 +128,7 @@ def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool
     t0 = time.monotonic()
     summaries = run_sweeps(grid, BACKENDS, ("push", "actuate"), store_path, stream)
     stream.write(f"sweeps done in {time.monotonic() - t0:.1f} s\n")
+    convergence(store_path, stream)
     clips = _videos(store_path, out_dir, grid, stream) if videos else {"status": "skipped",
                                                                       "message": "videos not requested"}
     index = write_report(store_path, out_dir, quick, summaries, clips)

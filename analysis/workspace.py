@@ -13,12 +13,12 @@ from __future__ import annotations
 
 import math
 from collections import Counter, defaultdict
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from compliant_grasp.models import (
-    ClosureReading, ContactSite, FingersOption, Link1Policy, Outcome, SweepGrid, xc_max_from, xc_scan,
+    ClosureReading, ContactSite, Ending, FingersOption, Link1Policy, Outcome, SweepGrid, xc_max_from, xc_scan,
 )
 
 from .store import ResultStore, StoredTrial, options_text
@@ -40,6 +40,8 @@ class Scans:
     options: str
     grid: SweepGrid
     cells: dict[Cell, dict[float, StoredTrial]]
+    _fixed: dict = field(default_factory=dict, repr=False, compare=False)
+    _ordered: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def n_trials(self) -> int:
@@ -47,6 +49,36 @@ class Scans:
 
     def trial(self, cell: Cell, xc: float) -> StoredTrial | None:
         return self.cells.get(cell, {}).get(round(xc, 9))
+
+    def ordered(self, cell: Cell, design) -> tuple[list[tuple[float, StoredTrial]], bool]:
+        """The cell's stored trials along its xc scan from outside in, up to the first missing value,
+        and whether none is missing."""
+        hit = self._ordered.get(cell)
+        if hit is None:
+            stored = self.cells.get(cell, {})
+            out = []
+            for xc in xc_scan(design, cell[3], self.grid.xc_step):
+                t = stored.get(round(float(xc), 9))
+                if t is None:
+                    break
+                out.append((float(xc), t))
+            hit = self._ordered[cell] = (out, len(out) == len(xc_scan(design, cell[3], self.grid.xc_step)))
+        return hit
+
+    def outcome(self, t: StoredTrial, reading: ClosureReading, fingers: FingersOption):
+        """(outcome, deciding finger) of a stored trial through :func:`models.combine_fingers`.
+
+        A trial with no two-point ending on either finger has the same outcome
+        under every closure reading, so it is classified once per fingers option.
+        """
+        two_point = Ending.TWO_POINT in (t.right.ending, t.left.ending)
+        if two_point:
+            return t.trial().outcome_under(reading, fingers)
+        key = (t.key, fingers)
+        hit = self._fixed.get(key)
+        if hit is None:
+            hit = self._fixed[key] = t.trial().outcome_under(reading, fingers)
+        return hit
 
 
 def _cell(t: StoredTrial) -> Cell:
@@ -158,23 +190,18 @@ def workspace(scans: Scans, reading: ClosureReading = ClosureReading(None),
                 cell = (design.phi1_deg, design.phi2_deg, k, r)
                 if wanted is not None and cell not in wanted:
                     continue
-                stored = scans.cells.get(cell, {})
+                ordered, full = scans.ordered(cell, design)
                 xcs, outcomes, deciders = [], [], []
-                complete = True
-                for xc in xc_scan(design, r, grid.xc_step):
-                    t = stored.get(round(float(xc), 9))
-                    if t is None:
-                        complete = False
-                        break
-                    outcome, finger = t.trial().outcome_under(reading, fingers)
-                    xcs.append(float(xc))
+                complete = full
+                for xc, t in ordered:
+                    outcome, finger = scans.outcome(t, reading, fingers)
+                    xcs.append(xc)
                     outcomes.append(outcome)
                     deciders.append((t.right if finger.value == "right" else t.left).first_contact)
                     if outcome is Outcome.SUCCESS:
+                        complete = True
                         break
                 scan = xc_max_from(xcs, outcomes, grid.xc_step)
-                if scan.xc_max is not None:
-                    complete = True
                 i = len(scan.xcs) - (2 if scan.xc_max is not None else 1)
                 beyond_xc = xcs[i] if 0 <= i < len(xcs) else None
                 out[cell] = CellWorkspace(scan.xc_max, scan.outcome_beyond, beyond_xc,
