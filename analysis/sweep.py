@@ -19,6 +19,7 @@ and is used instead of solving again (:func:`actuate_reusable`).
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -53,25 +54,35 @@ class Runner:
     stop: tuple[ClosureReading, FingersOption] = (TWO_POINT, FingersOption.INDEPENDENT)
 
 
-def analytic_runner() -> Runner:
-    """The analytic solver, whole scans at once (its grid function when it has one)."""
+def _solve_chunk(specs: list[Spec]) -> list[TrialResult]:
+    from compliant_grasp.analysis import solver
+
+    return list(solver.run_trials(specs))
+
+
+def analytic_runner(workers: int | None = None, step: int = 128) -> Runner:
+    """The analytic solver, whole scans at once, chunks of step trials on worker processes (one per CPU)."""
     try:
         from compliant_grasp.analysis import solver
     except ModuleNotFoundError as e:
         raise NotBuiltError(f"the analytic backend is not built yet ({e})") from None
-    options = getattr(solver, "SOLVER_OPTIONS", None)
-    batch = getattr(solver, "run_trials", None)
+    if not hasattr(solver, "run_trials"):
+        raise NotBuiltError("the analytic backend has no run_trials(specs) batch function yet")
+    n = workers or os.cpu_count() or 1
 
     def run(specs: list[Spec]) -> Iterator[list[TrialResult]]:
-        if batch is not None:
-            step = 256
-            for i in range(0, len(specs), step):
-                yield list(batch(specs[i:i + step]))
+        chunks = [specs[i:i + step] for i in range(0, len(specs), step)]
+        if n == 1 or len(chunks) == 1:
+            for c in chunks:
+                yield _solve_chunk(c)
             return
-        for design, obj, scenario in specs:
-            yield [solver.run_trial(design, obj, scenario)]
+        from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    return Runner("analytic", options, run, None)
+        with ProcessPoolExecutor(n) as pool:
+            for done in as_completed([pool.submit(_solve_chunk, c) for c in chunks]):
+                yield done.result()
+
+    return Runner("analytic", getattr(solver, "SOLVER_OPTIONS", None), run, None)
 
 
 def engine_runner(engine_options=None, chunk: int = 8, stop=(TWO_POINT, FingersOption.INDEPENDENT)) -> Runner:
