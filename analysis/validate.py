@@ -4,7 +4,8 @@
 solves nothing), in this order: the ``push`` sweeps of both backends, then the
 ``actuate`` sweeps, which reuse every push trial without a link-1 first
 contact. ``--quick`` uses :data:`QUICK_GRID`, a coarser grid labelled as such
-in every output.
+in every output, and leaves out the convergence study (unless cached) and the
+videos, to stay within two minutes.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from .sweep import SweepSummary, analytic_runner, engine_runner, run_sweep
 
 BACKENDS = ("analytic", "engine")
 PAPER_GRID = SweepGrid()
-QUICK_GRID = SweepGrid(phi_step_deg=15.0, xc_step=0.02)
+QUICK_GRID = SweepGrid(phi_step_deg=15.0, xc_step=0.05)
 
 
 def grid_label(grid: SweepGrid) -> str:
@@ -128,9 +129,12 @@ def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool
     t0 = time.monotonic()
     summaries = run_sweeps(grid, BACKENDS, ("push", "actuate"), store_path, stream)
     stream.write(f"sweeps done in {time.monotonic() - t0:.1f} s\n")
-    convergence(store_path, stream)
-    clips = _videos(store_path, out_dir, grid, stream) if videos else {"status": "skipped",
-                                                                      "message": "videos not requested"}
+    if quick:
+        clips = {"status": "skipped", "message": "the quick run makes no videos"}
+    else:
+        convergence(store_path, stream)
+        clips = _videos(store_path, out_dir, grid, stream) if videos else {"status": "skipped",
+                                                                          "message": "videos not requested"}
     index = write_report(store_path, out_dir, quick, summaries, clips)
     stream.write(f"validate done in {time.monotonic() - t0:.1f} s\n")
     return index
