@@ -308,7 +308,7 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, grid_label: str, 
     if summaries:
         parts.append("<h2>Sweeps of this run</h2>" + _table(
             ["backend", "link1_policy", "scans", "trials run", "skipped as stored", "reused from push", "errors", "wall [s]"],
-            [[_e(s.backend), _e(s.link1_policy), s.cells, s.trials_run, s.skipped_stored, s.reused_push, s.errors,
+            [[_e(s.backend), _e(s.link1_policy + (f", {s.note}" if s.note else "")), s.cells, s.trials_run, s.skipped_stored, s.reused_push, s.errors,
               f"{s.wall_s:.1f}"] for s in summaries]))
 
     parts.append("<h2 id='agreement'>Agreement between the backends</h2>")

@@ -129,9 +129,11 @@ class SweepSummary:
     errors: int = 0
     wall_s: float = 0.0
     error_messages: list[str] = field(default_factory=list)
+    note: str = ""
 
     def line(self) -> str:
-        return (f"{self.backend} ({self.link1_policy}): {self.cells} scans, {self.trials_run} trials run, "
+        note = f", {self.note}" if self.note else ""
+        return (f"{self.backend} ({self.link1_policy}{note}): {self.cells} scans, {self.trials_run} trials run, "
                 f"{self.skipped_stored} skipped as stored, {self.reused_push} reused from push, "
                 f"{self.errors} errors, wall time {self.wall_s:.1f} s")
 
@@ -177,7 +179,8 @@ def cells(grid: SweepGrid) -> list[tuple[FingerDesign, float]]:
 
 
 def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Scenario | None = None,
-              stream=None, every_s: float = 10.0, commit_s: float = 0.2, only=None, xcs=None) -> SweepSummary:
+              stream=None, every_s: float = 10.0, commit_s: float = 0.2, only=None, xcs=None,
+              note: str = "") -> SweepSummary:
     """Run every trial of the grid the store lacks; commit finished results at least every commit_s seconds.
 
     A kill loses at most the trials in flight and those finished in the last
@@ -188,6 +191,7 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
     scenario: push speed, travel limit and link-1 policy (default: the paper's).
     stream: where progress goes (default stderr).
     only: (phi1, phi2, k_ratio, r) cells to run, or None for every cell of the grid.
+    note: what this sweep is, for its summary line (e.g. which cells).
     xcs: a function (design, r) -> the xc values to scan (descending, a subset of
         ``xc_scan``'s), or None for the whole scan (the sensitivity study's window).
     """
@@ -198,7 +202,7 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
     wanted = None if only is None else set(only)
     scans = [(d, r, list(xc_scan(d, r, grid.xc_step) if xcs is None else xcs(d, r))) for d, r in cells(grid)
              if wanted is None or (d.phi1_deg, d.phi2_deg, d.k_ratio, r) in wanted]
-    summary = SweepSummary(runner.name, policy.value, len(scans))
+    summary = SweepSummary(runner.name, policy.value, len(scans), note=note)
 
     stored: dict[str, StoredTrial | TrialResult] = {s.key: s for s in store.trials(runner.name)}
     progress = Progress(f"{runner.name} ({policy.value})", sum(len(x) for _, _, x in scans), stream, every_s)

@@ -14,6 +14,7 @@ import json
 import sys
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 from compliant_grasp.models import NotBuiltError, Scenario, SweepGrid
@@ -59,12 +60,26 @@ def run_sweeps(grid: SweepGrid, backends: Sequence[str], policies: Sequence[str]
                 stream.write(f"skipping the {b} backend: {e}\n")
         for policy in sorted(policies, key=lambda p: p != "push"):
             for b, runner in runners.items():
-                s = run_sweep(grid, runner, store, Scenario(link1_policy=policy), stream=stream)
-                stream.write(s.line() + "\n")
-                for m in s.error_messages[:5]:
-                    stream.write(f"  error: {m}\n")
-                out.append(s)
+                jobs = [(runner, None, "")]
+                if runner.chunk is not None and policy == "push":
+                    whole = replace(runner, chunk=None)
+                    jobs.append((whole, named_cells(grid), "named designs at r/l 0.9, whole scans"))
+                for run, only, note in jobs:
+                    s = run_sweep(grid, run, store, Scenario(link1_policy=policy), stream=stream, only=only,
+                                  note=note)
+                    stream.write(s.line() + "\n")
+                    for m in s.error_messages[:5]:
+                        stream.write(f"  error: {m}\n")
+                    out.append(s)
     return out
+
+
+def named_cells(grid: SweepGrid, r: float = 0.9) -> list[tuple[float, float, float, float]]:
+    """The paper's named designs at r/l = 0.9, every stiffness ratio: their scans run whole on every
+    backend, for the reading study's threshold curves."""
+    from .reading_study import NAMED_DESIGNS
+
+    return [(p1, p2, k, r) for k in grid.k_ratios for p1, p2 in NAMED_DESIGNS]
 
 
 def write_report(store_path, out_dir, quick: bool = False, summaries: Sequence[SweepSummary] = (),
