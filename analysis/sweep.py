@@ -19,6 +19,7 @@ and is used instead of solving again (:func:`actuate_reusable`).
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 import time
@@ -60,8 +61,50 @@ def _solve_chunk(specs: list[Spec]) -> list[TrialResult]:
     return list(solver.run_trials(specs))
 
 
-def analytic_runner(workers: int | None = None, step: int = 128) -> Runner:
-    """The analytic solver, whole scans at once, chunks of step trials on worker processes (one per CPU)."""
+def guarded_map(fn, chunks: list[list], workers: int, timeout_s: float, on_timeout) -> Iterator[list]:
+    """fn over chunks on worker processes, yielding each chunk's result as it is collected.
+
+    A chunk not done within timeout_s of being waited for has its pool
+    terminated and its items retried one by one; a single item that times out
+    yields ``[on_timeout(item)]`` instead, so one hanging item cannot stall a sweep.
+    """
+    import multiprocessing as mp
+
+    queue = [c for c in chunks if c]
+    while queue:
+        with mp.get_context("fork").Pool(workers) as pool:
+            handles = [(c, pool.apply_async(fn, (c,))) for c in queue]
+            queue = []
+            for i, (chunk, h) in enumerate(handles):
+                try:
+                    result = h.get(timeout=timeout_s)
+                except mp.TimeoutError:
+                    pool.terminate()
+                    if len(chunk) == 1:
+                        yield [on_timeout(chunk[0])]
+                    else:
+                        queue += [[item] for item in chunk]
+                    queue += [c for c, _ in handles[i + 1:]]
+                    break
+                yield result
+
+
+def _timed_out(spec: Spec, timeout_s: float) -> TrialResult:
+    """An error trial for a push the solver did not finish: never counted as an outcome."""
+    from compliant_grasp.models import Ending, Finger, FingerResult, Status
+
+    design, obj, scenario = spec
+    message = f"the analytic solver did not finish this trial within {timeout_s:g} s"
+    right, left = (FingerResult(f, Ending.JAMMED, ContactSite.NONE, math.nan, 0.0, 0.0, 0.0, (),
+                                status=Status.ERROR, message=message) for f in (Finger.RIGHT, Finger.LEFT))
+    return TrialResult("analytic", design, obj, scenario, right, left)
+
+
+def analytic_runner(workers: int | None = None, step: int = 128, timeout_s: float = 30.0) -> Runner:
+    """The analytic solver, whole scans at once, chunks of step trials on worker processes (one per CPU).
+
+    A trial the solver does not finish within timeout_s is stored as an error (see :func:`guarded_map`).
+    """
     try:
         from compliant_grasp.analysis import solver
     except ModuleNotFoundError as e:
@@ -72,15 +115,7 @@ def analytic_runner(workers: int | None = None, step: int = 128) -> Runner:
 
     def run(specs: list[Spec]) -> Iterator[list[TrialResult]]:
         chunks = [specs[i:i + step] for i in range(0, len(specs), step)]
-        if n == 1 or len(chunks) == 1:
-            for c in chunks:
-                yield _solve_chunk(c)
-            return
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-
-        with ProcessPoolExecutor(n) as pool:
-            for done in as_completed([pool.submit(_solve_chunk, c) for c in chunks]):
-                yield done.result()
+        yield from guarded_map(_solve_chunk, chunks, n, timeout_s, lambda spec: _timed_out(spec, timeout_s))
 
     return Runner("analytic", getattr(solver, "SOLVER_OPTIONS", None), run, None)
 

@@ -181,3 +181,17 @@ def test_large_forces_survive_packing():
     big = type(p)(p.y, p.th1, p.th2, p.state, p.px, p.py, p.fn * 1e6, p.ft * 1e6)
     back = unpack_path(pack_path(big))
     assert np.all(np.isfinite(back.fn)) and back.fn.max() == pytest.approx(1e6, rel=1e-6)
+
+
+def _slow_square(chunk):
+    if 13 in chunk:
+        time.sleep(60)
+    return [x * x for x in chunk]
+
+
+def test_guarded_map_survives_a_hanging_item():
+    from compliant_grasp.analysis.sweep import guarded_map
+
+    chunks = [list(range(i, i + 4)) for i in range(0, 20, 4)]
+    out = sorted(x for part in guarded_map(_slow_square, chunks, 2, 1.0, lambda item: -item) for x in part)
+    assert out == sorted([x * x for x in range(20) if x != 13] + [-13])
