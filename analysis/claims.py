@@ -54,9 +54,10 @@ def _values(ws: Workspace, k: float, r: float) -> dict[tuple[float, float], floa
 
 
 def _has(ws: Workspace, ks=K_RATIOS, rs=RADII) -> bool:
-    """Whether every needed panel exists and each of its designs' scans is complete."""
+    """Whether every needed panel exists and the scans of all its designs are complete, except
+    possibly degenerate ones (phi1 = 0 or phi2 = 0, SPEC section 2 item 5), which are then left out."""
     panels = [ws.panel(k, r) for k in ks for r in rs]
-    return all(p and all(w.complete for w in p.values()) for p in panels)
+    return all(p and all(w.complete for (p1, p2), w in p.items() if p1 > 0 and p2 > 0) for p in panels)
 
 
 def optimum_region(ws: Workspace, k: float, r: float, band: float = OPTIMUM_BAND) -> list[tuple[float, float]]:

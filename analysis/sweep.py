@@ -61,12 +61,15 @@ def _solve_chunk(specs: list[Spec]) -> list[TrialResult]:
     return list(solver.run_trials(specs))
 
 
-def guarded_map(fn, chunks: list[list], workers: int, timeout_s: float, on_timeout) -> Iterator[list]:
+def guarded_map(fn, chunks: list[list], workers: int, timeout_s: float, on_timeout, item_timeout_s: float = 5.0,
+                skip=lambda item: False) -> Iterator[list]:
     """fn over chunks on worker processes, yielding each chunk's result as it is collected.
 
-    A chunk not done within timeout_s of being waited for has its pool
-    terminated and its items retried one by one; a single item that times out
-    yields ``[on_timeout(item)]`` instead, so one hanging item cannot stall a sweep.
+    A chunk not done within timeout_s of being waited for (item_timeout_s for a
+    single item) has its pool terminated: the chunks already done are kept, the
+    others retried item by item; an item that times out alone, or for which
+    ``skip(item)`` is then true, yields ``[on_timeout(item)]`` instead. One
+    hanging item therefore cannot stall a sweep.
     """
     import multiprocessing as mp
 
@@ -77,33 +80,47 @@ def guarded_map(fn, chunks: list[list], workers: int, timeout_s: float, on_timeo
             queue = []
             for i, (chunk, h) in enumerate(handles):
                 try:
-                    result = h.get(timeout=timeout_s)
+                    result = h.get(timeout=timeout_s if len(chunk) > 1 else item_timeout_s)
                 except mp.TimeoutError:
-                    pool.terminate()
                     if len(chunk) == 1:
                         yield [on_timeout(chunk[0])]
                     else:
                         queue += [[item] for item in chunk]
-                    queue += [c for c, _ in handles[i + 1:]]
+                    for c, other in handles[i + 1:]:
+                        if other.ready():
+                            yield other.get()
+                        else:
+                            queue += [[item] for item in c]
+                    pool.terminate()
                     break
                 yield result
+        kept = []
+        for c in queue:
+            if len(c) == 1 and skip(c[0]):
+                yield [on_timeout(c[0])]
+            else:
+                kept.append(c)
+        queue = kept
 
 
-def _timed_out(spec: Spec, timeout_s: float) -> TrialResult:
-    """An error trial for a push the solver did not finish: never counted as an outcome."""
+NOT_STORED = "not stored: "  # results whose message starts so are counted as errors but never stored
+
+
+def _timed_out(spec: Spec, message: str) -> TrialResult:
+    """An error trial for a push the solver did not finish: never counted as an outcome, never stored."""
     from compliant_grasp.models import Ending, Finger, FingerResult, Status
 
     design, obj, scenario = spec
-    message = f"the analytic solver did not finish this trial within {timeout_s:g} s"
     right, left = (FingerResult(f, Ending.JAMMED, ContactSite.NONE, math.nan, 0.0, 0.0, 0.0, (),
-                                status=Status.ERROR, message=message) for f in (Finger.RIGHT, Finger.LEFT))
+                                status=Status.ERROR, message=NOT_STORED + message) for f in (Finger.RIGHT, Finger.LEFT))
     return TrialResult("analytic", design, obj, scenario, right, left)
 
 
 def analytic_runner(workers: int | None = None, step: int = 128, timeout_s: float = 30.0) -> Runner:
     """The analytic solver, whole scans at once, chunks of step trials on worker processes (one per CPU).
 
-    A trial the solver does not finish within timeout_s is stored as an error (see :func:`guarded_map`).
+    A trial the solver does not finish within 5 s alone (see :func:`guarded_map`) is reported as an
+    error and not stored, and so are the rest of its scan's trials, so that a rerun retries them.
     """
     try:
         from compliant_grasp.analysis import solver
@@ -114,8 +131,20 @@ def analytic_runner(workers: int | None = None, step: int = 128, timeout_s: floa
     n = workers or os.cpu_count() or 1
 
     def run(specs: list[Spec]) -> Iterator[list[TrialResult]]:
+        hung: set[tuple] = set()
+
+        def cell(spec):
+            d, o, _ = spec
+            return (d.phi1_deg, d.phi2_deg, d.k_ratio, o.r)
+
+        def timed_out(spec):
+            if cell(spec) in hung:
+                return _timed_out(spec, "skipped: another trial of this xc scan did not finish")
+            hung.add(cell(spec))
+            return _timed_out(spec, "the analytic solver did not finish this trial within 5 s")
+
         chunks = [specs[i:i + step] for i in range(0, len(specs), step)]
-        yield from guarded_map(_solve_chunk, chunks, n, timeout_s, lambda spec: _timed_out(spec, timeout_s))
+        yield from guarded_map(_solve_chunk, chunks, n, timeout_s, timed_out, skip=lambda spec: cell(spec) in hung)
 
     return Runner("analytic", getattr(solver, "SOLVER_OPTIONS", None), run, None)
 
@@ -283,7 +312,7 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
         pending: list[TrialResult] = []
         last = time.monotonic()
         for results in runner.run(todo) if todo else ():
-            pending.extend(results)
+            pending.extend(t for t in results if not t.right.message.startswith(NOT_STORED))
             for t in results:
                 key = store.key(runner.name, t.design, t.obj, t.scenario, runner.options)
                 stored[key] = t

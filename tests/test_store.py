@@ -193,5 +193,10 @@ def test_guarded_map_survives_a_hanging_item():
     from compliant_grasp.analysis.sweep import guarded_map
 
     chunks = [list(range(i, i + 4)) for i in range(0, 20, 4)]
-    out = sorted(x for part in guarded_map(_slow_square, chunks, 2, 1.0, lambda item: -item) for x in part)
+    out = sorted(x for part in guarded_map(_slow_square, chunks, 2, 1.0, lambda item: -item, item_timeout_s=1.0)
+                 for x in part)
     assert out == sorted([x * x for x in range(20) if x != 13] + [-13])
+    # items judged not worth retrying after a timeout (e.g. the rest of a hung scan) are reported, not run
+    out = sorted(x for part in guarded_map(_slow_square, chunks, 2, 1.0, lambda item: -item, item_timeout_s=1.0,
+                                           skip=lambda item: item in (12, 14)) for x in part)
+    assert out == sorted([x * x for x in range(20) if x not in (12, 13, 14)] + [-12, -13, -14])
