@@ -22,6 +22,7 @@ from compliant_grasp.models import (
 )
 
 from . import figures
+from .beyond import beyond_sections
 from .claims import evaluate
 from .compare import LABELS, confusion, xc_max_agreement
 from .reading_study import reading_study, threshold_curves
@@ -269,6 +270,9 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, grid_label: str, 
         except ImportError:
             pass
 
+    # the beyond-the-paper studies (issue 7) are run by their own commands and saved next to the store
+    beyond_html, beyond_summary, beyond_figs = beyond_sections(store.path, out)
+
     summary = {
         "generated": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "version": store.version, "grid": grid_label, "quick": "QUICK" in grid_label,
@@ -287,7 +291,8 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, grid_label: str, 
         "engine_options": engine_options,
         "convergence": convergence,
         "videos": videos,
-        "figures": [f.to_json() for f in figs + ([threshold_fig] if threshold_fig else [])],
+        "figures": [f.to_json() for f in figs + ([threshold_fig] if threshold_fig else []) + beyond_figs],
+        "beyond_the_paper": beyond_summary,
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=1, default=str))
 
@@ -370,6 +375,7 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, grid_label: str, 
         claim_rows.append(cells)
     parts.append(_table(["claim", "analytic", "engine"], claim_rows))
 
+    parts.append(beyond_html)
     parts.append("<h2 id='videos'>Sample videos</h2>" + _videos_html(videos))
     parts.append("</body></html>")
     index = out / "index.html"
