@@ -48,7 +48,8 @@ SITE_LINK1, SITE_LINK2, SITE_TIP, SITE_NONE = range(4)
 
 # Why a push ended (index into solver.MESSAGES).
 (MSG_NONE, MSG_TWO_POINT, MSG_A1_ZERO, MSG_A1_PI, MSG_FACE, MSG_FACE_AT_CONTACT, MSG_FN_ZERO, MSG_PASSED,
- MSG_NO_CONTINUATION, MSG_CHATTER, MSG_NO_CONTACT, MSG_FACE_FIRST, MSG_STEP_LIMIT, MSG_ACTUATED) = range(14)
+ MSG_NO_CONTINUATION, MSG_CHATTER, MSG_NO_CONTACT, MSG_FACE_FIRST, MSG_STEP_LIMIT, MSG_ACTUATED,
+ MSG_REVERSAL) = range(15)
 
 # Events, in priority order when two cross within one bisection interval.
 (EV_NONE, EV_A1_ZERO, EV_A1_PI, EV_SECOND, EV_FN, EV_PASSED, EV_TIP_TO_LINK2, EV_LINK2_TO_TIP, EV_LINK2_KNEE,
@@ -56,19 +57,23 @@ SITE_LINK1, SITE_LINK2, SITE_TIP, SITE_NONE = range(4)
 
 # Parameter vector p.
 P_PHI1, P_PHI2, P_KR, P_R, P_XC, P_MU, P_YC0 = range(7)
-# State references: tip stick offset d0 = T - C, rolling start (s0, a0), friction sign, IK branch.
-R_D0X, R_D0Y, R_S0, R_A0, R_SIGMA, R_BRANCH = range(6)
+# State references: tip stick offset d0 = T - C, rolling start (s0, a0), friction sign, IK branch,
+# and the travel up to which a stick entered at a slip reversal skips the cone test.
+R_D0X, R_D0Y, R_S0, R_A0, R_SIGMA, R_BRANCH, R_GRACE = range(7)
 # Solution record: q, th1, th2, a1, a2, fn, ft, aux (b or s), slip coordinate, px, py, residual.
 Q, TH1, TH2, A1, A2, FN, FT, AUX, SLIPC, PX, PY, RES = range(12)
 NSOL = 12
 
 GEOM_TOL = 1e-12  # geometric event tolerance [l, rad]
 SLIP_TOL = 1e-9  # a slip rate [l per l of travel] below this is no slip
-Y_TOL = 1e-12  # event location in travel [l]
+Y_TOL = 1e-11  # event location in travel [l]
 NEWTON_TOL = 1e-13  # residual, relative to 1 + f_n
 H_MIN = 1e-10  # smallest travel increment before declaring no continuation [l]
 CHATTER = 6  # state switches, each within CHATTER_TRAVEL of the last, before declaring jammed
 CHATTER_TRAVEL = 1e-6  # [l]: a stick-slip cycle at a self-locking point advances by tolerances only
+# At a slip reversal, sticking and sliding have the same velocity, so the sticking force only grazes
+# the cone boundary: whether it enters the cone is decided at this travel beyond, above the noise.
+REVERSAL_PROBE = 1e-4  # [l]
 
 
 @njit(cache=True)
@@ -220,9 +225,9 @@ def solve(kind, q0, y, p, ref, out, work):
     if not has_unknown(kind):
         return evaluate(kind, q0, y, p, ref, out)
     q = q0
+    if not evaluate(kind, q, y, p, ref, out):
+        return False
     for _ in range(40):
-        if not evaluate(kind, q, y, p, ref, out):
-            return False
         res = out[RES]
         if abs(res) <= NEWTON_TOL * (1.0 + abs(out[FN])):
             return True
@@ -234,14 +239,38 @@ def solve(kind, q0, y, p, ref, out, work):
         slope = (work[RES] - res) / e
         if slope == 0.0 or not math.isfinite(slope):
             return False
-        dq = -res / slope
-        if dq > 0.05:
-            dq = 0.05
-        elif dq < -0.05:
-            dq = -0.05
+        dq = min(0.05, max(-0.05, -res / slope))
+        # backtrack where the state is undefined (the knee inside the circle, the tip out of reach)
+        for _ in range(30):
+            if evaluate(kind, q + dq, y, p, ref, out):
+                break
+            dq *= 0.5
+        else:
+            return False
         q += dq
         if abs(dq) < 1e-15:
-            return evaluate(kind, q, y, p, ref, out) and abs(out[RES]) <= 1e3 * NEWTON_TOL * (1.0 + abs(out[FN]))
+            return abs(out[RES]) <= 1e3 * NEWTON_TOL * (1.0 + abs(out[FN]))
+    return False
+
+
+@njit(cache=True)
+def reach(kind, sol, y0, y1, p, ref, out, work, dth_max):
+    """Continue the solution sol at y0 to y1 in up to 16 even substeps (a far Newton start can fail)."""
+    for m in (1, 4, 16):
+        q = sol[Q]
+        th1 = sol[TH1]
+        th2 = sol[TH2]
+        ok = True
+        for i in range(1, m + 1):
+            if not solve(kind, q, y0 + (y1 - y0) * i / m, p, ref, out, work) or \
+                    abs(out[TH1] - th1) > dth_max or abs(out[TH2] - th2) > dth_max:
+                ok = False
+                break
+            q = out[Q]
+            th1 = out[TH1]
+            th2 = out[TH2]
+        if ok:
+            return True
     return False
 
 
@@ -253,20 +282,24 @@ def slip_rate(kind, sol, y, p, ref, work):
     sliding of the link's material point over the object). The unknown's rate
     comes from the implicit function theorem, dq/dy = -R_y / R_q.
     """
-    e = 1e-7
     q = sol[Q]
+    e = 1e-7
+    # one-sided differences, from whichever side the state is defined (near the knee only one is)
     if not evaluate(kind, q + e, y, p, ref, work):
-        return math.nan
+        e = -e
+        if not evaluate(kind, q + e, y, p, ref, work):
+            return math.nan
     rq = (work[RES] - sol[RES]) / e
-    if not evaluate(kind, q, y + e, p, ref, work):
-        return math.nan
-    ry = (work[RES] - sol[RES]) / e
     if rq == 0.0:
         return math.nan
-    dq = -ry / rq
-    if not evaluate(kind, q + e * dq, y + e, p, ref, work):
-        return math.nan
-    return (work[SLIPC] - sol[SLIPC]) / e
+    e = 1e-7
+    for _ in range(2):
+        if evaluate(kind, q, y + e, p, ref, work):
+            dq = -(work[RES] - sol[RES]) / rq
+            if evaluate(kind, q + dq, y + e, p, ref, work):
+                return (work[SLIPC] - sol[SLIPC]) / e
+        e = -e
+    return math.nan
 
 
 @njit(cache=True)
@@ -324,7 +357,7 @@ def violation(kind, sol, y, p, ref, work):
         if sol[AUX] > 1.0 + GEOM_TOL:
             return EV_LINK1_KNEE
     if kind == TIP_STICK or kind == LINK2_ROLL:
-        if p[P_MU] * fn - abs(sol[FT]) < -GEOM_TOL * (1.0 + abs(fn)):
+        if y > ref[R_GRACE] and p[P_MU] * fn - abs(sol[FT]) < -GEOM_TOL * (1.0 + abs(fn)):
             return EV_CONE
     elif kind == TIP_SLIDE or kind == LINK2_SLIDE:
         rate = slip_rate(kind, sol, y, p, ref, work)
@@ -445,8 +478,9 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, h_max, dth_max,
     p[P_R] = r
     p[P_XC] = xc
     p[P_MU] = mu
-    ref = np.zeros(6)
+    ref = np.zeros(7)
     ref[R_BRANCH] = 1.0
+    ref[R_GRACE] = -1.0
     sol = np.zeros(NSOL)
     trial = np.zeros(NSOL)
     mid = np.zeros(NSOL)
@@ -502,7 +536,7 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, h_max, dth_max,
         return n
     y = 0.0
     y_face = yc0 - r
-    h = 0.1 * h_max
+    h = 1e-8  # grown fast: a straight finger's deflection goes as sqrt(travel) at first
     q_prev = sol[Q]
     y_prev = -1.0
     last_switch = -1.0
@@ -510,7 +544,7 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, h_max, dth_max,
     switches = 0
     tried = 0
     while True:
-        if n >= nmax - 2:
+        if n >= nmax - 2 or tried > 20 * nmax:
             info[0] = END_ERROR
             info[4] = MSG_STEP_LIMIT
             break
@@ -539,15 +573,14 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, h_max, dth_max,
                 info[0] = END_DEFLECTION_LIMIT
                 info[4] = MSG_FACE
                 break
-            h = min(1.6 * h, h_max)
+            h = min((4.0 if h < 0.01 * h_max else 1.6) * h, h_max)
             continue
         # locate the event: the largest travel at which the state still holds
         lo = y
         hi = y_new
         while hi - lo > Y_TOL:
             ym = 0.5 * (lo + hi)
-            if solve(kind, sol[Q], ym, p, ref, mid, work) and \
-                    abs(mid[TH1] - sol[TH1]) <= dth_max and abs(mid[TH2] - sol[TH2]) <= dth_max:
+            if reach(kind, sol, lo, ym, p, ref, mid, work, dth_max):
                 e = violation(kind, mid, ym, p, ref, work)
                 if e == EV_NONE:
                     lo = ym
@@ -592,10 +625,13 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, h_max, dth_max,
             ref[R_SIGMA] = 1.0 if mid[FT] >= 0.0 else -1.0
         elif ev == EV_SLIP:
             new = TIP_STICK if kind == TIP_SLIDE else LINK2_ROLL
-        elif ev == EV_TIP_TO_LINK2 or ev == EV_LINK1_KNEE:
-            new = LINK2_ROLL
+        elif ev == EV_TIP_TO_LINK2:
+            # the same contact point and force: a sliding contact goes on sliding the same way
+            new = LINK2_SLIDE if kind == TIP_SLIDE else LINK2_ROLL
         elif ev == EV_LINK2_TO_TIP:
-            new = TIP_STICK
+            new = TIP_SLIDE if kind == LINK2_SLIDE else TIP_STICK
+        elif ev == EV_LINK1_KNEE:
+            new = LINK2_ROLL
         else:  # EV_LINK2_KNEE: a straight finger's contact passes the knee onto link 1
             new = LINK1_SLIDE
         if y - last_switch < CHATTER_TRAVEL:
@@ -613,10 +649,18 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, h_max, dth_max,
             info[0] = END_JAMMED
             info[4] = MSG_NO_CONTINUATION
             break
+        if ev == EV_SLIP:
+            # decide the graze: the stick must be inside the cone a little further on
+            if not reach(new, trial, y, y + REVERSAL_PROBE, p, ref, mid, work, dth_max) or \
+                    p[P_MU] * mid[FN] - abs(mid[FT]) < 0.0:
+                info[0] = END_JAMMED
+                info[4] = MSG_REVERSAL
+                break
+            ref[R_GRACE] = y + REVERSAL_PROBE
         kind = new
         sol[:] = trial
         n = _record(n, y, kind, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
-        h = max(min(h, 1e-3 * h_max), 1e3 * H_MIN)
+        h = 1e-8
     if info[0] != END_TWO_POINT and info[0] != END_ERROR:
         contacts[0, 0] = SITE_LINK1 if kind == LINK1_SLIDE else (SITE_LINK2 if kind == LINK2_ROLL or kind == LINK2_SLIDE else SITE_TIP)
         contacts[0, 1] = sol[PX]

@@ -13,6 +13,7 @@ left finger.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass
@@ -21,7 +22,7 @@ import numpy as np
 
 from compliant_grasp.models import (
     TWO_POINT, ClosureReading, ContactPoint, ContactSite, ContactState, Ending, Finger, FingerDesign,
-    FingerPath, FingerResult, FingersOption, GraspObject, Link1Policy, ParameterError, Scenario, Status,
+    FingerPath, FingerResult, FingersOption, GraspObject, Link1Policy, Outcome, ParameterError, Scenario, Status,
     TrialResult, XcMax, xc_max_from, xc_scan,
 )
 
@@ -47,7 +48,8 @@ MESSAGES = {
     kernel.MSG_CHATTER: "jammed: no contact state or friction direction continues the path",
     kernel.MSG_NO_CONTACT: "the object never touches the finger",
     kernel.MSG_FACE_FIRST: "the object reaches the robot face before touching the finger",
-    kernel.MSG_STEP_LIMIT: f"the push needed more than {NMAX} steps",
+    kernel.MSG_STEP_LIMIT: f"the push needed more than {NMAX} steps or {20 * NMAX} tries",
+    kernel.MSG_REVERSAL: "jammed: where the slip reverses, the contact can neither stick nor slide on",
     kernel.MSG_ACTUATED: "two-point contact by actuating joint 2 (link-1 policy 'actuate')",
 }
 
@@ -126,8 +128,10 @@ def push_right(design: FingerDesign, r: float, xc: float, scenario: Scenario,
                     scenario.link1_policy is Link1Policy.ACTUATE, options.h_max, math.radians(options.dth_max_deg),
                     b.ys, b.th1, b.th2, b.states, b.px, b.py, b.fn, b.ft, b.contacts, b.info)
     info = b.info
-    sign = -1.0 if finger is Finger.LEFT else 1.0
     code = int(info[0])
+    if n == 0 and code == kernel.END_NO_CONTACT:
+        return _no_contact(finger, int(info[4]))
+    sign = -1.0 if finger is Finger.LEFT else 1.0
     message = MESSAGES[int(info[4])]
     if design.degenerate and code != kernel.END_NO_CONTACT:
         message = f"{message} (degenerate design {design.degenerate}: tiny perturbations can change the outcome)"
@@ -135,7 +139,7 @@ def push_right(design: FingerDesign, r: float, xc: float, scenario: Scenario,
         return FingerResult(finger, Ending.JAMMED, _SITES[int(info[1])], float(info[2]), float(info[5]),
                             0.0, 0.0, (), FingerPath.empty(), Status.ERROR, message or "internal solver error")
     path = FingerPath(b.ys[:n].copy(), b.th1[:n].copy(), b.th2[:n].copy(),
-                      tuple(_STATES[s] for s in b.states[:n]), sign * b.px[:n], b.py[:n].copy(),
+                      tuple([_STATES[s] for s in b.states[:n].tolist()]), sign * b.px[:n], b.py[:n].copy(),
                       b.fn[:n].copy(), b.ft[:n].copy())
     contacts = tuple(ContactPoint(_SITES[int(c[0])], sign * float(c[1]), float(c[2]), float(c[3]))
                      for c in b.contacts[: int(info[3])])
@@ -145,6 +149,13 @@ def push_right(design: FingerDesign, r: float, xc: float, scenario: Scenario,
         theta1=float(b.th1[n - 1]) if n else 0.0, theta2=float(b.th2[n - 1]) if n else 0.0,
         contacts=contacts, path=path, message=message,
     )
+
+
+@functools.cache
+def _no_contact(finger: Finger, message: int) -> FingerResult:
+    """The push of a finger the object never touches (shared: results are frozen)."""
+    return FingerResult(finger, Ending.NO_CONTACT, ContactSite.NONE, math.nan, 0.0, 0.0, 0.0, (),
+                        FingerPath.empty(), message=MESSAGES[message])
 
 
 def run_trial(design: FingerDesign, obj: GraspObject, scenario: Scenario, reading: ClosureReading = TWO_POINT,
@@ -174,7 +185,7 @@ def xc_max(design: FingerDesign, r: float, scenario: Scenario, reading: ClosureR
         trial = run_trial(design, GraspObject(r, float(xc)), scenario, reading, fingers, options)
         xcs.append(float(xc))
         outcomes.append(trial.outcome)
-        if trial.outcome is not None and trial.outcome.value == "success":
+        if trial.outcome is Outcome.SUCCESS:
             break
     return xc_max_from(xcs, outcomes, step)
 
@@ -194,7 +205,7 @@ def scan_trials(design: FingerDesign, r: float, scenario: Scenario,
         t = run_trial(design, GraspObject(r, float(xc)), scenario, options=options)
         trials.append(t)
         for i, (c, f) in enumerate(pairs):
-            if not done[i] and t.outcome_under(c, f)[0] is not None and t.outcome_under(c, f)[0].value == "success":
+            if not done[i] and t.outcome_under(c, f)[0] is Outcome.SUCCESS:
                 done[i] = True
         if all(done):
             break

@@ -82,7 +82,7 @@ class FingerPath:
         y = np.asarray(self.y, dtype=float)
         y.setflags(write=False)
         object.__setattr__(self, "y", y)
-        states = tuple(ContactState(s) for s in self.state)
+        states = tuple(s if type(s) is ContactState else ContactState(s) for s in self.state)
         if len(states) != n:
             raise ValueError(f"FingerPath.state has {len(states)} entries, expected {n}")
         object.__setattr__(self, "state", states)
