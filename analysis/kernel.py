@@ -73,7 +73,7 @@ CHATTER = 6  # state switches, each within CHATTER_TRAVEL of the last, before de
 CHATTER_TRAVEL = 1e-6  # [l]: a stick-slip cycle at a self-locking point advances by tolerances only
 # At a slip reversal, sticking and sliding have the same velocity, so the sticking force only grazes
 # the cone boundary: whether it enters the cone is decided at this travel beyond, above the noise.
-REVERSAL_PROBE = 1e-4  # [l]
+REVERSAL_PROBE = 1e-5  # [l]
 
 
 @njit(cache=True)

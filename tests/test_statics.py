@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from compliant_grasp.analysis import solver, statics
+from compliant_grasp.analysis import kernel, solver, statics
 from compliant_grasp.models import ContactState, FingerDesign, Link1Policy, Scenario
 
 CS = ContactState
@@ -83,19 +83,38 @@ def test_contact_geometry_every_step(pushes):
             assert err < 1e-9, (d, xc, i, state, err)
 
 
+def _reversal_graze(f, i):
+    """Whether step i lies within kernel.REVERSAL_PROBE after a slide turned into a stick (a slip reversal).
+
+    There the sticking force only grazes the cone boundary (sticking and
+    sliding share their velocity), and the kernel tests the cone at the end of
+    that window instead: the force may lie outside by second-order amounts.
+    """
+    p = f.path
+    for j in range(i, 0, -1):
+        if p.state[j] != p.state[j - 1]:
+            return p.state[j - 1] in (CS.TIP_SLIDE, CS.LINK2_SLIDE) and p.y[i] - p.y[j] <= kernel.REVERSAL_PROBE
+    return False
+
+
 def test_friction_cone_every_step(pushes):
     mu = Scenario().mu
+    grazes = 0
     for d, r, xc, f in pushes:
         for i, state, *_ in rows(f, xc, r):
             fn, ft = f.path.fn[i], f.path.ft[i]
             tol = 1e-9 * max(1.0, abs(fn))
             assert fn >= -tol, (d, xc, i, state, fn)
             if state in STICKING:
+                if _reversal_graze(f, i):
+                    grazes += 1
+                    tol = 1e-6 * max(1.0, abs(fn))
                 assert abs(ft) <= mu * fn + tol, (d, xc, i, state, fn, ft)
             elif state is CS.LINK1_SLIDE and ft == 0.0:
                 continue  # no slip at all (the contact under the centre): friction is not needed
             else:
                 assert abs(abs(ft) - mu * fn) <= tol, (d, xc, i, state, fn, ft)
+    assert grazes < 20
 
 
 def _relative_velocity(d, f, i, point):
