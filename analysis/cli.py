@@ -213,6 +213,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="print performance figures")
     p.add_argument("--what", choices=("analytic", "engine"), required=True)
     p.add_argument("--json", action="store_true")
+    p.add_argument("--workers", type=int, default=None, help="analytic: processes (default: the CPU count)")
+    p.add_argument("--certify", action="store_true",
+                   help="analytic: also rerun the grid at half the step and report what changes")
 
     p = sub.add_parser("convergence", help="engine quasi-staticity: halve push speed and time step on fixed trials")
     p.add_argument("--levels", type=int, default=3, help="halvings of each sequence (default 3)")
@@ -357,9 +360,15 @@ def _bench_engine(args):
     _print(bench(), args.json)
 
 
+def _bench_analytic(args):
+    from compliant_grasp.analysis.bench import bench
+
+    _print(bench(workers=args.workers, certify=args.certify), args.json)
+
+
 def cmd_bench(args):
     """Dispatch on --what; each backend's bench prints its own figures."""
-    handlers = {"engine": _bench_engine}
+    handlers = {"engine": _bench_engine, "analytic": _bench_analytic}
     if args.what not in handlers:
         raise NotBuiltError(f"bench --what {args.what} is not built yet")
     return handlers[args.what](args)
