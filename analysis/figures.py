@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from compliant_grasp.models import FingerDesign, Outcome, right_finger_points
+from compliant_grasp.models import FingerDesign, right_finger_points
 
 from .workspace import Workspace
 

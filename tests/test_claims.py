@@ -1,6 +1,5 @@
 """The claims of SPEC section 6 on synthetic workspaces whose verdicts are known by construction."""
 
-import math
 
 import pytest
 

@@ -1,6 +1,5 @@
 """The result store: round trip, unique keys, resume after a real kill -9, no duplicates."""
 
-import math
 import signal
 import sqlite3
 import subprocess
