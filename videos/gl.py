@@ -77,3 +77,16 @@ def use_backend(name: str) -> None:
     if context is None or context.__module__ != f"mujoco.{name}":
         cause = getattr(module, "_import_error", None) or ImportError(f"MuJoCo bound {context!r}, not mujoco.{name}")
         raise RenderError(failure_message(name, cause))
+    _probe_context(context, name)
+
+
+def _probe_context(context, name: str) -> None:
+    """Create and free a 1x1 context: a library that imports but cannot make a context fails here, clearly."""
+    try:
+        ctx = context(1, 1)
+        try:
+            ctx.make_current()
+        finally:
+            ctx.free()
+    except Exception as e:  # PyOpenGL reports a missing library as NullFunctionError at the first call
+        raise RenderError(failure_message(name, e)) from e
