@@ -66,18 +66,27 @@ def _physics_comment(design, obj, scenario, engine) -> str:
         " Why each physics option has its value:",
         " gravity 0 0 0: the paper's grasp is planar and quasi-static; only springs and contacts act.",
         f" timestep={e.timestep:g} s, push_speed={scenario.push_speed:g} l/s: {scenario.push_speed * e.timestep:.2g} l of",
-        "   travel per step; the convergence study (compliant-grasp convergence) shows that halving",
-        "   speed and step changes no outcome and moves th1, th2 at two-point contact by < 0.5 deg.",
+        "   travel per step, the coarsest pair certified by compliant-grasp convergence: a further",
+        "   halving of either changes no outcome and moves th1, th2 at two-point contact by < 0.5 deg",
+        "   (timestep 0.005 s fails: th2 at two-point contact moves by 0.64 deg).",
+        " Why the contacts chatter: MuJoCo's convex friction model can only slide by moving apart",
+        "   in the normal direction (about mu x the slip), so with mu = 2 a sliding link lifts off by",
+        "   ~1e-4..1e-3 l every few steps and the joint springs press it back; without friction",
+        "   the push is smooth. The mean path is unaffected (the engine tracks the analytic",
+        "   deflections to ~0.1 deg), so contact is detected within touch_margin (pair gap) and",
+        "   classified every step (check_every) rather than damped away by unphysical settings.",
         f" integrator={e.integrator}: joint damping and the base drive's velocity gain are integrated",
         "   implicitly, so the light, heavily damped fingers stay stable at this step.",
         f" cone={e.cone}, impratio={e.impratio:g}: an elliptic cone with friction impedance {e.impratio:g}x the",
         "   normal one keeps a sticking tip from creeping (MuJoCo's advice for contact without slip).",
-        f" noslip_iterations={e.noslip_iterations}: post-solver that removes the residual soft-constraint slip.",
+        f" noslip_iterations={e.noslip_iterations}: the noslip post-solver measurably changed nothing here.",
         f" solver={e.solver}, iterations={e.iterations}, tolerance={e.tolerance:g}: contact forces converged",
         "   to far below the k2 force scale, so fn and ft are quasi-static equilibrium forces.",
         f" contact solref={list(e.solref)}, solimp={list(e.solimp)}: solref[0] >= 2 timesteps for",
         "   stability; dmax near 1 makes the contact stiff against the finger's small effective mass, so",
         f"   penetration stays below penetration_tol={e.penetration_tol:g} l up to the jam force.",
+        f" finger pairs margin=0, gap={e.touch_margin:g} l: contacts up to {e.touch_margin:g} l apart are reported",
+        "   (inactive, no force), so a lifted-off sliding contact still counts as touching.",
         f" capsule radius eps={e.eps:g} l on the links and the face, object cylinder radius r - eps:",
         "   a capsule touching the cylinder is exactly a line touching a circle of radius r.",
         f" joint damping = {e.joint_damping:g} s x stiffness, armature = {e.joint_inertia:g} s^2 x stiffness,",
@@ -201,8 +210,11 @@ def build_spec(design: FingerDesign, obj: GraspObject, scenario: Scenario, engin
     friction = [scenario.mu, scenario.mu, 0.0, 0.0, 0.0]
     pair_geoms = [f"{f.value}_{link}" for f in fingers for link in ("link1", "link2")] + ["face"]
     for g in pair_geoms:
+        # finger pairs: detected up to touch_margin apart (MuJoCo 4: at margin + gap), force
+        # only on contact (margin 0); the gap band's contacts are inactive (efc_address -1)
+        band = 0.0 if g == "face" else engine.touch_margin
         spec.add_pair(name=f"{g}_object", geomname1=g, geomname2="object", condim=3, friction=friction,
-                      solref=list(engine.solref), solimp=list(engine.solimp))
+                      solref=list(engine.solref), solimp=list(engine.solimp), margin=0.0, gap=band)
 
     drive = spec.add_actuator(name="base_drive", target="base_slide", trntype=mujoco.mjtTrn.mjTRN_JOINT)
     drive.set_to_velocity(kv=engine.drive_gain)

@@ -186,9 +186,15 @@ class EngineOptions(_Params):
             beyond it the trial is an engine error.
         limit_tol: joint 1's soft range counts as reached when a1 <= limit_tol [rad], >= 0.
         check_every: substeps between two classifications (one control step), >= 1.
+        touch_margin: a finger contact counts as touching while the link is within
+            this distance of the object [l], >= 0. MuJoCo's convex friction model
+            lifts a sliding contact off by about mu times its slip (sub-1e-3 l
+            bounces, see the README's "Engine settings"); the finger pairs get
+            margin 0 and gap = touch_margin, so a contact inside the band is
+            detected but carries no force: the physics is that of a plain contact.
     """
 
-    timestep: float = 0.005
+    timestep: float = 0.0025
     integrator: str = "implicitfast"
     cone: str = "elliptic"
     impratio: float = 10.0
@@ -208,7 +214,8 @@ class EngineOptions(_Params):
     jam_force: float = 100.0
     penetration_tol: float = 0.01
     limit_tol: float = 1e-3
-    check_every: int = 10
+    check_every: int = 1
+    touch_margin: float = 0.002
 
     def __post_init__(self):
         o = "EngineOptions"
@@ -240,6 +247,8 @@ class EngineOptions(_Params):
         for name in ("joint_inertia", "link_mass", "base_mass", "drive_gain", "jam_force", "penetration_tol"):
             v = _finite(o, name, getattr(self, name))
             _check(o, name, v, v > 0.0, f"{name} > 0")
+        tm = _finite(o, "touch_margin", self.touch_margin)
+        _check(o, "touch_margin", tm, 0.0 <= tm <= 0.01, "0 <= touch_margin <= 0.01 l")
         lt = _finite(o, "limit_tol", self.limit_tol)
         _check(o, "limit_tol", lt, lt >= 0.0, "limit_tol >= 0")
 

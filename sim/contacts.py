@@ -18,9 +18,11 @@ from compliant_grasp.models import ContactSite, ContactState
 
 from .model import Layout
 
-# a link-2 contact is at the tip (the capsule's end cap) when its normal leans
-# beyond the segment's end: n . u2 > TIP_COS; side contacts have n . u2 = 0 to rounding
-TIP_COS = 1e-6
+# a link-2 contact is at the tip (the capsule's end cap) when its point on the line
+# model lies within TIP_TOL [l] of the link's end. The sensors are one substep older
+# than qpos, so a test on the normal's lean (n . u2 > 0) misreads a side contact of a
+# fast-turning link (actuate) as a tip contact; positions lag by only ~1e-4 l.
+TIP_TOL = 1e-3
 # a contact slides when its friction uses this fraction of the cone, else it sticks (rolls)
 SLIDE_FRACTION = 0.99
 
@@ -34,7 +36,10 @@ _CODE = {s: i for i, s in enumerate(STATE_CODES)}
 class Contacts:
     """One classification of n simulations; arrays of shape (n,) unless noted.
 
-    touch1, touch2: link 1 / link 2 (or tip) touches the object.
+    touch1, touch2: link 1 / link 2 (or tip) touches the object: within the
+        pair's margin (EngineOptions.touch_margin), which bridges the convex
+        friction model's sub-margin lift-off of a sliding contact.
+    pressed1, pressed2: that link is in actual contact (distance <= 0), carrying force.
     tip: the link-2 contact is at the tip.
     p1, p2: contact points on the line model, (n, 2) [l] (NaN where absent).
     beta1, beta2: contact angles around the centre from -y, towards the finger [rad].
@@ -47,6 +52,8 @@ class Contacts:
 
     touch1: np.ndarray
     touch2: np.ndarray
+    pressed1: np.ndarray
+    pressed2: np.ndarray
     tip: np.ndarray
     p1: np.ndarray
     p2: np.ndarray
@@ -109,7 +116,10 @@ def classify(sensordata: np.ndarray, qpos: np.ndarray, lay: Layout, phi1: np.nda
         out[f"ft{k}"] = np.where(touch, np.einsum("ij,ij->i", f_tan, u) / k2, 0.0)
         out[f"dist{k}"] = np.where(touch, block[:, 4], 0.0)
         if k == 2:
-            out["tip"] = touch & (np.einsum("ij,ij->i", n, u2) > TIP_COS)
-    pen = np.maximum(0.0, -np.minimum(out.pop("dist1"), out.pop("dist2")))
+            knee = u1  # joint 2 sits one link length (l = 1) along link 1
+            out["tip"] = touch & (np.einsum("ij,ij->i", p - knee, u2) > 1.0 - TIP_TOL)
+    dist1, dist2 = out.pop("dist1"), out.pop("dist2")
+    pressed1, pressed2 = out["touch1"] & (dist1 <= 0.0), out["touch2"] & (dist2 <= 0.0)
+    pen = np.maximum(0.0, -np.minimum(dist1, dist2))
     face = sensordata[:, lay.face] > 0
-    return Contacts(pen=pen, face=face, a1=a1, a2=a2, **out)
+    return Contacts(pressed1=pressed1, pressed2=pressed2, pen=pen, face=face, a1=a1, a2=a2, **out)

@@ -10,7 +10,8 @@ control step (``check_every`` substeps) from the contact sensors, vectorised
 over the simulations still running (:mod:`sim.contacts`). It ends at once when
 its outcome is decided:
 
-- two-point contact: link 1 and link 2 (or the tip) touch the object;
+- two-point contact: link 1 and link 2 (or the tip) touch the object (within
+  ``touch_margin``, each having pressed on it at least once);
 - deflection limit: ``a1 <= limit_tol`` (joint 1's soft range), or the object
   touches the face while touching the finger;
 - released: no contact for ``release_travel`` of travel after contact;
@@ -110,6 +111,8 @@ class _Chunk:
         self.y_first = np.full(n, np.nan)
         self.t_act = np.zeros(n)
         self.last_touch = np.zeros(n)
+        self.pressed1 = np.zeros(n, dtype=bool)  # link 1 / link 2 has pressed on the object since the start
+        self.pressed2 = np.zeros(n, dtype=bool)
         self.first_site = [ContactSite.NONE] * n
         self.final = [None] * n
         cap = int(max(self.travel_limit) / (min(self.speed) * engine.timestep * engine.check_every * PATH_EVERY)) + 4
@@ -152,8 +155,9 @@ class _Chunk:
         warn = self.batch.warning[ids, :, 0].sum(axis=1) > 0
         finite = np.isfinite(q).all(axis=1) & np.isfinite(qv).all(axis=1) & np.isfinite(sd).all(axis=1)
 
-        # first contact: the push starts; with 'actuate', a link-1 first contact stops the base
-        start = (phase == _APPROACH) & touch
+        # first contact (a link actually on the object, not just inside the margin band):
+        # the push starts; with 'actuate', a link-1 first contact stops the base
+        start = (phase == _APPROACH) & (c.pressed1 | c.pressed2)
         for j in np.flatnonzero(start):
             i = ids[j]
             self.y_first[i] = y[j]
@@ -166,11 +170,16 @@ class _Chunk:
                 self.ctrl[i, lay.base_u] = 0.0
         phase = self.phase[ids]
         self.last_touch[ids[touch]] = y[touch]
+        self.pressed1[ids] |= c.pressed1
+        self.pressed2[ids] |= c.pressed2
         acting = phase == _ACTUATE
         if acting.any():
             k = ids[acting]
             self.ctrl[k, lay.motor_u] = self.k2[k] * (self.speed[k] / 1.0) * (self.time[k] - self.t_act[k])
 
+        # two-point contact: both links within the touch band, and each has pressed on the
+        # object at least once (the band bridges lift-off; it must not anticipate an arrival)
+        two_point = c.touch1 & c.touch2 & self.pressed1[ids] & self.pressed2[ids]
         travel = y - self.y_first[ids]
         ending = np.full(ids.size, -1, dtype=np.int8)
         pushing = phase == _PUSH
@@ -182,7 +191,7 @@ class _Chunk:
         jam |= acting & (self.ctrl[ids, lay.motor_u] > e.jam_force)
         for code, mask in ((Ending.NO_CONTACT, (phase == _APPROACH) & (c.face | (centre[:, 1] - self.r[ids] <= 0))),
                            (Ending.RELEASED, released | folded), (Ending.JAMMED, jam),
-                           (Ending.DEFLECTION_LIMIT, limit), (Ending.TWO_POINT, started & c.touch1 & c.touch2)):
+                           (Ending.DEFLECTION_LIMIT, limit), (Ending.TWO_POINT, started & two_point)):
             ending[mask] = _ENDINGS.index(code)
         errors = {
             "non-finite state": ~finite,

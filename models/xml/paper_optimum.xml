@@ -5,19 +5,28 @@
 
  Why each physics option has its value:
  gravity 0 0 0: the paper's grasp is planar and quasi-static; only springs and contacts act.
- timestep=0.005 s, push_speed=0.05 l/s: 0.00025 l of
-   travel per step; the convergence study (compliant-grasp convergence) shows that halving
-   speed and step changes no outcome and moves th1, th2 at two-point contact by < 0.5 deg.
+ timestep=0.0025 s, push_speed=0.05 l/s: 0.00013 l of
+   travel per step, the coarsest pair certified by compliant-grasp convergence: a further
+   halving of either changes no outcome and moves th1, th2 at two-point contact by < 0.5 deg
+   (timestep 0.005 s fails: th2 at two-point contact moves by 0.64 deg).
+ Why the contacts chatter: MuJoCo's convex friction model can only slide by moving apart
+   in the normal direction (about mu x the slip), so with mu = 2 a sliding link lifts off by
+   ~1e-4..1e-3 l every few steps and the joint springs press it back; without friction
+   the push is smooth. The mean path is unaffected (the engine tracks the analytic
+   deflections to ~0.1 deg), so contact is detected within touch_margin (pair gap) and
+   classified every step (check_every) rather than damped away by unphysical settings.
  integrator=implicitfast: joint damping and the base drive's velocity gain are integrated
    implicitly, so the light, heavily damped fingers stay stable at this step.
  cone=elliptic, impratio=10: an elliptic cone with friction impedance 10x the
    normal one keeps a sticking tip from creeping (MuJoCo's advice for contact without slip).
- noslip_iterations=0: post-solver that removes the residual soft-constraint slip.
+ noslip_iterations=0: the noslip post-solver measurably changed nothing here.
  solver=newton, iterations=100, tolerance=1e-10: contact forces converged
    to far below the k2 force scale, so fn and ft are quasi-static equilibrium forces.
  contact solref=[0.01, 1.0], solimp=[0.99, 0.9999, 0.001, 0.5, 2.0]: solref[0] >= 2 timesteps for
    stability; dmax near 1 makes the contact stiff against the finger's small effective mass, so
    penetration stays below penetration_tol=0.01 l up to the jam force.
+ finger pairs margin=0, gap=0.002 l: contacts up to 0.002 l apart are reported
+   (inactive, no force), so a lifted-off sliding contact still counts as touching.
  capsule radius eps=0.01 l on the links and the face, object cylinder radius r - eps:
    a capsule touching the cylinder is exactly a line touching a circle of radius r.
  joint damping = 0.1 s x stiffness, armature = 0.0025 s^2 x stiffness,
@@ -31,7 +40,7 @@
 -->
   <compiler angle="radian"/>
 
-  <option timestep="0.005" impratio="10" tolerance="1e-10" gravity="0 0 0" integrator="implicitfast" cone="elliptic"/>
+  <option timestep="0.0025" impratio="10" tolerance="1e-10" gravity="0 0 0" integrator="implicitfast" cone="elliptic"/>
 
   <default>
     <default class="compliant_grasp">
@@ -84,10 +93,10 @@
   </worldbody>
 
   <contact>
-    <pair geom1="right_link1" geom2="object" name="right_link1_object" friction="2 2 0 0 0" solref="0.01" solimp="0.99 0.9999"/>
-    <pair geom1="right_link2" geom2="object" name="right_link2_object" friction="2 2 0 0 0" solref="0.01" solimp="0.99 0.9999"/>
-    <pair geom1="left_link1" geom2="object" name="left_link1_object" friction="2 2 0 0 0" solref="0.01" solimp="0.99 0.9999"/>
-    <pair geom1="left_link2" geom2="object" name="left_link2_object" friction="2 2 0 0 0" solref="0.01" solimp="0.99 0.9999"/>
+    <pair geom1="right_link1" geom2="object" name="right_link1_object" friction="2 2 0 0 0" solref="0.01" solimp="0.99 0.9999" gap="0.002"/>
+    <pair geom1="right_link2" geom2="object" name="right_link2_object" friction="2 2 0 0 0" solref="0.01" solimp="0.99 0.9999" gap="0.002"/>
+    <pair geom1="left_link1" geom2="object" name="left_link1_object" friction="2 2 0 0 0" solref="0.01" solimp="0.99 0.9999" gap="0.002"/>
+    <pair geom1="left_link2" geom2="object" name="left_link2_object" friction="2 2 0 0 0" solref="0.01" solimp="0.99 0.9999" gap="0.002"/>
     <pair geom1="face" geom2="object" name="face_object" friction="2 2 0 0 0" solref="0.01" solimp="0.99 0.9999"/>
   </contact>
 
