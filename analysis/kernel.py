@@ -254,15 +254,20 @@ def solve(kind, q0, y, p, ref, out, work):
 
 
 @njit(cache=True)
-def reach(kind, sol, y0, y1, p, ref, out, work, dth_max):
-    """Continue the solution sol at y0 to y1 in up to 16 even substeps (a far Newton start can fail)."""
+def reach(kind, sol, y0, y1, slope, p, ref, out, work, dth_max):
+    """Continue the solution sol at y0 to y1 in up to 16 even substeps, each started at q + slope dy.
+
+    A far Newton start can fail, and near the knee the state is defined only in
+    a thin band around the solution, so the start follows the known slope dq/dy.
+    """
+    dy = y1 - y0
     for m in (1, 4, 16):
         q = sol[Q]
         th1 = sol[TH1]
         th2 = sol[TH2]
         ok = True
         for i in range(1, m + 1):
-            if not solve(kind, q, y0 + (y1 - y0) * i / m, p, ref, out, work) or \
+            if not solve(kind, q + slope * dy / m, y0 + dy * i / m, p, ref, out, work) or \
                     abs(out[TH1] - th1) > dth_max or abs(out[TH2] - th2) > dth_max:
                 ok = False
                 break
@@ -578,17 +583,17 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, h_max, dth_max,
         # locate the event: the largest travel at which the state still holds
         lo = y
         hi = y_new
+        slope = (trial[Q] - sol[Q]) / (y_new - y) if ok and has_unknown(kind) else 0.0
         while hi - lo > Y_TOL:
             ym = 0.5 * (lo + hi)
-            if reach(kind, sol, lo, ym, p, ref, mid, work, dth_max):
+            if reach(kind, sol, lo, ym, slope, p, ref, mid, work, dth_max):
                 e = violation(kind, mid, ym, p, ref, work)
                 if e == EV_NONE:
                     lo = ym
                     sol[:] = mid
                     continue
                 ev = e
-            else:
-                ev = EV_NO_SOLUTION
+            # where the state cannot be reached, the event already seen beyond stands
             hi = ym
         if lo > y:
             y_prev = -1.0
@@ -651,7 +656,7 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, h_max, dth_max,
             break
         if ev == EV_SLIP:
             # decide the graze: the stick must be inside the cone a little further on
-            if not reach(new, trial, y, y + REVERSAL_PROBE, p, ref, mid, work, dth_max) or \
+            if not reach(new, trial, y, y + REVERSAL_PROBE, 0.0, p, ref, mid, work, dth_max) or \
                     p[P_MU] * mid[FN] - abs(mid[FT]) < 0.0:
                 info[0] = END_JAMMED
                 info[4] = MSG_REVERSAL
