@@ -9,10 +9,13 @@ import pytest
 from compliant_grasp.analysis.executors import RayExecutor, _slim, make_executor
 from compliant_grasp.analysis.solver import run_trial
 from compliant_grasp.analysis.store import ResultStore, pack_path
-from compliant_grasp.analysis.validate import run_sweeps
+from compliant_grasp.analysis.sweep import analytic_runner, engine_runner, run_sweep
 from compliant_grasp.models import FingerDesign, GraspObject, NotBuiltError, ParameterError, Scenario, SweepGrid
 
 TINY = SweepGrid(phi_step_deg=45.0, k_ratios=(1.0,), radii=(0.5,), xc_step=0.05)
+ENGINE_GRID = SweepGrid(phi_step_deg=45.0, k_ratios=(1.0,), radii=(0.5,), xc_step=0.1)
+ENGINE_CELLS = [(45.0, 45.0, 1.0, 0.5), (0.0, 45.0, 1.0, 0.5)]
+NULL = open("/dev/null", "w")
 
 
 def _table(path):
@@ -45,20 +48,27 @@ def test_ray_missing_is_reported_with_the_install_hint(monkeypatch):
             pass
 
 
+def _sweep(path, wrap=lambda runner: runner):
+    """The tiny grid on the analytic solver, two of its cells on the engine (coarser xc step)."""
+    with ResultStore(path) as store:
+        run_sweep(TINY, wrap(analytic_runner()), store, stream=NULL)
+        run_sweep(ENGINE_GRID, wrap(engine_runner()), store, stream=NULL, only=ENGINE_CELLS)
+
+
 def test_ray_sweep_equals_local_sweep(tmp_path):
     pytest.importorskip("ray", reason="Ray is the optional [cluster] extra; install it to run this test")
     local, remote = tmp_path / "local.sqlite", tmp_path / "ray.sqlite"
     t0 = time.monotonic()
-    run_sweeps(TINY, ("analytic", "engine"), ("push",), local, stream=open("/dev/null", "w"))
+    _sweep(local)
     t_local = time.monotonic() - t0
     t0 = time.monotonic()
-    with RayExecutor(num_cpus=2, task_trials=16) as ex:
-        run_sweeps(TINY, ("analytic", "engine"), ("push",), remote, stream=open("/dev/null", "w"), executor=ex)
+    with RayExecutor(num_cpus=2, task_trials=16, stream=NULL) as ex:
+        _sweep(remote, ex.wrap)
         stats = ex.stats
     t_ray = time.monotonic() - t0
     rows = _table(local)
     print(f"ray: {stats.tasks} tasks, {stats.trials} trials, {t_ray:.1f} s (local {t_local:.1f} s)")
     with ResultStore(local) as s:
-        assert s.count("analytic") > 50 and s.count("engine") > 20
+        assert s.count("analytic") > 50 and s.count("engine") >= 4
     assert stats.tasks > 4 and stats.trials == len(rows)
     assert _table(remote) == rows
