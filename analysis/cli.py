@@ -197,7 +197,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT)
     p.add_argument("--threads", type=_typed(int, lambda v: v >= 0, "an integer >= 0"), default=0,
                    help="engine batch threads (default 0: all CPUs)")
-    p.add_argument("--store", default="results/results.sqlite", help="SQLite result store")
+    p.add_argument("--store", default="results/sensitivity.sqlite",
+                   help="SQLite result store (default: its own, so that no setting reloads the main sweep's rows)")
     p.add_argument("-o", "--output", default="results/sensitivity.json", help="JSON output (the report reads it)")
 
     p = sub.add_parser("study", help="the friction study or the width-normalised workspace (analytic, via the store)")
