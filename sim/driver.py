@@ -48,7 +48,8 @@ from .model import finger_model, layout
 
 BACKEND = "engine"
 RELEASE_TRAVEL = 0.02  # travel without contact after which a contact counts as lost [l]
-PATH_EVERY = 2  # control steps between two recorded path points
+PATH_TRAVEL = 0.005  # travel between two recorded path points at the slowest push of a chunk [l]
+PATH_ROWS = 2000  # recorded path points per push, at most
 MAX_SIMS = 2048  # simulations per batch
 
 Spec = tuple[FingerDesign, GraspObject, Scenario]
@@ -115,8 +116,10 @@ class _Chunk:
         self.pressed2 = np.zeros(n, dtype=bool)
         self.first_site = [ContactSite.NONE] * n
         self.final = [None] * n
-        cap = int(max(self.travel_limit) / (min(self.speed) * engine.timestep * engine.check_every * PATH_EVERY)) + 4
-        self.path = np.full((n, min(cap, 2000), 8), np.nan)
+        per_check = min(self.speed) * engine.timestep * engine.check_every
+        self.path_every = max(1, int(round(PATH_TRAVEL / per_check)))  # control steps between path points
+        cap = int(max(self.travel_limit) / (per_check * self.path_every)) + 4
+        self.path = np.full((n, min(cap, PATH_ROWS), 8), np.nan)
         self.npath = np.zeros(n, dtype=np.int64)
         self.ncheck = 0
         self.steps = 0  # substeps simulated, all simulations together
@@ -161,7 +164,7 @@ class _Chunk:
         for j in np.flatnonzero(start):
             i = ids[j]
             self.y_first[i] = y[j]
-            self.first_site[i] = ContactSite.LINK1 if c.touch1[j] and not c.touch2[j] else (
+            self.first_site[i] = ContactSite.LINK1 if c.pressed1[j] and not c.pressed2[j] else (
                 ContactSite.TIP if c.tip[j] else ContactSite.LINK2)
             self.phase[i] = _PUSH
             if self.actuate[i] and self.first_site[i] is ContactSite.LINK1:
@@ -200,23 +203,27 @@ class _Chunk:
             "travel limit reached": started & (travel > self.travel_limit[ids]),
         }
 
-        rec = started & ((self.ncheck % PATH_EVERY == 0) | (ending >= 0))
+        rec = started & ((self.ncheck % self.path_every == 0) | (ending >= 0))
         for mask in errors.values():
             rec &= ~mask
         if rec.any():
             self._record(ids[rec], travel, q, c, rec, actuating=acting[rec])
 
+        bad = np.zeros(ids.size, dtype=bool)
+        for mask in errors.values():
+            bad |= mask
         finished = []
-        for j, i in enumerate(ids):
-            bad = [why for why, mask in errors.items() if mask[j]]
-            if bad:
-                self._fail(int(i), bad[0] + (f" (warnings: {self._warnings(int(i))})" if warn[j] else ""))
-                finished.append(int(i))
-            elif ending[j] >= 0:
+        # Python work only for the pushes that end at this control step
+        for j in np.flatnonzero(bad | (ending >= 0)):
+            i = int(ids[j])
+            if bad[j]:
+                why = next(why for why, mask in errors.items() if mask[j])
+                self._fail(i, why + (f" (warnings: {self._warnings(i)})" if warn[j] else ""))
+            else:
                 self.phase[i] = _DONE
                 self.ending[i] = ending[j]
                 self.final[i] = self._final(j, i, c, q, travel)
-                finished.append(int(i))
+            finished.append(i)
         return finished
 
     def _warnings(self, i: int) -> str:
