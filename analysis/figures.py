@@ -65,22 +65,29 @@ def _save(fig, folder: Path, name: str, caption: str) -> FigureFile:
     return FigureFile(name, f"{name}.png", f"{name}.svg", caption)
 
 
-def _mask_invalid(ax, step):
-    """Grey out phi1 + phi2 > 90 deg (invalid designs), the upper right half of each panel."""
-    ax.fill([0, 90 + step, 90 + step], [90 + step, 90 + step, 0], color="#DDDDDD", zorder=0, lw=0)
-    ax.plot([0, 90], [90, 0], color="#555555", lw=0.8)
-    ax.text(62, 62, "invalid\nphi1+phi2>90", ha="center", va="center", fontsize=7, color="#555555")
+def _mask_invalid(ax, step, edge=0.0):
+    """Grey out phi1 + phi2 > 90 deg + edge (invalid designs), the upper right half of each panel.
+
+    edge: 0 for contour maps (the data end on the line), the cell size for maps of cells centred on the grid.
+    """
+    b = 90 + edge
+    ax.fill([0, 0, 90 + step, 90 + step, b], [b, 90 + step, 90 + step, 0, 0], color="#DDDDDD", zorder=3, lw=0)
+    ax.plot([0, 90], [90, 0], color="#555555", lw=0.8, zorder=4)
+    ax.text(62, 62, "invalid\nphi1+phi2>90", ha="center", va="center", fontsize=7, color="#555555", zorder=4)
 
 
-def figure4(ws: Workspace, folder: Path, name: str, what_ran: str) -> FigureFile:
-    """(xc)max/l over (phi1, phi2): rows r/l, columns k1/k2, contours every 0.05."""
+def figure4(ws: Workspace, folder: Path, name: str, what_ran: str, vmax: float | None = None) -> FigureFile:
+    """(xc)max/l over (phi1, phi2): rows r/l, columns k1/k2, contours every 0.05.
+
+    vmax: top of the colour scale [l] (give both backends the same one to compare them); default: the data's.
+    """
     plt = _plt()
     grid = ws.grid
     rows, cols = grid.radii, grid.k_ratios
     fig, axes = plt.subplots(len(rows), len(cols), figsize=(3.3 * len(cols) + 1, 3.0 * len(rows)), squeeze=False,
                              sharex=True, sharey=True)
-    top = max((np.nanmax(ws.panel_array(k, r)[0]) for k in cols for r in rows
-               if np.isfinite(ws.panel_array(k, r)[0]).any()), default=1.0)
+    top = vmax if vmax is not None else max((np.nanmax(ws.panel_array(k, r)[0]) for k in cols for r in rows
+                                             if np.isfinite(ws.panel_array(k, r)[0]).any()), default=1.0)
     levels = np.arange(0.0, max(top, CONTOUR_STEP) + CONTOUR_STEP, CONTOUR_STEP)
     mappable = None
     for i, r in enumerate(rows):
@@ -133,7 +140,7 @@ def difference_map(a: Workspace, b: Workspace, folder: Path, name: str, what_ran
                               cmap="cividis", vmin=-lim, vmax=lim, interpolation="nearest")
             ok = np.isfinite(d)
             share = float(np.mean(np.abs(d[ok]) <= 0.02 + 1e-6)) if ok.any() else math.nan
-            _mask_invalid(ax, step)
+            _mask_invalid(ax, step, step)
             ax.set_xlim(-step / 2, 90 + step / 2)
             ax.set_ylim(-step / 2, 90 + step / 2)
             ax.set_title(f"r/l={r:g}, k1/k2={k:g}: {100 * share:.0f}% within 0.02", fontsize=8)
@@ -169,7 +176,7 @@ def figure5(ws: Workspace, folder: Path, name: str, what_ran: str, r: float = 0.
             colour, hatch = OUTCOME_STYLE[label]
             ax.add_patch(Rectangle((p1 - step / 2, p2 - step / 2), step, step, facecolor=colour, hatch=hatch,
                                    edgecolor="#333333", lw=0.2))
-        _mask_invalid(ax, step)
+        _mask_invalid(ax, step, step)
         ax.set_xlim(-step / 2, 90 + step / 2)
         ax.set_ylim(-step / 2, 90 + step / 2)
         ax.set_aspect("equal")

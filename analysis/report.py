@@ -5,7 +5,8 @@ and which of the paper's claims hold on each side), then the agreement
 statistics, the figures, the engine options and convergence evidence, the
 reading study and the claims table. Nothing is solved again except the six
 path-overlay trials, rerun at full path resolution (the store keeps decimated
-paths) when both backends are importable.
+paths) on the analytic solver when it is importable (an engine push takes
+minutes on its own, so the engine's overlays are its stored, decimated paths).
 """
 
 from __future__ import annotations
@@ -98,7 +99,8 @@ def _overlay_cases(scans: dict[str, Scans], default: dict) -> list[dict]:
 
 def _overlay_results(cases: list[dict], scans: dict[str, Scans], reading, rerun: bool,
                      store: ResultStore) -> list[dict]:
-    """Fill each case with both backends' deciding finger, rerun at full resolution when asked and possible."""
+    """Fill each case with both backends' deciding finger: the analytic one rerun at full resolution when
+    asked and possible, the engine's (and otherwise the analytic's) from the store."""
     specs = [(FingerDesign(c["cell"][0], c["cell"][1], c["cell"][2]), GraspObject(c["cell"][3], c["xc"]), Scenario())
              for c in cases]
     runs = {}
@@ -108,15 +110,6 @@ def _overlay_results(cases: list[dict], scans: dict[str, Scans], reading, rerun:
         from . import solver
 
         runs["analytic"] = [solver.run_trial(*s) for s in specs]
-    except (ImportError, NotBuiltError):
-        pass
-    try:
-        if not rerun:
-            raise NotBuiltError("reruns not requested")
-        from compliant_grasp import sim
-
-        done = {(t.design, t.obj): t for group in sim.run_trials(specs) for t in group}
-        runs["engine"] = [done.get((d, o)) for d, o, _ in specs]
     except (ImportError, NotBuiltError):
         pass
     out = []
@@ -202,8 +195,8 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, grid_label: str, 
                  rerun_overlays: bool = True) -> Path:
     """Write index.html, summary.json and the figures into out_dir; returns index.html's path.
 
-    rerun_overlays: rerun the six overlay trials on both backends for full-resolution paths
-        (otherwise the stored, decimated paths are drawn).
+    rerun_overlays: rerun the six overlay trials on the analytic solver for full-resolution paths
+        (otherwise, and always for the engine, the stored decimated paths are drawn).
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -235,16 +228,17 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, grid_label: str, 
     curves = [c for s in push.values() for c in threshold_curves(s)]
 
     figs = []
+    top = max((w.value for ws in default.values() for w in ws.cells.values() if w.complete), default=1.0)
     for b, ws in default.items():
-        figs.append(figures.figure4(ws, out, f"figure4_{b}", what_ran))
+        figs.append(figures.figure4(ws, out, f"figure4_{b}", what_ran, vmax=top))
     if len(default) == 2:
         figs.append(figures.difference_map(default["analytic"], default["engine"], out, "figure4_difference", what_ran))
     for b, ws in default.items():
         figs.append(figures.figure5(ws, out, f"figure5_{b}", what_ran))
     cases = _overlay_results(_overlay_cases(push, default), push, reading, rerun_overlays, store)
     if cases:
-        how = "overlay trials rerun at full path resolution" if rerun_overlays else \
-            "overlay paths as stored (decimated to 12 steps per finger)"
+        how = ("analytic overlay paths rerun at full resolution, engine paths as stored (decimated to 12 steps)"
+               if rerun_overlays else "overlay paths as stored (decimated to 12 steps per finger)")
         figs.append(figures.path_overlays(cases, out, "path_overlays", f"{what_ran}; {how}"))
     opt = default.get("analytic", {}).cells.get(OPTIMUM) if "analytic" in default else None
     if opt is not None and opt.xc_max is not None:
