@@ -69,6 +69,7 @@ SLIP_TOL = 1e-9  # a slip rate [l per l of travel] below this is no slip
 Y_TOL = 1e-11  # event location in travel [l]
 NEWTON_TOL = 1e-13  # residual, relative to 1 + f_n
 H_MIN = 1e-10  # smallest travel increment before declaring no continuation [l]
+PREDICTOR_RATIO = 0.25  # largest predictor error, as a fraction of the predicted change
 CHATTER = 6  # state switches, each within CHATTER_TRAVEL of the last, before declaring jammed
 CHATTER_TRAVEL = 1e-6  # [l]: a stick-slip cycle at a self-locking point advances by tolerances only
 # At a slip reversal, sticking and sliding have the same velocity, so the sticking force only grazes
@@ -543,6 +544,8 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, h_max, dth_max,
     y_face = yc0 - r
     h = 1e-8  # grown fast: a straight finger's deflection goes as sqrt(travel) at first
     q_prev = sol[Q]
+    th1_prev = 0.0
+    th2_prev = 0.0
     y_prev = -1.0
     last_switch = -1.0
     chatter = 0
@@ -555,12 +558,20 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, h_max, dth_max,
             break
         y_new = min(y + h, y_face)
         guess = sol[Q]
-        if y_prev >= 0.0 and has_unknown(kind) and states[n - 1] == kind:
-            guess = sol[Q] + (sol[Q] - q_prev) / (y - y_prev) * (y_new - y)
+        predicted = y_prev >= 0.0 and has_unknown(kind) and states[n - 1] == kind
+        if predicted:
+            w = (y_new - y) / (y - y_prev)
+            guess = sol[Q] + (sol[Q] - q_prev) * w
         tried += 1
         ok = solve(kind, guess, y_new, p, ref, trial, work)
         if ok:
             ok = abs(trial[TH1] - sol[TH1]) <= dth_max and abs(trial[TH2] - sol[TH2]) <= dth_max
+            # another branch can pass within dth_max: on one smooth branch the linear predictor's
+            # error is second order, small against the step's own change
+            if ok and predicted:
+                for now, before, new in ((sol[TH1], th1_prev, trial[TH1]), (sol[TH2], th2_prev, trial[TH2])):
+                    change = (now - before) * w
+                    ok = ok and abs(new - now - change) <= PREDICTOR_RATIO * abs(change) + 1e-9
         if not ok:
             if y_new - y > H_MIN:
                 h = 0.5 * (y_new - y)
@@ -570,6 +581,8 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, h_max, dth_max,
             ev = violation(kind, trial, y_new, p, ref, work)
         if ev == EV_NONE:
             q_prev = sol[Q]
+            th1_prev = sol[TH1]
+            th2_prev = sol[TH2]
             y_prev = y
             sol[:] = trial
             y = y_new
@@ -600,6 +613,12 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, h_max, dth_max,
             y = lo
             n = _record(n, y, kind, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
         # what happens there
+        if ev != EV_SECOND and ev != EV_A1_ZERO and y_face - y <= 1e-9:
+            # anything else within rounding of the face is the object reaching it (and at xc = 0 on
+            # link 1 the tangent from the base degenerates there)
+            info[0] = END_DEFLECTION_LIMIT
+            info[4] = MSG_FACE
+            break
         if ev == EV_A1_ZERO or ev == EV_A1_PI:
             info[0] = END_DEFLECTION_LIMIT
             info[4] = MSG_A1_ZERO if ev == EV_A1_ZERO else MSG_A1_PI
@@ -613,11 +632,6 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, h_max, dth_max,
         if ev == EV_FN or ev == EV_PASSED:
             info[0] = END_RELEASED
             info[4] = MSG_FN_ZERO if ev == EV_FN else MSG_PASSED
-            break
-        if ev == EV_NO_SOLUTION and y_face - y <= 1e-9:
-            # the tangent from the base degenerates as the object reaches the face (xc = 0 on link 1)
-            info[0] = END_DEFLECTION_LIMIT
-            info[4] = MSG_FACE
             break
         if ev == EV_NO_SOLUTION:
             info[0] = END_JAMMED
