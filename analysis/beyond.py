@@ -121,7 +121,11 @@ def _friction_html(f: dict, fig) -> str:
              _f(changes[m]["share_within"]), changes[m]["outcome_beyond_changed"]] for m in mus]
     low = min(mus)
     c = changes[low]
-    finding = (f"<p><b>Finding:</b> from mu={f['reference_mu']:g} down to mu={low:g}, "
+    panels = {float(m): {(p["k_ratio"], p["r"]): p["max"] for p in v} for m, v in f["panels"].items()}
+    ref = panels[float(f["reference_mu"])]
+    shift = max(abs(panels[m][key] - ref[key]) for m in mus for key in ref)
+    finding = (f"<p><b>Finding:</b> the nine panels' maxima of (xc)max move by at most {shift:.3f} l over "
+               f"mu = {', '.join(f'{m:g}' for m in mus)}; design by design, from mu={f['reference_mu']:g} down to mu={low:g}, "
                f"{100 * (c['share_within'] or 0):.0f} % of designs keep (xc)max within {f['agree_within']:g} l "
                f"(mean change {_f(c['mean_abs'])} l, largest {_f(c['max_abs'])} l). The paper's remark that "
                f"friction barely changes the workspace "
@@ -147,9 +151,17 @@ def _width_html(w: dict, fig) -> str:
         fmt = lambda ds: ", ".join(f"({a:g}, {b:g})" for a, b in ds[:3]) + (" ..." if len(ds) > 3 else "")  # noqa: E731
         rows.append([f"{link['k_ratio']:g}", f"{link['r']:g}", f"{_f(link['max'], 2)} at {fmt(link['at'])}",
                      f"{_f(width['max'], 2)} at {fmt(width['at'])}"])
+    moved = [p for p in w["panels"] if p["width"]["at"] and p["link"]["at"]
+             and not set(map(tuple, p["width"]["at"])) & set(map(tuple, p["link"]["at"]))]
+    phi1 = sorted({d[0] for p in w["panels"] for d in p["width"]["at"]})
+    finding = (f"<p><b>Finding:</b> per unit width, the optimum moves away from the link-length optimum in "
+               f"{len(moved)} of {len(w['panels'])} panels, to phi1 = {', '.join(f'{a:g}' for a in phi1)} deg: a "
+               "narrow grasper (small reach) still captures an object whose centre lies well outside its own "
+               "width, since the object's radius reaches the fingers, so the measure favours narrow graspers "
+               "the more the larger the object.</p>")
     return (f"<p>Analytic, closure={_e(w['reading'])}, fingers={_e(w['fingers'])}, mu={w['mu']:g}; {_e(w['grid'])}. "
             "The grasper's overall rest width is W = 2 reach (the outermost x of each rest finger); the capture "
-            "width 2 (xc)max per unit W is (xc)max / reach.</p>"
+            "width 2 (xc)max per unit W is (xc)max / reach.</p>" + finding
             + _table(["k1/k2", "r/l", "optimum of (xc)max / l", "optimum of (xc)max / reach"], rows)
             + (_figure(fig) if fig else ""))
 

@@ -32,7 +32,7 @@ def _contours(ax, angles, values, levels, step):
     masked = np.ma.masked_invalid(arr)
     mappable = None
     if masked.count() >= 4 and np.nanmax(arr) > np.nanmin(arr):
-        mappable = ax.contourf(p1, p2, masked, levels=levels, cmap="viridis")
+        mappable = ax.contourf(p1, p2, masked, levels=levels, cmap="viridis", extend="max")
         ax.contour(p1, p2, masked, levels=levels, colors="k", linewidths=0.4)
     _mask_invalid(ax, step)
     ax.set_xlim(0, 90)
@@ -107,6 +107,7 @@ def friction_figure(study: dict, folder: Path, name: str) -> FigureFile:
         ax.set_xscale("log")
         ax.set_xticks(mus)
         ax.set_xticklabels([f"{m:g}" for m in mus])
+        ax.xaxis.set_minor_formatter(plt.NullFormatter())
         ax.set_xlabel("friction coefficient mu")
         ax.grid(alpha=0.3)
     a.set_ylabel("panel maximum of (xc)max / l")
@@ -127,8 +128,10 @@ def width_figure(study: dict, folder: Path, name: str) -> FigureFile:
     radii = sorted({p["link"]["r"] for p in panels})
     ks = sorted({p["link"]["k_ratio"] for p in panels})
     plt, fig, axes = _grid_axes(radii, ks)
-    top = max((p["width"]["max"] for p in panels if math.isfinite(p["width"]["max"])), default=1.0)
-    levels = np.linspace(0.0, max(top, 0.1) * 1.0001, 21)
+    values = [v for p in panels for row in p["width"]["values"] for v in row if v is not None]
+    # a few narrow graspers (reach -> 0) reach values many times the rest: the scale stops at the 95th percentile
+    top = float(np.percentile(values, 95)) if values else 1.0
+    levels = np.linspace(0.0, max(top, 0.1), 21)
     mappable = None
     for p in panels:
         w, link = p["width"], p["link"]
@@ -146,11 +149,12 @@ def width_figure(study: dict, folder: Path, name: str) -> FigureFile:
     for row in axes:
         row[0].set_ylabel("phi2 [deg]")
     if mappable is not None:
-        fig.colorbar(mappable, ax=axes, shrink=0.8, label="(xc)max / reach = 2 (xc)max / rest width")
+        fig.colorbar(mappable, ax=axes, shrink=0.8, label="(xc)max / reach = 2 (xc)max / rest width (capped)")
     fig.suptitle(f"Workspace per unit rest width (analytic; closure={study['reading']})", fontsize=10)
     caption = (f"Workspace normalised by the grasper's rest width W = 2 reach (analytic, closure={study['reading']}, "
                f"fingers={study['fingers']}, mu={study['mu']:g}; {study['grid']}): (xc)max / reach. Stars mark each "
-               "panel's optimum under this measure, triangles the optimum of (xc)max / l; designs with reach < "
+               "panel's optimum under this measure, triangles the optimum of (xc)max / l; the colour scale stops at the "
+               "95th percentile (narrow graspers exceed it); designs with reach < "
                f"{study['min_reach']:g} l (no width) are left out.")
     return _save(fig, folder, name, caption)
 
