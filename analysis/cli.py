@@ -183,7 +183,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--link1-policy", type=_choice_of(Link1Policy, "link1_policy"), default=Link1Policy.PUSH)
     p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT)
     p.add_argument("--grid-step", type=positive, default=5.0, help="first grid step [deg] dividing 90 (default 5)")
-    p.add_argument("--no-engine", action="store_true", help="skip the engine confirmation")
+    p.add_argument("--no-engine", action="store_true",
+                   help="skip the engine confirmation (otherwise run for the first closure reading)")
     p.add_argument("-o", "--output", default="results/optimum.json", help="JSON output (the report reads it)")
 
     p = sub.add_parser("sensitivity", help="engine-setting sensitivity on a validation subset, against the analytic solver")
@@ -399,8 +400,10 @@ def cmd_optimum(args):
 
     scenario = Scenario(mu=args.mu, link1_policy=args.link1_policy)
     settings = OptimumSettings(grid_step_deg=args.grid_step)
-    studies = [optimum_study(args.k_ratio, args.r, scenario, reading, args.fingers, settings, not args.no_engine)
-               for reading in (args.closure or DEFAULT_READINGS)]
+    # the engine confirms the first reading's optima only: a few hundred engine trials per reading
+    studies = [optimum_study(args.k_ratio, args.r, scenario, reading, args.fingers, settings,
+                             not args.no_engine and i == 0)
+               for i, reading in enumerate(args.closure or DEFAULT_READINGS)]
     write_studies(studies, args.output)
     for st in studies:
         for p in st.panels:
