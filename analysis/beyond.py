@@ -63,10 +63,21 @@ def _missing(key) -> str:
 
 
 def _sensitivity_html(s: dict, figs: list) -> str:
-    parts = [f"<p>Validation subset <b>{_e(s['subset'])}</b>, {_e(s['design'])} design, closure={_e(s['closure'])}, "
+    subset = s.get("subset_text") or f"subset '{s['subset']}'"
+    factors = "; ".join(f"{k}: {', '.join(map(str, v))}" for k, v in (s.get("factors") or {}).items())
+    parts = [f"<p>Validation {_e(subset)}; {_e(s['design'])} design"
+             + (f" over the factors ({_e(factors)}; the baseline is the driver's default)" if factors else "")
+             + f", closure={_e(s['closure'])}, "
              f"fingers={_e(s['fingers'])}; {len(s['results'])} settings, {s['wall_s']:.0f} s for this run (trials "
              "already stored are not rerun). Ranked by outcome agreement, then median and worst (xc)max error. "
              "Cost figures were measured on a shared machine.</p>"]
+    parts.append("<p>Measures: <i>outcome agreement</i>, the share of the engine's trials whose outcome equals the "
+                 "analytic one at the same xc; <i>(xc)max error</i>, |engine - analytic| per cell (no success counts "
+                 "as 0; a <i>censored</i> cell's engine edge lies beyond the scan window, its error is a lower "
+                 "bound); <i>tip creep</i>, how far the engine's tip moves in the world while the analytic tip "
+                 "sticks (a sticking tip does not move), and the largest joint-angle gap to the analytic path "
+                 "there; <i>overshoot</i>, how far phi1 + th1 went below 0 when a push ended at the deflection "
+                 "limit; <i>cost</i>, simulation substeps and wall seconds per trial.</p>")
     if s.get("recommended"):
         parts.append(f"<p><b>Recommended setting: {_e(s['recommended'])}</b>: {_e(s['why'])}.</p>")
     rows = []

@@ -449,6 +449,7 @@ class SensitivityStudy:
     recommended: str | None
     why: str
     wall_s: float
+    subset_text: str = ""
 
     def ranked(self) -> list[SettingResult]:
         """Best first: outcome agreement, then median and worst (xc)max error, then cost."""
@@ -460,6 +461,7 @@ class SensitivityStudy:
         return {"subset": self.subset, "design": self.design, "closure": self.reading, "fingers": self.fingers,
                 "results": [r.to_json() for r in self.ranked()], "pareto": self.pareto,
                 "recommended": self.recommended, "why": self.why, "wall_s": self.wall_s,
+                "subset_text": self.subset_text, "factors": {k: list(v) for k, v in FACTORS.items()},
                 "rule": {"agreement_slack": AGREEMENT_SLACK, "xc_slack": XC_SLACK}}
 
 
@@ -502,4 +504,4 @@ def sensitivity(store: ResultStore, subset: Subset = SMALL, design: str = "oat",
         book.close()
     name, why = recommend(results)
     return SensitivityStudy(subset.name, design, reading.name, fingers.value, tuple(results), pareto(results), name,
-                            why, time.monotonic() - t0)
+                            why, time.monotonic() - t0, subset.describe())
