@@ -37,10 +37,10 @@ Per setting (all under one closure reading and fingers option):
 - cost: substeps per trial and wall seconds per trial (contaminated by other
   load on the machine, stated as measured).
 
-The recommendation rule (:func:`recommend`): among the settings whose outcome
-agreement is within ``AGREEMENT_SLACK`` of the best and whose worst (xc)max
-error is within ``XC_SLACK`` of the best worst error, the cheapest in substeps
-per trial.
+The recommendation rule (:func:`recommend`): among the settings without engine
+errors whose outcome agreement is within two standard errors (at least
+``AGREEMENT_SLACK``) of the best and whose worst (xc)max error is within
+``XC_SLACK`` of the best worst error, the cheapest in substeps per trial.
 """
 
 from __future__ import annotations
@@ -422,19 +422,28 @@ def pareto(results: Sequence[SettingResult]) -> list[str]:
 
 
 def recommend(results: Sequence[SettingResult]) -> tuple[str | None, str]:
-    """The recommended setting by the module docstring's rule, and the rule's numbers in words."""
+    """The recommended setting by the module docstring's rule, and the rule's numbers in words.
+
+    The agreement slack is the larger of AGREEMENT_SLACK and two binomial
+    standard errors of the best setting's agreement (sqrt(p (1 - p) / n) over
+    its n matched trials): differences below it are noise of the subset's size.
+    Settings with engine errors are left out unless every setting has some.
+    """
     ok = [r for r in results if r.agreement is not None and r.steps_per_trial is not None
           and r.xc_error_worst is not None]
     if not ok:
         return None, "no setting has measurements"
-    best_agree = max(r.agreement for r in ok)
-    best_worst = min(r.xc_error_worst for r in ok)
-    good = [r for r in ok if r.agreement >= best_agree - AGREEMENT_SLACK - 1e-12
+    clean = [r for r in ok if r.errors == 0] or ok
+    top = max(clean, key=lambda r: r.agreement)
+    slack = max(AGREEMENT_SLACK, 2.0 * math.sqrt(top.agreement * (1.0 - top.agreement) / max(top.trials, 1)))
+    best_worst = min(r.xc_error_worst for r in clean)
+    good = [r for r in clean if r.agreement >= top.agreement - slack - 1e-12
             and r.xc_error_worst <= best_worst + XC_SLACK + 1e-12]
     pick = min(good, key=lambda r: (r.steps_per_trial, -r.agreement))
-    why = (f"the cheapest ({pick.steps_per_trial:.0f} substeps per trial) of the {len(good)} settings whose outcome "
-           f"agreement is within {AGREEMENT_SLACK:g} of the best ({best_agree:.3f}) and whose worst (xc)max error is "
-           f"within {XC_SLACK:g} l of the best worst error ({best_worst:.3f} l)")
+    why = (f"the cheapest ({pick.steps_per_trial:.0f} substeps per trial) of the {len(good)} settings without engine "
+           f"errors whose outcome agreement is within {slack:.3f} (two standard errors over {top.trials} trials) of "
+           f"the best ({top.agreement:.3f}, {top.name}) and whose worst (xc)max error is within {XC_SLACK:g} l of "
+           f"the best worst error ({best_worst:.3f} l)")
     return pick.name, why
 
 

@@ -56,17 +56,26 @@ def test_frozen_finger_creeps_by_the_travel():
     assert c["creep"] == pytest.approx(c["interval"][1] - c["interval"][0], rel=1e-9)
 
 
-def _result(name, agreement, worst, steps):
-    return SettingResult(name, {}, 10, agreement, worst / 2, worst, 0, 0, None, None, None, None, None, steps, 0.1)
+def _result(name, agreement, worst, steps, trials=100_000, errors=0):
+    return SettingResult(name, {}, trials, agreement, worst / 2, worst, 0, errors, None, None, None, None, None,
+                         steps, 0.1)
 
 
 def test_pareto_front_and_recommendation():
     rs = [_result("a", 0.95, 0.02, 3000), _result("b", 0.945, 0.02, 1000), _result("c", 0.90, 0.01, 500),
-          _result("d", 0.90, 0.05, 2000)]
-    assert sorted(pareto(rs)) == ["a", "b", "c"]  # d is beaten by b (better agreement, cheaper)
+          _result("d", 0.90, 0.05, 2000), _result("e", 0.96, 0.01, 4000, errors=3)]
+    assert sorted(pareto(rs)) == ["a", "b", "c", "e"]  # d is beaten by b (better agreement, cheaper)
     name, why = recommend(rs)
-    # within 0.01 of the best agreement (0.95): a, b; worst error within 0.01 of the best worst (0.01): a, b, c
+    # e has engine errors; within 0.01 of the best agreement (0.95, 2 standard errors 0.0014 over 1e5 trials): a, b;
+    # worst error within 0.01 of the best worst (0.01): a, b, c
     assert name == "b" and "1000 substeps" in why
+
+
+def test_recommendation_slack_grows_for_a_small_subset():
+    # over 100 trials two standard errors of 0.95 are 0.044: c (0.92) is as good as a within the noise
+    rs = [_result("a", 0.95, 0.02, 3000, trials=100), _result("c", 0.92, 0.02, 500, trials=100)]
+    assert recommend(rs)[0] == "c"
+    assert recommend([_result("a", 0.95, 0.02, 3000), _result("c", 0.92, 0.02, 500)])[0] == "a"
 
 
 def test_cost_book_accumulates_in_the_store_file(tmp_path):
