@@ -58,8 +58,11 @@ class FingerPath:
     th1, th2: joint deflections [rad].
     state: ContactState values (strings) per step.
     px, py: the (first) contact point in the world frame [l] (NaN when free).
-    fn, ft: normal and tangential contact force per unit k2 [1/l] (ft > 0 along
-        the finger's outward tangent, see the backend docs).
+    fn, ft: normal and tangential contact force on the finger per unit k2 [1/l]:
+        fn = F . n, ft = F . t, with n the unit normal from the object's centre to
+        the contact and t = rot90(n) (counter-clockwise), so along a link ft > 0
+        points along the link from its base joint to its far end. Both backends use
+        this sign, in the right finger's frame (a left finger's ft is not mirrored).
     """
 
     y: np.ndarray

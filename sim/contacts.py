@@ -43,8 +43,9 @@ class Contacts:
     tip: the link-2 contact is at the tip.
     p1, p2: contact points on the line model, (n, 2) [l] (NaN where absent).
     beta1, beta2: contact angles around the centre from -y, towards the finger [rad].
-    fn1, fn2: normal forces [k2/l]; ft1, ft2: friction on the finger along its
-        link's outward direction (base to tip) [k2/l].
+    fn1, fn2: normal forces [k2/l]; ft1, ft2: friction on the finger along
+        t = rot90(n_c), n_c the unit normal from the object's centre to the contact:
+        along a link, its direction from base to tip (the analytic solver's sign) [k2/l].
     pen: deepest penetration of any finger contact [l] (>= 0).
     face: the object touches the face.
     a1, a2: absolute link angles [rad].
@@ -99,7 +100,7 @@ def classify(sensordata: np.ndarray, qpos: np.ndarray, lay: Layout, phi1: np.nda
     u1 = np.stack([np.cos(a1), np.sin(a1)], axis=1)
     u2 = np.stack([np.cos(a2), np.sin(a2)], axis=1)
     out = {}
-    for k, adr, u in ((1, lay.link1, u1), (2, lay.link2, u2)):
+    for k, adr in ((1, lay.link1), (2, lay.link2)):
         block = sensordata[:, adr:adr + 14]
         touch = block[:, 0] > 0
         n = block[:, 8:10]
@@ -113,7 +114,10 @@ def classify(sensordata: np.ndarray, qpos: np.ndarray, lay: Layout, phi1: np.nda
         out[f"p{k}"] = p
         out[f"beta{k}"] = np.where(touch, np.arctan2(p[:, 0] - centre[:, 0], -(p[:, 1] - centre[:, 1])), np.nan)
         out[f"fn{k}"] = np.where(touch, block[:, 1] / k2, 0.0)
-        out[f"ft{k}"] = np.where(touch, np.einsum("ij,ij->i", f_tan, u) / k2, 0.0)
+        # t = rot90 of the normal from the object's centre to the contact (-n): the analytic
+        # solver's tangent; along a link it is the link's direction, base to tip
+        t = np.stack([n[:, 1], -n[:, 0]], axis=1)
+        out[f"ft{k}"] = np.where(touch, np.einsum("ij,ij->i", f_tan, t) / k2, 0.0)
         out[f"dist{k}"] = np.where(touch, block[:, 4], 0.0)
         if k == 2:
             knee = u1  # joint 2 sits one link length (l = 1) along link 1

@@ -8,6 +8,7 @@ travel or angle cannot flip it. The comment on each names the mechanism it cover
 
 import math
 
+import numpy as np
 import pytest
 
 from compliant_grasp.analysis import solver
@@ -50,3 +51,22 @@ def test_engine_outcome_equals_analytic_outcome_on_clear_cut_trials(engine_resul
     # the same push: end of the push within 0.01 l of travel, base deflection within 1 deg
     assert abs(fe.travel - fa.travel) < 0.01
     assert abs(math.degrees(fe.theta1 - fa.theta1)) < 1.0
+
+
+def test_engine_friction_has_the_analytic_sign_convention(engine_results):
+    """ft > 0 along t = rot90(n), n from the object's centre to the contact (both backends).
+
+    25/45/0.1, r 0.9, xc 0.3: link 2 slides over the object, and the analytic solver
+    gives ft = -mu fn (friction on the finger towards its base); the engine's
+    sliding contact must give the same sign and magnitude.
+    """
+    design, obj = FingerDesign(25, 45, 0.1), GraspObject(0.9, 0.3)
+    analytic = solver.run_trial(design, obj, Scenario()).right.path
+    engine = engine_results[(design, obj)].right.path
+    sliding = [i for i, s in enumerate(analytic.state) if s.value == "link2_slide" and analytic.fn[i] > 1e-6]
+    assert len(sliding) >= 10
+    np.testing.assert_allclose(analytic.ft[sliding] / analytic.fn[sliding], -2.0, rtol=1e-9)
+    pressed = engine.fn > 0
+    ratio = engine.ft[pressed] / engine.fn[pressed]
+    assert pressed.sum() >= 10
+    assert abs(float(np.median(ratio)) + 2.0) < 0.05  # ft = -mu fn, mu = 2
