@@ -38,9 +38,10 @@ Per setting (all under one closure reading and fingers option):
   load on the machine, stated as measured).
 
 The recommendation rule (:func:`recommend`): among the settings without engine
-errors whose outcome agreement is within two standard errors (at least
-``AGREEMENT_SLACK``) of the best and whose worst (xc)max error is within
-``XC_SLACK`` of the best worst error, the cheapest in substeps per trial.
+errors and with a median tip creep of at most ``CREEP_LIMIT``, those whose
+outcome agreement is within two standard errors (at least ``AGREEMENT_SLACK``)
+of the best and whose worst (xc)max error is within ``XC_SLACK`` of the best
+worst error, the cheapest in substeps per trial.
 """
 
 from __future__ import annotations
@@ -81,6 +82,7 @@ FACTORS: dict[str, tuple] = {
 DESIGNS = ("oat", "factorial")
 AGREEMENT_SLACK = 0.01  # share of trials
 XC_SLACK = 0.01  # [l]
+CREEP_LIMIT = 0.02  # [l]: a recommended setting's sticking tip moves less than 2 % of a link (median)
 CHUNK = 4  # engine xc values per cell per round
 
 
@@ -427,13 +429,16 @@ def recommend(results: Sequence[SettingResult]) -> tuple[str | None, str]:
     The agreement slack is the larger of AGREEMENT_SLACK and two binomial
     standard errors of the best setting's agreement (sqrt(p (1 - p) / n) over
     its n matched trials): differences below it are noise of the subset's size.
-    Settings with engine errors are left out unless every setting has some.
+    Settings with engine errors, and settings whose sticking tip creeps more
+    than CREEP_LIMIT (median), are left out unless every setting is.
     """
     ok = [r for r in results if r.agreement is not None and r.steps_per_trial is not None
           and r.xc_error_worst is not None]
     if not ok:
         return None, "no setting has measurements"
     clean = [r for r in ok if r.errors == 0] or ok
+    # a tip that slides where the analytic one sticks is wrong mechanics even when the outcomes agree
+    clean = [r for r in clean if r.creep_median is None or r.creep_median <= CREEP_LIMIT] or clean
     top = max(clean, key=lambda r: r.agreement)
     slack = max(AGREEMENT_SLACK, 2.0 * math.sqrt(top.agreement * (1.0 - top.agreement) / max(top.trials, 1)))
     best_worst = min(r.xc_error_worst for r in clean)
@@ -441,7 +446,7 @@ def recommend(results: Sequence[SettingResult]) -> tuple[str | None, str]:
             and r.xc_error_worst <= best_worst + XC_SLACK + 1e-12]
     pick = min(good, key=lambda r: (r.steps_per_trial, -r.agreement))
     why = (f"the cheapest ({pick.steps_per_trial:.0f} substeps per trial) of the {len(good)} settings without engine "
-           f"errors whose outcome agreement is within {slack:.3f} (two standard errors over {top.trials} trials) of "
+           f"errors, with a median tip creep of at most {CREEP_LIMIT:g} l, whose outcome agreement is within {slack:.3f} (two standard errors over {top.trials} trials) of "
            f"the best ({top.agreement:.3f}, {top.name}) and whose worst (xc)max error is within {XC_SLACK:g} l of "
            f"the best worst error ({best_worst:.3f} l)")
     return pick.name, why

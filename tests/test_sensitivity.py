@@ -71,6 +71,11 @@ def test_pareto_front_and_recommendation():
     assert name == "b" and "1000 substeps" in why
 
 
+def test_a_creeping_tip_is_not_recommended():
+    cheap = SettingResult("cheap", {}, 100_000, 0.95, 0.01, 0.02, 0, 0, 0.2, 0.3, 40.0, None, None, 500, 0.1)
+    assert recommend([cheap, _result("a", 0.95, 0.02, 3000)])[0] == "a"
+
+
 def test_recommendation_slack_grows_for_a_small_subset():
     # over 100 trials two standard errors of 0.95 are 0.044: c (0.92) is as good as a within the noise
     rs = [_result("a", 0.95, 0.02, 3000, trials=100), _result("c", 0.92, 0.02, 500, trials=100)]
