@@ -68,9 +68,11 @@ def _sensitivity_html(s: dict, figs: list) -> str:
     parts = [f"<p>Validation {_e(subset)}; {_e(s['design'])} design"
              + (f" over the factors ({_e(factors)}; the baseline is the driver's default)" if factors else "")
              + f", closure={_e(s['closure'])}, "
-             f"fingers={_e(s['fingers'])}; {len(s['results'])} settings, {s['wall_s']:.0f} s for this run (trials "
-             "already stored are not rerun). Ranked by outcome agreement, then median and worst (xc)max error. "
-             "Cost figures were measured on a shared machine.</p>"]
+             f"fingers={_e(s['fingers'])}; {len(s['results'])} settings, "
+             f"{sum(r.get('booked_trials', 0) for r in s['results'])} engine trials simulated in "
+             f"{sum(r.get('booked_wall_s', 0.0) for r in s['results']):.0f} s over all runs, {s['wall_s']:.0f} s "
+             "for the last run (trials already stored are not rerun). Ranked by outcome agreement, then median "
+             "and worst (xc)max error. Cost figures were measured on a shared machine.</p>"]
     parts.append("<p>Measures: <i>outcome agreement</i>, the share of the engine's trials whose outcome equals the "
                  "analytic one at the same xc; <i>(xc)max error</i>, |engine - analytic| per cell (no success counts "
                  "as 0; a <i>censored</i> cell's engine edge lies beyond the scan window, its error is a lower "

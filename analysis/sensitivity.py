@@ -335,6 +335,8 @@ class SettingResult:
     wall_s_per_trial: float | None
     cells: list = field(default_factory=list)
     creep_cases: list = field(default_factory=list)
+    booked_trials: int = 0  # engine trials simulated for this setting over all runs (the cost's sample)
+    booked_wall_s: float = 0.0
 
     def to_json(self) -> dict:
         return asdict(self)
@@ -409,7 +411,7 @@ def evaluate_setting(store: ResultStore, subset: Subset, setting: Setting, analy
         setting.name, setting.factors(), total, agree / total if total else None, _median(xc_err),
         max(xc_err) if xc_err else None, censored, errors, _median(cv), max(cv) if cv else None,
         max((c["path_gap_deg"] for c in creeps), default=None), _median(overshoot), max(overshoot, default=None),
-        steps / n if n else None, wall / n if n else None, cells, creeps)
+        steps / n if n else None, wall / n if n else None, cells, creeps, n, wall)
 
 
 def pareto(results: Sequence[SettingResult]) -> list[str]:
