@@ -165,26 +165,32 @@ def sensitivity_figure(study: dict, folder: Path, name: str) -> FigureFile:
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
     rs = [r for r in study["results"] if r["agreement"] is not None and r["steps_per_trial"]]
     front = [r for r in rs if r["name"] in study["pareto"]]
-    for ax, key, label in ((a, "agreement", "outcome agreement with the analytic solver"),
-                           (b, "xc_error_worst", "worst (xc)max error [l]")):
-        for r in rs:
+    best = max((r["agreement"] for r in rs), default=1.0)
+    near = [r for r in rs if r["agreement"] >= best - 0.1]  # the right panel zooms on these
+    pts = sorted((r["steps_per_trial"], r["agreement"]) for r in front)
+    for ax, shown, labelled in ((a, rs, lambda r: r in front), (b, near, lambda r: True)):
+        for i, r in enumerate(sorted(shown, key=lambda r: (r["steps_per_trial"], r["agreement"]))):
             pick = r["name"] == study["recommended"]
-            ax.plot(r["steps_per_trial"], r[key], "*" if pick else "o", ms=13 if pick else 6,
+            ax.plot(r["steps_per_trial"], r["agreement"], "*" if pick else "o", ms=13 if pick else 6,
                     color="#D55E00" if pick else ("#0072B2" if r in front else "#999999"), mec="k", mew=0.5)
-            ax.annotate(r["name"], (r["steps_per_trial"], r[key]), fontsize=6, xytext=(3, 3),
-                        textcoords="offset points")
+            if pick or labelled(r):
+                ax.annotate(r["name"], (r["steps_per_trial"], r["agreement"]), fontsize=6,
+                            xytext=(4, -8 + 6 * (i % 4)), textcoords="offset points")
+        if pts:
+            ax.plot(*zip(*pts), "-", color="#0072B2", lw=1, label="Pareto front (agreement vs cost)")
         ax.set_xscale("log")
         ax.set_xlabel("cost: simulation substeps per trial")
-        ax.set_ylabel(label)
+        ax.set_ylabel("outcome agreement with the analytic solver")
         ax.grid(alpha=0.3)
-    pts = sorted((r["steps_per_trial"], r["agreement"]) for r in front)
-    if pts:
-        a.plot(*zip(*pts), "-", color="#0072B2", lw=1, label="Pareto front (agreement vs cost)")
-        a.legend(fontsize=7)
+    a.legend(fontsize=7)
+    if near:
+        b.set_ylim(best - 0.1, best + 0.01)
+        b.set_xlim(0.8 * min(r["steps_per_trial"] for r in near), 1.25 * max(r["steps_per_trial"] for r in near))
+        b.set_title(f"zoom: agreement within 0.1 of the best ({best:.3f})", fontsize=8)
     fig.suptitle(f"Engine-setting sensitivity ({study['subset']}, {study['design']}; closure={study['closure']})",
                  fontsize=10)
     caption = (f"Engine-setting sensitivity on the validation subset '{study['subset']}' ({study['design']} design, "
-               f"closure={study['closure']}, fingers={study['fingers']}): outcome agreement (left) and worst (xc)max "
-               "error (right) against substeps per trial; blue points lie on the Pareto front, the star is the "
-               "recommended setting, grey points are dominated.")
+               f"closure={study['closure']}, fingers={study['fingers']}): outcome agreement against substeps per trial "
+               "(right: zoom on the settings within 0.1 of the best); blue points lie on the Pareto front, the star "
+               "is the recommended setting, grey points are dominated; the table gives every measure.")
     return _save(fig, folder, name, caption)
