@@ -55,6 +55,9 @@ def load(store_path) -> dict:
         path = folder / name
         if path.exists():
             out[key] = json.loads(path.read_text())
+    # further optimum runs (e.g. optimum_margin5.json from --margin-deg 5) join the optimum section
+    for path in sorted(folder.glob("optimum_*.json")):
+        out.setdefault("optimum", {"studies": []})["studies"] += json.loads(path.read_text())["studies"]
     return out
 
 
@@ -117,9 +120,11 @@ def _optimum_html(o: dict, fig) -> str:
                      f"{_f(sw['phi1_range'][0], 0)}-{_f(sw['phi1_range'][1], 0)}",
                      f"{_f(sw['phi2_range'][0], 0)}-{_f(sw['phi2_range'][1], 0)}",
                      f"{_f(sw['phi1_span_at_phi2'][0], 0)} (phi2 = {_f(sw['phi1_span_at_phi2'][1], 0)})"])
+    margin = o["settings"].get("margin_deg", 0.0)
     head = (f"<h4>closure={_e(o['closure'])}, link1_policy={_e(o['link1_policy'])}, fingers={_e(o['fingers'])}, "
-            f"mu={o['mu']:g}</h4><p>Analytic {o['seconds']:.0f} s (of which engine confirmation "
-            f"{o['engine_seconds']:.0f} s).</p>")
+            f"mu={o['mu']:g}" + (f", phi1 and phi2 >= {margin:g} deg" if margin else "") + "</h4>"
+            f"<p>{o['seconds']:.0f} s, of which engine confirmation {o['engine_seconds']:.0f} s"
+            + ("" if o["engine_seconds"] else " (not run for this reading)") + ".</p>")
     table = _table(["k1/k2", "r/l", "grid maximum (5 deg)", "continuous optimum (phi1, phi2) [deg]: (xc)max [l]",
                     "paper (25, 45): scan / fine", "paper short of optimum [%]",
                     "engine (xc)max: continuous / grid / paper", "sweet spot (90 %)", "phi1 range [deg]",

@@ -183,6 +183,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--link1-policy", type=_choice_of(Link1Policy, "link1_policy"), default=Link1Policy.PUSH)
     p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT)
     p.add_argument("--grid-step", type=positive, default=5.0, help="first grid step [deg] dividing 90 (default 5)")
+    p.add_argument("--margin-deg", type=nonnegative, default=0.0,
+                   help="keep phi1, phi2 >= this [deg], away from the degenerate edges (default 0)")
     p.add_argument("--no-engine", action="store_true",
                    help="skip the engine confirmation (otherwise run for the first closure reading)")
     p.add_argument("-o", "--output", default="results/optimum.json", help="JSON output (the report reads it)")
@@ -399,7 +401,7 @@ def cmd_optimum(args):
     from compliant_grasp.analysis.optimum import DEFAULT_READINGS, OptimumSettings, optimum_study, write_studies
 
     scenario = Scenario(mu=args.mu, link1_policy=args.link1_policy)
-    settings = OptimumSettings(grid_step_deg=args.grid_step)
+    settings = OptimumSettings(grid_step_deg=args.grid_step, margin_deg=args.margin_deg)
     # the engine confirms the first reading's optima only: a few hundred engine trials per reading
     studies = [optimum_study(args.k_ratio, args.r, scenario, reading, args.fingers, settings,
                              not args.no_engine and i == 0)

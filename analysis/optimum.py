@@ -60,6 +60,9 @@ class OptimumSettings:
     simplex_deg: Nelder-Mead's initial simplex size [deg], > 0.
     xatol_deg: Nelder-Mead's design tolerance [deg], > 0.
     maxfev: Nelder-Mead's largest number of objective evaluations, >= 1.
+    margin_deg: the search keeps phi1 and phi2 >= margin_deg [deg], >= 0: away from the
+        degenerate edges phi1 = 0 and phi2 = 0 (SPEC section 2, item 5), where tiny
+        perturbations change the outcome.
     """
 
     grid_step_deg: float = 5.0
@@ -69,6 +72,7 @@ class OptimumSettings:
     simplex_deg: float = 1.0
     xatol_deg: float = 0.05
     maxfev: int = 60
+    margin_deg: float = 0.0
 
     def __post_init__(self):
         n = 90.0 / self.grid_step_deg if self.grid_step_deg > 0 else math.nan
@@ -82,14 +86,15 @@ class OptimumSettings:
         object.__setattr__(self, "refine_steps_deg", steps)
         for name, ok, valid in (("seeds", self.seeds >= 1, "an integer >= 1"), ("xc_tol", self.xc_tol > 0, "> 0"),
                                 ("simplex_deg", self.simplex_deg > 0, "> 0"), ("xatol_deg", self.xatol_deg > 0, "> 0"),
-                                ("maxfev", self.maxfev >= 1, "an integer >= 1")):
+                                ("maxfev", self.maxfev >= 1, "an integer >= 1"),
+                                ("margin_deg", 0 <= self.margin_deg < 45, "0 <= margin_deg < 45")):
             if not ok:
                 raise ParameterError(f"OptimumSettings.{name}={getattr(self, name)!r} is out of range; valid: {valid}")
 
 
-def valid_design(phi1: float, phi2: float) -> bool:
-    """Whether (phi1, phi2) [deg] is a valid design: both >= 0, sum <= 90 (SPEC section 1)."""
-    return phi1 >= 0.0 and phi2 >= 0.0 and phi1 + phi2 <= 90.0 + 1e-12
+def valid_design(phi1: float, phi2: float, margin: float = 0.0) -> bool:
+    """Whether (phi1, phi2) [deg] is a valid design (both >= 0, sum <= 90, SPEC section 1), both >= margin [deg]."""
+    return phi1 >= margin - 1e-12 and phi2 >= margin - 1e-12 and phi1 + phi2 <= 90.0 + 1e-12
 
 
 def fine_xc_max(design: FingerDesign, r: float, scenario: Scenario, reading: ClosureReading = TWO_POINT,
@@ -197,8 +202,8 @@ def _lattice(step: float) -> list[tuple[float, float]]:
     return [(i * step, j * step) for i in range(n + 1) for j in range(n + 1 - i)]
 
 
-def _around(seeds, step: float, reach: float) -> list[tuple[float, float]]:
-    """Lattice points of step within +-reach [deg] of any seed, valid designs only."""
+def _around(seeds, step: float, reach: float, margin: float = 0.0) -> list[tuple[float, float]]:
+    """Lattice points of step within +-reach [deg] of any seed, valid designs (within the margin) only."""
     m = int(round(reach / step))
     out = set()
     for p1, p2 in seeds:
@@ -206,7 +211,7 @@ def _around(seeds, step: float, reach: float) -> list[tuple[float, float]]:
         for i in range(i0 - m, i0 + m + 1):
             for j in range(j0 - m, j0 + m + 1):
                 d = (round(i * step, 9), round(j * step, 9))
-                if valid_design(*d):
+                if valid_design(*d, margin):
                     out.add(d)
     return sorted(out)
 
@@ -244,7 +249,8 @@ def panel_optimum(k_ratio: float, r: float, scenario: Scenario | None = None, re
     t0 = time.monotonic()
     f = _Objective(k_ratio, r, scenario, reading, fingers, settings.xc_tol)
     step = settings.grid_step_deg
-    grid = {d: f(*d) for d in _lattice(step)}
+    m = settings.margin_deg
+    grid = {d: f(*d) for d in _lattice(step) if valid_design(*d, m)}
     grid_max = max(v[0] for v in grid.values())
     grid_designs = sorted(d for d, v in grid.items() if v[0] >= grid_max - 1e-9)
 
@@ -257,28 +263,28 @@ def panel_optimum(k_ratio: float, r: float, scenario: Scenario | None = None, re
     seeds = _best(grid, settings.seeds)
     previous = step
     for s in settings.refine_steps_deg:
-        stage = {d: f(*d) for d in _around(seeds, s, previous)}
+        stage = {d: f(*d) for d in _around(seeds, s, previous, m)}
         seeds = _best(stage | {d: f(*d) for d in seeds}, settings.seeds)
         previous = s
     refined = seeds[0]
 
     def objective(x):
         p1, p2 = float(x[0]), float(x[1])
-        if not valid_design(p1, p2):
-            return 1.0 + max(0.0, -p1) + max(0.0, -p2) + max(0.0, p1 + p2 - 90.0)
+        if not valid_design(p1, p2, m):
+            return 1.0 + max(0.0, m - p1) + max(0.0, m - p2) + max(0.0, p1 + p2 - 90.0)
         return -f(p1, p2)[1]
 
     x0 = np.array(refined, dtype=float)
     h = settings.simplex_deg
     simplex = np.array([x0, x0 + [h, 0.0], x0 + [0.0, h]])
     # a simplex leaving the valid triangle is turned inward, so no start point is penalised
-    simplex = np.array([p if valid_design(*p) else x0 - (p - x0) for p in simplex])
+    simplex = np.array([p if valid_design(*p, m) else x0 - (p - x0) for p in simplex])
     res = minimize(objective, x0, method="Nelder-Mead",
                    options={"initial_simplex": simplex, "xatol": settings.xatol_deg, "fatol": settings.xc_tol,
                             "maxfev": settings.maxfev})
     cont = (float(res.x[0]), float(res.x[1]))
     best_refined_fine = f(*refined)[1]
-    if not valid_design(*cont) or -res.fun < best_refined_fine:
+    if not valid_design(*cont, m) or -res.fun < best_refined_fine:
         cont = refined  # Nelder-Mead found nothing better than its start
     cont_value = f(*cont)[1]
 

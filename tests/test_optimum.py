@@ -58,3 +58,13 @@ def test_settings_are_validated():
         OptimumSettings(grid_step_deg=7.0)
     with pytest.raises(ParameterError, match="refine_steps_deg"):
         OptimumSettings(refine_steps_deg=(1.0, 2.5))
+
+
+def test_margin_keeps_the_search_off_the_degenerate_edges():
+    s = OptimumSettings(grid_step_deg=15.0, refine_steps_deg=(7.5,), seeds=2, xc_tol=1e-3, maxfev=12, margin_deg=10.0)
+    p = panel_optimum(1.0, 0.5, settings=s)
+    assert p.grid_values and all(v[0] >= 10.0 and v[1] >= 10.0 for v in p.grid_values)
+    for stage in (p.refined, p.continuous):
+        assert stage[0] >= 10.0 - 1e-9 and stage[1] >= 10.0 - 1e-9 and valid_design(*stage[:2])
+    with pytest.raises(ParameterError, match="margin_deg"):
+        OptimumSettings(margin_deg=50.0)
