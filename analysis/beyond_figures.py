@@ -79,10 +79,12 @@ def optimum_figure(study: dict, folder: Path, name: str) -> FigureFile:
         row[0].set_ylabel("phi2 [deg]")
     if mappable is not None:
         fig.colorbar(mappable, ax=axes, shrink=0.8, label="(xc)max / l on the grid (scan step 0.01)")
+    margin = study["settings"].get("margin_deg", 0.0)
+    within = f", phi1 and phi2 >= {margin:g} deg" if margin else ""
     fig.suptitle(f"Continuous optimum (analytic; closure={study['closure']}, link1_policy={study['link1_policy']}, "
-                 f"fingers={study['fingers']})", fontsize=10)
+                 f"fingers={study['fingers']}{within})", fontsize=10)
     caption = (f"Continuous optimum per panel (analytic, closure={study['closure']}, fingers={study['fingers']}, "
-               f"mu={study['mu']:g}): contours of (xc)max on the {step:g} deg grid, the dashed line is the sweet spot "
+               f"mu={study['mu']:g}{within}): contours of (xc)max on the {step:g} deg grid, the dashed line is the sweet spot "
                "(90 % of the grid maximum), triangles the grid maxima, the star the continuous optimum (2.5 and 1 deg "
                "refinement, then Nelder-Mead on (xc)max bisected to 1e-4 l), the circle the paper's phi1=25, phi2=45.")
     return _save(fig, folder, name, caption)
