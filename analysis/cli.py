@@ -151,6 +151,10 @@ def build_parser() -> argparse.ArgumentParser:
         if name != "sweep":
             p.add_argument("-o", "--output", default="report", help="output directory")
             p.add_argument("--quick", action="store_true", help="a coarser grid, labelled as such")
+        if name == "report":
+            p.add_argument("--phi-step", type=positive, default=None,
+                           help="report on this phi sub-grid [deg] of the paper's grid (labelled as a sub-grid)")
+            p.add_argument("--videos", action="store_true", help="also render the sample videos into the report")
 
     p = sub.add_parser("export", help="export the result store (paths left out)")
     p.add_argument("--format", choices=("csv",), default="csv")
@@ -334,10 +338,13 @@ def cmd_sweep(args):
 
 
 def cmd_report(args):
-    from compliant_grasp.analysis.validate import write_report
+    from compliant_grasp.analysis.validate import PAPER_GRID, QUICK_GRID, report_videos, write_report
+    from compliant_grasp.models import SweepGrid
 
-    index = write_report(args.store, args.output, quick=args.quick)
-    print(index)
+    base = QUICK_GRID if args.quick else PAPER_GRID
+    grid = base if args.phi_step is None else SweepGrid(args.phi_step, base.k_ratios, base.radii, base.mu, base.xc_step)
+    videos = report_videos(args.store, args.output, grid, sys.stderr) if args.videos else None
+    print(write_report(args.store, args.output, summaries=(), videos=videos, grid=grid))
 
 
 def cmd_validate(args):

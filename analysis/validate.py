@@ -83,16 +83,21 @@ def named_cells(grid: SweepGrid, r: float = 0.9) -> list[tuple[float, float, flo
 
 
 def write_report(store_path, out_dir, quick: bool = False, summaries: Sequence[SweepSummary] = (),
-                 videos: dict | None = None) -> Path:
-    """Write report/index.html, summary.json and the figures from the store; returns the index path."""
+                 videos: dict | None = None, grid: SweepGrid | None = None) -> Path:
+    """Write report/index.html, summary.json and the figures from the store; returns the index path.
+
+    grid: the grid the report covers (default: the paper's, or the quick one); a
+        sub-grid that both backends ran in full gives a complete side-by-side
+        comparison, and is labelled as a sub-grid everywhere.
+    """
     from .report import build_report
 
-    grid = QUICK_GRID if quick else PAPER_GRID
+    grid = grid or (QUICK_GRID if quick else PAPER_GRID)
     with ResultStore(store_path) as store:
         return build_report(store, grid, out_dir, grid_label(grid), summaries=summaries, videos=videos)
 
 
-def _videos(store_path, out_dir, grid: SweepGrid, stream) -> dict:
+def report_videos(store_path, out_dir, grid: SweepGrid, stream) -> dict:
     """Render the sample videos when the videos package is there; say why not otherwise."""
     try:
         from compliant_grasp.videos import render_gallery
@@ -148,7 +153,7 @@ def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool
         clips = {"status": "skipped", "message": "the quick run makes no videos"}
     else:
         convergence(store_path, stream)
-        clips = _videos(store_path, out_dir, grid, stream) if videos else {"status": "skipped",
+        clips = report_videos(store_path, out_dir, grid, stream) if videos else {"status": "skipped",
                                                                           "message": "videos not requested"}
     index = write_report(store_path, out_dir, quick, summaries, clips)
     stream.write(f"validate done in {time.monotonic() - t0:.1f} s\n")
