@@ -134,9 +134,7 @@ def classify(sensordata: np.ndarray, qpos: np.ndarray, lay: Layout, phi1: np.nda
             knee = u1  # joint 2 sits one link length (l = 1) along link 1
             out["tip"] = touch & (np.einsum("ij,ij->i", p - knee, u2) > 1.0 - TIP_TOL)
     dist1, dist2 = out.pop("dist1"), out.pop("dist2")
-    # at the tip cap, the object has passed on the outside once the contact is more than
-    # 90 deg round the object from -y away from the finger (the analytic solver's reading)
-    outer = out.pop("outer1") | (out.pop("outer2") & ~out["tip"]) | (out["tip"] & (out["beta2"] < -0.5 * np.pi))
+    outer = out.pop("outer1") | (out.pop("outer2") & ~out["tip"])
     pressed1, pressed2 = out["touch1"] & (dist1 <= 0.0), out["touch2"] & (dist2 <= 0.0)
     pen = np.maximum(0.0, -np.minimum(dist1, dist2))
     face = sensordata[:, lay.face] > 0
