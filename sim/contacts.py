@@ -23,8 +23,6 @@ from .model import Layout
 # than qpos, so a test on the normal's lean (n . u2 > 0) misreads a side contact of a
 # fast-turning link (actuate) as a tip contact; positions lag by only ~1e-4 l.
 TIP_TOL = 1e-3
-# cross(link direction, contact-to-centre normal) below this: the object is on the link's outer side
-OUTER_SIDE = -0.5
 # a contact slides when its friction uses this fraction of the cone, else it sticks (rolls)
 SLIDE_FRACTION = 0.99
 
@@ -51,10 +49,6 @@ class Contacts:
     pen: deepest penetration of any finger contact [l] (>= 0).
     face: the object touches the face.
     a1, a2: absolute link angles [rad].
-    outer: a side contact (link 1, or link 2 away from the tip) with the object's
-        centre clearly on the link's outer side (the normal more than 30 deg past
-        the link line): the object has passed the finger on the outside (SPEC
-        section 2: released), where the line model has no contact at all.
     """
 
     touch1: np.ndarray
@@ -74,7 +68,6 @@ class Contacts:
     face: np.ndarray
     a1: np.ndarray
     a2: np.ndarray
-    outer: np.ndarray
 
     def state_codes(self, mu: np.ndarray, actuating: np.ndarray) -> np.ndarray:
         """The ContactState of each simulation, as indices into STATE_CODES (mu: (n,) friction)."""
@@ -126,16 +119,11 @@ def classify(sensordata: np.ndarray, qpos: np.ndarray, lay: Layout, phi1: np.nda
         t = np.stack([n[:, 1], -n[:, 0]], axis=1)
         out[f"ft{k}"] = np.where(touch, np.einsum("ij,ij->i", f_tan, t) / k2, 0.0)
         out[f"dist{k}"] = np.where(touch, block[:, 4], 0.0)
-        u = u1 if k == 1 else u2
-        # n points from the contact to the object's centre: inside the finger it is
-        # rot90(u) (cross(u, n) = +1 for a tangent link); below -0.5 it is outside
-        out[f"outer{k}"] = touch & (u[:, 0] * n[:, 1] - u[:, 1] * n[:, 0] < OUTER_SIDE)
         if k == 2:
             knee = u1  # joint 2 sits one link length (l = 1) along link 1
             out["tip"] = touch & (np.einsum("ij,ij->i", p - knee, u2) > 1.0 - TIP_TOL)
     dist1, dist2 = out.pop("dist1"), out.pop("dist2")
-    outer = out.pop("outer1") | (out.pop("outer2") & ~out["tip"])
     pressed1, pressed2 = out["touch1"] & (dist1 <= 0.0), out["touch2"] & (dist2 <= 0.0)
     pen = np.maximum(0.0, -np.minimum(dist1, dist2))
     face = sensordata[:, lay.face] > 0
-    return Contacts(pressed1=pressed1, pressed2=pressed2, pen=pen, face=face, a1=a1, a2=a2, outer=outer, **out)
+    return Contacts(pressed1=pressed1, pressed2=pressed2, pen=pen, face=face, a1=a1, a2=a2, **out)

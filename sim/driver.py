@@ -14,8 +14,7 @@ its outcome is decided:
   ``touch_margin``, each having pressed on it at least once);
 - deflection limit: ``a1 <= limit_tol`` (joint 1's soft range), or the object
   touches the face while touching the finger;
-- released: no contact for ``release_travel`` of travel after contact, or the
-  object touching a link's outer side (it passed the tip on the outside);
+- released: no contact for ``release_travel`` of travel after contact;
 - jammed: the base drive needs its force bound ``jam_force`` (it saturates);
   with ``actuate``, the joint-2 motor needs more than ``jam_force`` torque;
 - no contact: the object reaches the face without touching the finger.
@@ -188,9 +187,7 @@ class _Chunk:
         ending = np.full(ids.size, -1, dtype=np.int8)
         pushing = phase == _PUSH
         started = pushing | acting
-        # released: contact lost for a while, or the object has passed the finger on the
-        # outside and now touches a link's outer side (the line model's 'passed the tip')
-        released = started & ((~touch & (y - self.last_touch[ids] > RELEASE_TRAVEL)) | c.outer)
+        released = started & ~touch & (y - self.last_touch[ids] > RELEASE_TRAVEL)
         folded = acting & (c.a2 - c.a1 >= math.pi)
         limit = pushing & ((c.a1 <= e.limit_tol) | c.face)
         jam = pushing & (np.abs(sd[:, lay.drive_force]) >= (1 - 1e-9) * e.jam_force)

@@ -87,15 +87,3 @@ def test_far_object_touches_nothing():
     c = _classify(DESIGN, 0.1, TH, np.array([0.0, 3.0]))
     assert not (c.touch1[0] or c.touch2[0] or c.face[0])
     assert np.isnan(c.p1[0]).all() and c.pen[0] == 0.0
-
-
-def test_object_on_the_outer_side_of_a_link_has_passed_the_finger():
-    """An object touching link 2's outer side (it went past the tip) is flagged; the inner side is not."""
-    joint2, _ = right_finger_points(DESIGN, *TH)
-    a2 = DESIGN.phi1 + DESIGN.phi2 + sum(TH)
-    r = 0.1
-    on_link = joint2 + 0.5 * np.array([math.cos(a2), math.sin(a2)])
-    outside = _classify(DESIGN, r, TH, on_link - (r - DEPTH) * _normal(a2))
-    inside = _classify(DESIGN, r, TH, on_link + (r - DEPTH) * _normal(a2))
-    assert outside.touch2[0] and outside.outer[0]
-    assert inside.touch2[0] and not inside.outer[0]
