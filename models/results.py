@@ -31,7 +31,7 @@ class Ending(str, enum.Enum):
 
 @dataclass(frozen=True)
 class ContactPoint:
-    """One contact at the end of a push, in the world frame [l].
+    """One contact at the end of a push, in the grasper frame at that step (base at the origin) [l].
 
     beta_rad is measured around the object's centre from -y, positive towards
     this finger's side (SPEC section 3).
@@ -57,7 +57,7 @@ class FingerPath:
     y: robot travel since this finger's first contact [l].
     th1, th2: joint deflections [rad].
     state: ContactState values (strings) per step.
-    px, py: the (first) contact point in the world frame [l] (NaN when free).
+    px, py: the (first) contact point in the grasper frame of its step (base at the origin) [l] (NaN when free).
     fn, ft: normal and tangential contact force on the finger per unit k2 [1/l]:
         fn = F . n, ft = F . t, with n the unit normal from the object's centre to
         the contact and t = rot90(n) (counter-clockwise), so along a link ft > 0
