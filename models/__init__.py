@@ -8,12 +8,13 @@ from .geometry import contact_beta, link_angles, mirror_x, rest_reach, right_fin
 from .options import EQUATOR, TWO_POINT, ClosureReading, FingersOption, Link1Policy
 from .outcomes import ContactSite, ContactState, Finger, Outcome, Status
 from .params import EngineOptions, FingerDesign, GraspObject, Scenario
+from .queue import TrialQueue
 from .results import ContactPoint, Ending, FingerPath, FingerResult, TrialResult, combine_fingers
 
 __all__ = [
     "ClosureReading", "CompliantGraspError", "ContactPoint", "ContactSite", "ContactState",
     "EQUATOR", "Ending", "EngineOptions", "Finger", "FingerDesign", "FingerPath", "FingerResult",
     "FingersOption", "GraspObject", "Link1Policy", "NotBuiltError", "Outcome", "ParameterError",
-    "Scenario", "Status", "SweepGrid", "XcMax", "xc_max_from", "xc_scan", "TWO_POINT", "TrialResult", "closure_holds", "combine_fingers",
+    "Scenario", "Status", "SweepGrid", "TrialQueue", "XcMax", "xc_max_from", "xc_scan", "TWO_POINT", "TrialResult", "closure_holds", "combine_fingers",
     "contact_beta", "link_angles", "mirror_x", "rest_reach", "right_finger_points",
 ]

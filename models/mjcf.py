@@ -19,7 +19,6 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import mujoco
-import numpy as np
 
 from .approach import first_contact
 from .outcomes import Finger
@@ -92,8 +91,10 @@ def _physics_comment(design, obj, scenario, engine) -> str:
         f" joint damping = {e.joint_damping:g} s x stiffness, armature = {e.joint_inertia:g} s^2 x stiffness,",
         f"   link mass {e.link_mass:g}: each joint relaxes in {e.joint_damping:g} s (near critical damping), so the",
         f"   finger lags equilibrium by push_speed x {e.joint_damping:g} s = {scenario.push_speed * e.joint_damping:.2g} l of travel.",
-        f" base_drive: velocity servo, kv={e.drive_gain:g}, force bound +-{e.jam_force:g} k2/l: the base",
-        "   follows the prescribed speed; a push needing more force than the bound is jammed.",
+        f" base_drive: velocity servo, kv={_drive_gain(scenario, e):g} = jam_force / (jam_slowdown x push_speed),",
+        f"   force bound +-{e.jam_force:g} k2/l: the base follows the prescribed speed; a push needing more",
+        f"   force than the bound (the base slowed by {e.jam_slowdown:g} of its speed) is jammed. Base mass",
+        f"   {_drive_gain(scenario, e) * e.drive_response:g} = kv x drive_response ({e.drive_response:g} s), the servo's time constant.",
         " right_joint1/left_joint1 range: a1 = phi1 + th1 >= 0, the deflection limit (finger at the face).",
         " joint2 drives: motors, zero except in link1_policy=actuate, where joint 2 closes inward.",
         " contacts: explicit pairs only (links-object, face-object); the fingers never touch each other.",
@@ -196,9 +197,9 @@ def build_spec(design: FingerDesign, obj: GraspObject, scenario: Scenario, engin
                     size=[obj.r - engine.eps, OBJECT_HALF_HEIGHT, 0], rgba=[0.8, 0.5, 0.2, 0.6])
     base = world.add_body(name="base")
     base.explicitinertial = True
-    base.mass = engine.base_mass
+    base.mass = _drive_gain(scenario, engine) * engine.drive_response
     base.ipos = [0.0, 0.0, 0.0]
-    base.inertia = [engine.base_mass] * 3
+    base.inertia = [base.mass] * 3
     base.add_joint(name="base_slide", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0], damping=0.0)
     # the face is the line y = 0 thickened by eps, like the links, so it meets the
     # object (radius r - eps) exactly when yc = r
@@ -217,7 +218,7 @@ def build_spec(design: FingerDesign, obj: GraspObject, scenario: Scenario, engin
                       solref=list(engine.solref), solimp=list(engine.solimp), margin=0.0, gap=band)
 
     drive = spec.add_actuator(name="base_drive", target="base_slide", trntype=mujoco.mjtTrn.mjTRN_JOINT)
-    drive.set_to_velocity(kv=engine.drive_gain)
+    drive.set_to_velocity(kv=_drive_gain(scenario, engine))
     drive.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
     drive.forcerange = [-engine.jam_force, engine.jam_force]
     for f in fingers:
@@ -232,6 +233,11 @@ def build_spec(design: FingerDesign, obj: GraspObject, scenario: Scenario, engin
                         objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=g, reftype=mujoco.mjtObj.mjOBJ_GEOM,
                         refname="object", intprm=[_CONTACT_BITS, _REDUCE_MINDIST, 1])
     return spec
+
+
+def _drive_gain(scenario, engine) -> float:
+    """The base servo's velocity gain: it saturates at jam_force when the base has lost jam_slowdown of its speed."""
+    return engine.jam_force / (engine.jam_slowdown * scenario.push_speed)
 
 
 def build_model(design, obj, scenario, engine=None, **kw) -> mujoco.MjModel:

@@ -129,7 +129,7 @@ class Scenario(_Params):
     """
 
     mu: float = 2.0
-    push_speed: float = 0.05
+    push_speed: float = 0.2
     travel_limit: float = 4.0
     link1_policy: Link1Policy = Link1Policy.PUSH
 
@@ -178,13 +178,22 @@ class EngineOptions(_Params):
             critically damped when joint_damping = 2 sqrt(joint_inertia).
         link_mass: mass of each link, a uniform rod [per unit k2 s^2/l^2], > 0; kept
             negligible against joint_inertia so that each joint has its own time scale.
-        base_mass: mass of the grasper base on its slide [same unit], > 0.
-        drive_gain: velocity gain of the base drive [force s/l per unit k2], > 0.
+        drive_response: time constant of the base's speed tracking, base mass / drive gain [s],
+            > 0: the base's mass follows the drive's gain, so the servo's response (and its
+            stability at the time step) is the same at every push speed.
+        jam_slowdown: fraction of the push speed the base loses when its drive reaches
+            jam_force, 0 < jam_slowdown < 1: the drive is a velocity servo of gain
+            jam_force / (jam_slowdown x push_speed), so that a blocked base always
+            saturates it, at any push speed (a fixed gain could not reach the bound
+            at slow speeds, and no push could ever jam).
         jam_force: the base drive's force bound [k2/l], > 0: the push is jammed
             when the drive needs this much force to keep the prescribed speed.
         penetration_tol: deepest finger-object penetration accepted [l], > 0;
             beyond it the trial is an engine error.
         limit_tol: joint 1's soft range counts as reached when a1 <= limit_tol [rad], >= 0.
+        max_joint_speed: a finger joint turning faster than this [rad/s], > 0, is an
+            engine error (an instability, not a quasi-static push: a released finger
+            springs back at about 1 / sqrt(joint_inertia) rad/s per rad).
         check_every: substeps between two classifications (one control step), >= 1.
         touch_margin: a finger contact counts as touching while the link is within
             this distance of the object [l], >= 0. MuJoCo's convex friction model
@@ -209,11 +218,12 @@ class EngineOptions(_Params):
     start_gap: float = 0.02
     joint_inertia: float = 0.0025
     link_mass: float = 1e-6
-    base_mass: float = 1.0
-    drive_gain: float = 1000.0
+    drive_response: float = 0.001
+    jam_slowdown: float = 0.5
     jam_force: float = 100.0
     penetration_tol: float = 0.01
     limit_tol: float = 1e-3
+    max_joint_speed: float = 100.0
     check_every: int = 1
     touch_margin: float = 0.002
 
@@ -244,7 +254,10 @@ class EngineOptions(_Params):
         _check(o, "joint_damping", jd, jd >= 0.0, "joint_damping >= 0")
         g = _finite(o, "start_gap", self.start_gap)
         _check(o, "start_gap", g, g > 0.0, "start_gap > 0")
-        for name in ("joint_inertia", "link_mass", "base_mass", "drive_gain", "jam_force", "penetration_tol"):
+        js = _finite(o, "jam_slowdown", self.jam_slowdown)
+        _check(o, "jam_slowdown", js, 0.0 < js < 1.0, "0 < jam_slowdown < 1")
+        for name in ("joint_inertia", "link_mass", "drive_response", "jam_force", "penetration_tol",
+                     "max_joint_speed"):
             v = _finite(o, name, getattr(self, name))
             _check(o, name, v, v > 0.0, f"{name} > 0")
         tm = _finite(o, "touch_margin", self.touch_margin)

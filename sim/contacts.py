@@ -12,9 +12,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
-from compliant_grasp.models import ContactSite, ContactState
+from compliant_grasp.models import ContactState
 
 from .model import Layout
 
@@ -29,7 +30,6 @@ SLIDE_FRACTION = 0.99
 STATE_CODES = (ContactState.FREE, ContactState.TIP_STICK, ContactState.TIP_SLIDE, ContactState.LINK2_ROLL,
                ContactState.LINK2_SLIDE, ContactState.LINK1_ROLL, ContactState.LINK1_SLIDE, ContactState.ACTUATE,
                ContactState.TWO_POINT)
-_CODE = {s: i for i, s in enumerate(STATE_CODES)}
 
 
 @dataclass
@@ -69,23 +69,6 @@ class Contacts:
     a1: np.ndarray
     a2: np.ndarray
 
-    def state_codes(self, mu: np.ndarray, actuating: np.ndarray) -> np.ndarray:
-        """The ContactState of each simulation, as indices into STATE_CODES (mu: (n,) friction)."""
-        code = np.full(self.touch1.shape, _CODE[ContactState.FREE], dtype=np.int8)
-        slide1 = np.abs(self.ft1) >= SLIDE_FRACTION * mu * self.fn1
-        slide2 = np.abs(self.ft2) >= SLIDE_FRACTION * mu * self.fn2
-        code[self.touch1] = np.where(slide1, _CODE[ContactState.LINK1_SLIDE], _CODE[ContactState.LINK1_ROLL])[self.touch1]
-        on2 = self.touch2 & ~self.tip
-        code[on2] = np.where(slide2, _CODE[ContactState.LINK2_SLIDE], _CODE[ContactState.LINK2_ROLL])[on2]
-        at_tip = self.touch2 & self.tip
-        code[at_tip] = np.where(slide2, _CODE[ContactState.TIP_SLIDE], _CODE[ContactState.TIP_STICK])[at_tip]
-        code[self.touch1 & self.touch2] = _CODE[ContactState.TWO_POINT]
-        code[actuating & ~(self.touch1 & self.touch2)] = _CODE[ContactState.ACTUATE]
-        return code
-
-    def site2(self) -> list[ContactSite]:
-        return [ContactSite.TIP if t else ContactSite.LINK2 for t in self.tip]
-
 
 def classify(sensordata: np.ndarray, qpos: np.ndarray, lay: Layout, phi1: np.ndarray, phi2: np.ndarray,
              centre: np.ndarray, r: np.ndarray, k2: np.ndarray) -> Contacts:
@@ -95,35 +78,64 @@ def classify(sensordata: np.ndarray, qpos: np.ndarray, lay: Layout, phi1: np.nda
     phi1, phi2, r, k2: per-simulation design and radius, (n,) [rad, rad, l, torque/rad].
     centre: the object's centre in the grasper frame, (n, 2) [l].
     """
-    a1 = phi1 + qpos[:, lay.j1_q]
-    a2 = a1 + phi2 + qpos[:, lay.j2_q]
-    u1 = np.stack([np.cos(a1), np.sin(a1)], axis=1)
-    u2 = np.stack([np.cos(a2), np.sin(a2)], axis=1)
-    out = {}
-    for k, adr in ((1, lay.link1), (2, lay.link2)):
-        block = sensordata[:, adr:adr + 14]
-        touch = block[:, 0] > 0
-        n = block[:, 8:10]
-        t1 = block[:, 11:14]
-        t2 = np.cross(block[:, 8:11], t1)
-        # the sensor force acts on the object (geom2); the finger feels its opposite
-        f_tan = -(block[:, 2:3] * t1 + block[:, 3:4] * t2)[:, :2]
-        p = centre - r[:, None] * n
-        p[~touch] = np.nan
-        out[f"touch{k}"] = touch
-        out[f"p{k}"] = p
-        out[f"beta{k}"] = np.where(touch, np.arctan2(p[:, 0] - centre[:, 0], -(p[:, 1] - centre[:, 1])), np.nan)
-        out[f"fn{k}"] = np.where(touch, block[:, 1] / k2, 0.0)
-        # t = rot90 of the normal from the object's centre to the contact (-n): the analytic
-        # solver's tangent; along a link it is the link's direction, base to tip
-        t = np.stack([n[:, 1], -n[:, 0]], axis=1)
-        out[f"ft{k}"] = np.where(touch, np.einsum("ij,ij->i", f_tan, t) / k2, 0.0)
-        out[f"dist{k}"] = np.where(touch, block[:, 4], 0.0)
-        if k == 2:
-            knee = u1  # joint 2 sits one link length (l = 1) along link 1
-            out["tip"] = touch & (np.einsum("ij,ij->i", p - knee, u2) > 1.0 - TIP_TOL)
-    dist1, dist2 = out.pop("dist1"), out.pop("dist2")
-    pressed1, pressed2 = out["touch1"] & (dist1 <= 0.0), out["touch2"] & (dist2 <= 0.0)
-    pen = np.maximum(0.0, -np.minimum(dist1, dist2))
+    n = qpos.shape[0]
+    flags = np.empty((5, n), dtype=np.bool_)
+    vec = np.empty((2, n, 2))
+    val = np.empty((9, n))
+    centre = np.asarray(centre, dtype=float)
+    classify_rows(np.arange(n), sensordata, qpos, lay.link1, lay.link2, lay.j1_q, lay.j2_q, phi1, phi2,
+                  centre[:, 0].copy(), centre[:, 1].copy(), r, k2, TIP_TOL, flags, vec, val)
+    touch1, touch2, tip, pressed1, pressed2 = flags
     face = sensordata[:, lay.face] > 0
-    return Contacts(pressed1=pressed1, pressed2=pressed2, pen=pen, face=face, a1=a1, a2=a2, **out)
+    return Contacts(touch1=touch1, touch2=touch2, pressed1=pressed1, pressed2=pressed2, tip=tip, p1=vec[0],
+                    p2=vec[1], beta1=val[0], beta2=val[1], fn1=val[2], fn2=val[3], ft1=val[4], ft2=val[5],
+                    pen=val[6], face=face, a1=val[7], a2=val[8])
+
+
+@numba.njit(cache=True)
+def classify_rows(ids, sd, q, link1, link2, j1, j2, phi1, phi2, cx, cy, r, k2, tip_tol, flags, vec, val):
+    """The per-row arithmetic of classify, compiled, for the simulations ids.
+
+    Inputs are per simulation (row ids[j]); outputs per entry j: flags (touch1,
+    touch2, tip, pressed1, pressed2), vec (p1, p2), val (beta1, beta2, fn1, fn2,
+    ft1, ft2, pen, a1, a2). A contact sensor block is (found, force(3), dist,
+    pos(3), normal(3), tangent(3)).
+    """
+    for j in range(ids.size):
+        i = ids[j]
+        a1 = phi1[i] + q[i, j1]
+        a2 = a1 + phi2[i] + q[i, j2]
+        val[7, j], val[8, j] = a1, a2
+        ox, oy = cx[i], cy[i]
+        deepest = 0.0
+        for k in range(2):
+            adr = link1 if k == 0 else link2
+            touch = sd[i, adr] > 0
+            flags[k, j] = touch
+            if not touch:
+                vec[k, j, 0] = vec[k, j, 1] = np.nan
+                val[k, j] = np.nan
+                val[2 + k, j] = val[4 + k, j] = 0.0
+                flags[3 + k, j] = False
+                continue
+            f1, f2 = sd[i, adr + 2], sd[i, adr + 3]
+            n0, n1, n2 = sd[i, adr + 8], sd[i, adr + 9], sd[i, adr + 10]
+            s0, s1, s2 = sd[i, adr + 11], sd[i, adr + 12], sd[i, adr + 13]
+            # second tangent = normal x first tangent; the sensor force acts on the
+            # object (geom2), the finger feels its opposite
+            u0, u1 = n1 * s2 - n2 * s1, n2 * s0 - n0 * s2
+            fx, fy = -(f1 * s0 + f2 * u0), -(f1 * s1 + f2 * u1)
+            px, py = ox - r[i] * n0, oy - r[i] * n1
+            vec[k, j, 0], vec[k, j, 1] = px, py
+            val[k, j] = np.arctan2(px - ox, -(py - oy))
+            val[2 + k, j] = sd[i, adr + 1] / k2[i]
+            # t = rot90 of the normal from the object's centre to the contact (-n): the analytic
+            # solver's tangent; along a link it is the link's direction, base to tip
+            val[4 + k, j] = (fx * n1 - fy * n0) / k2[i]
+            dist = sd[i, adr + 4]
+            flags[3 + k, j] = dist <= 0.0
+            deepest = max(deepest, -dist)
+        val[6, j] = deepest
+        # the tip: link 2's contact within tip_tol of its end (joint 2 sits l = 1 along link 1)
+        flags[2, j] = flags[1, j] and ((vec[1, j, 0] - np.cos(a1)) * np.cos(a2)
+                                       + (vec[1, j, 1] - np.sin(a1)) * np.sin(a2) > 1.0 - tip_tol)

@@ -1,9 +1,10 @@
 """Quasi-staticity, shown: a fixed set of trials rerun while halving the push speed and the time step.
 
-Each level halves the speed (and, separately, the time step) of the one before.
-A level is converged when the next halving changes no outcome and moves th1, th2
-at the end of every push by less than ``ANGLE_TOL_DEG``; the chosen setting is
-the coarsest converged level of each sequence.
+Each level halves the speed of the one before, from a speed too fast to be
+quasi-static down; then, at the chosen speed, the time step likewise. A level
+is converged when the next halving changes no outcome and moves th1, th2 at
+the end of every push by less than ``ANGLE_TOL_DEG``; the chosen setting is the
+coarsest level from which every finer level of its sequence is converged too.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from compliant_grasp.models import TWO_POINT, EngineOptions, FingerDesign, GraspObject, Scenario
+from compliant_grasp.models import TWO_POINT, EngineOptions, ParameterError, FingerDesign, GraspObject, Scenario
 
 from .driver import run_trials
 
@@ -43,27 +44,50 @@ def _run(speed: float, engine: EngineOptions, name: str) -> Level:
     return Level(name, speed, engine.timestep, tuple(rows))
 
 
-def study(engine: EngineOptions | None = None, speed: float | None = None, levels: int = 3) -> dict:
-    """Both halving sequences from (speed, engine.timestep); returns the levels and the verdicts."""
+COARSEST_SPEED = 0.8  # [l/s]: the speed sequence starts here (not quasi-static on this set)
+COARSEST_TIMESTEP = 0.005  # [s]: the time-step sequence starts here (twice the solref time constant's limit)
+
+
+def _verdicts(seq: list[Level]) -> list[dict]:
+    out = []
+    for a, b in zip(seq, seq[1:]):
+        same = all(x[0] == y[0] for x, y in zip(a.rows, b.rows))
+        dmax = max(max(abs(x[1] - y[1]), abs(x[2] - y[2])) for x, y in zip(a.rows, b.rows))
+        out.append({"from": a.name, "to": b.name, "outcomes_equal": same, "max_angle_change_deg": dmax,
+                    "converged": same and dmax < ANGLE_TOL_DEG})
+    return out
+
+
+def _coarsest(seq: list[Level], verdicts: list[dict]) -> Level:
+    """The coarsest level from which every further halving is converged (the finest if none is)."""
+    chosen = seq[-1]
+    for level, v in zip(reversed(seq[:-1]), reversed(verdicts)):
+        if not v["converged"]:
+            break
+        chosen = level
+    return chosen
+
+
+def study(engine: EngineOptions | None = None, speed: float = COARSEST_SPEED, timestep: float = COARSEST_TIMESTEP,
+          levels: int = 5) -> dict:
+    """Halve the push speed from speed (levels levels), choose; then halve the time step from timestep at it."""
+    if not (isinstance(levels, int) and levels >= 2):
+        raise ParameterError(f"levels={levels!r} is out of range; valid: an integer >= 2")
     engine = engine or EngineOptions()
-    speed = speed or Scenario().push_speed
-    seqs = {
-        "push_speed": [_run(speed / 2 ** i, engine, f"v={speed / 2 ** i:g}") for i in range(levels)],
-        "timestep": [_run(speed, engine.replace(timestep=engine.timestep / 2 ** i), f"dt={engine.timestep / 2 ** i:g}")
-                     for i in range(levels)],
-    }
-    verdict = {}
-    for key, seq in seqs.items():
-        verdict[key] = []
-        for a, b in zip(seq, seq[1:]):
-            same = all(x[0] == y[0] for x, y in zip(a.rows, b.rows))
-            dmax = max(max(abs(x[1] - y[1]), abs(x[2] - y[2])) for x, y in zip(a.rows, b.rows))
-            verdict[key].append({"from": a.name, "to": b.name, "outcomes_equal": same, "max_angle_change_deg": dmax,
-                                 "converged": same and dmax < ANGLE_TOL_DEG})
+    speeds = [_run(speed / 2 ** i, engine, f"v={speed / 2 ** i:g}") for i in range(levels)]
+    speed_verdicts = _verdicts(speeds)
+    chosen_speed = _coarsest(speeds, speed_verdicts).push_speed
+    steps = [_run(chosen_speed, engine.replace(timestep=timestep / 2 ** i), f"dt={timestep / 2 ** i:g}")
+             for i in range(levels - 1)]
+    step_verdicts = _verdicts(steps)
+    chosen_step = _coarsest(steps, step_verdicts).timestep
+    seqs = {"push_speed": speeds, "timestep": steps}
     return {"trials": [list(t) for t in CONVERGENCE_TRIALS], "reading": TWO_POINT.name,
             "levels": {k: [{"name": l.name, "push_speed": l.push_speed, "timestep": l.timestep,
                             "rows": [list(r) for r in l.rows]} for l in seq] for k, seq in seqs.items()},
-            "verdict": verdict}
+            "verdict": {"push_speed": speed_verdicts, "timestep": step_verdicts},
+            "chosen": {"push_speed": chosen_speed, "timestep": chosen_step},
+            "defaults": {"push_speed": Scenario().push_speed, "timestep": engine.timestep}}
 
 
 def plot(result: dict, path) -> None:

@@ -5,23 +5,29 @@ simulated as the right finger at -xc (mirror symmetry; the fingers never
 interact). A push whose object geometry proves no contact (the line x = xc
 misses the rest finger, :func:`models.approach.first_contact`) is not
 simulated. Every other push starts with the object ``start_gap`` above its
-first contact and the base already at the push speed, and is classified every
-control step (``check_every`` substeps) from the contact sensors, vectorised
-over the simulations still running (:mod:`sim.contacts`). It ends at once when
-its outcome is decided:
+first contact and the base already at the push speed. The batch is a pool of
+slots: a slot takes the next waiting push as soon as its push ends, so the
+batch stays full. Every control step (``check_every`` substeps) classifies
+every running push from the contact sensors, in compiled code over the bound
+arrays (:mod:`sim.detect`), and ends it at once when its outcome is decided:
 
 - two-point contact: link 1 and link 2 (or the tip) touch the object (within
   ``touch_margin``, each having pressed on it at least once);
 - deflection limit: ``a1 <= limit_tol`` (joint 1's soft range), or the object
   touches the face while touching the finger;
-- released: no contact for ``release_travel`` of travel after contact;
-- jammed: the base drive needs its force bound ``jam_force`` (it saturates);
-  with ``actuate``, the joint-2 motor needs more than ``jam_force`` torque;
+- released: no contact for ``release_travel`` of travel after contact, or the
+  object has passed the finger on the outside (it touches a link's outer side,
+  or the tip beyond link 2's outer side: the capsules have an outer side, the
+  line model has none);
+- jammed: the base drive needs its force bound ``jam_force`` (it saturates; the
+  gain makes a blocked base saturate it at any speed); with ``actuate``, the
+  joint-2 motor needs more than ``jam_force`` torque;
 - no contact: the object reaches the face without touching the finger.
 
 Engine health: a non-finite state, a MuJoCo warning, a penetration beyond
-``penetration_tol`` or a travel beyond the scenario's travel limit ends the
-push with ``Status.ERROR`` and the reason, never with an outcome.
+``penetration_tol``, a travel beyond the scenario's travel limit or a simulated
+time beyond the push's time bound ends the push with ``Status.ERROR`` and the
+reason, never with an outcome.
 
 Sensor values are those of the last substep's forward pass (one substep behind
 qpos, as with ``mj_step``); the lag is ``push_speed * timestep`` of travel.
@@ -29,6 +35,8 @@ qpos, as with ``mj_step``); the lag is ``push_speed * timestep`` of travel.
 
 from __future__ import annotations
 
+import collections
+import itertools
 import math
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
@@ -39,11 +47,12 @@ from mujoco import batch as mjbatch
 
 from compliant_grasp.models import (
     ContactPoint, ContactSite, EngineOptions, Ending, Finger, FingerDesign, FingerPath, FingerResult,
-    GraspObject, Link1Policy, Scenario, Status, TrialResult,
+    GraspObject, Link1Policy, Scenario, Status, TrialQueue, TrialResult,
 )
 from compliant_grasp.models.approach import first_contact
 
-from .contacts import STATE_CODES, Contacts, classify
+from . import detect
+from .contacts import STATE_CODES
 from .model import finger_model, layout
 
 BACKEND = "engine"
@@ -54,8 +63,8 @@ MAX_SIMS = 2048  # simulations per batch
 
 Spec = tuple[FingerDesign, GraspObject, Scenario]
 
-_APPROACH, _PUSH, _ACTUATE, _DONE = 0, 1, 2, 3
-_ENDINGS = (Ending.TWO_POINT, Ending.DEFLECTION_LIMIT, Ending.RELEASED, Ending.JAMMED, Ending.NO_CONTACT)
+_ENDINGS = (Ending.TWO_POINT, Ending.DEFLECTION_LIMIT, Ending.RELEASED, Ending.JAMMED, Ending.NO_CONTACT)  # detect's codes
+_SITES = (ContactSite.LINK1, ContactSite.LINK2, ContactSite.TIP)  # detect's SITE_* codes
 
 
 @dataclass
@@ -75,201 +84,143 @@ def _no_contact(finger: Finger) -> FingerResult:
     return FingerResult(finger, Ending.NO_CONTACT, ContactSite.NONE, math.nan, 0.0, 0.0, 0.0, ())
 
 
-class _Chunk:
-    """A batch of pushes stepped together; detection on bound arrays, no per-simulation work per step."""
+class _Slots:
+    """A batch of simulation slots, each running one push at a time and refilled as pushes end.
 
-    def __init__(self, pushes: list[_Push], engine: EngineOptions, nthread: int, plain: bool = False):
-        self.pushes = pushes
+    Keeping the batch full keeps each control step's compiled decision
+    (:func:`sim.detect.decide`) amortised over many simulations. A slot is
+    reset before it takes a new push, so a push's result does not depend on its
+    slot, its neighbours or the thread count (bit-identical to a plain loop, tested).
+    """
+
+    def __init__(self, nsim: int, template: mujoco.MjModel, engine: EngineOptions, nthread: int, plain: bool = False):
         self.engine = engine
-        models = [finger_model(p.design, p.r, p.scenario, engine) for p in pushes]
-        self.lay = layout(models[0])
-        n = len(pushes)
-        self.batch = _PlainData(models[0]) if plain else mjbatch.Batch(models[0], n, nthread)
-        self.batch.set_models(models)
-        self.batch.reset()
+        lay = self.lay = layout(template)
+        self.batch = _PlainData(template) if plain else mjbatch.Batch(template, nsim, nthread)
+        self.models = [template] * nsim
+        self.pushes: list[_Push | None] = [None] * nsim
         b = self.batch
         self.qpos, self.qvel, self.ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
         self.time, self.mocap = b.bind("time"), b.bind("mocap_pos")
         self.sensordata = b.bind("sensordata")
-        f = lambda get: np.array([get(p) for p in pushes], dtype=float)  # noqa: E731
-        self.phi1 = f(lambda p: p.design.phi1)
-        self.phi2 = f(lambda p: p.design.phi2)
-        self.k2 = f(lambda p: p.design.k2)
-        self.r = f(lambda p: p.r)
-        self.x = f(lambda p: p.x)
-        self.y0 = f(lambda p: p.y0)
-        self.mu = f(lambda p: p.scenario.mu)
-        self.speed = f(lambda p: p.scenario.push_speed)
-        self.travel_limit = f(lambda p: p.scenario.travel_limit)
-        self.actuate = np.array([p.scenario.link1_policy is Link1Policy.ACTUATE for p in pushes])
-        self.mocap[:, 0, :] = np.stack([self.x, self.y0, np.zeros(n)], axis=1)
-        self.qvel[:, self.lay.base_q] = self.speed
-        self.ctrl[:, self.lay.base_u] = self.speed
-        self.batch.forward()
-        self.phase = np.full(n, _APPROACH, dtype=np.int8)
-        self.ending = np.full(n, -1, dtype=np.int8)
-        self.error = [""] * n
-        self.y_first = np.full(n, np.nan)
-        self.t_act = np.zeros(n)
-        self.last_touch = np.zeros(n)
-        self.pressed1 = np.zeros(n, dtype=bool)  # link 1 / link 2 has pressed on the object since the start
-        self.pressed2 = np.zeros(n, dtype=bool)
-        self.first_site = [ContactSite.NONE] * n
-        self.final = [None] * n
-        per_check = min(self.speed) * engine.timestep * engine.check_every
-        self.path_every = max(1, int(round(PATH_TRAVEL / per_check)))  # control steps between path points
-        cap = int(max(self.travel_limit) / (per_check * self.path_every)) + 4
-        self.path = np.full((n, min(cap, PATH_ROWS), 8), np.nan)
-        self.npath = np.zeros(n, dtype=np.int64)
-        self.ncheck = 0
+        self.lay_codes = np.array([lay.link1, lay.link2, lay.face, lay.j1_q, lay.j2_q, lay.base_q, lay.drive_force,
+                                   lay.base_u, lay.motor_u], dtype=np.int64)
+        self.limits = np.array([engine.limit_tol, engine.jam_force, engine.penetration_tol, RELEASE_TRAVEL,
+                                engine.max_joint_speed])
+        self.push = np.zeros((detect.PUSH_SIZE, nsim))
+        self.mem = np.zeros((4, nsim))
+        self.flags = np.zeros((7, nsim), dtype=np.int64)
+        self.flags[detect.PHASE] = detect.DONE
+        self.final = np.zeros((nsim, detect.FINAL_SIZE))
+        self.path = np.empty((nsim, PATH_ROWS, 8))  # rows below npath are meaningful; pages fill as used
+        self.npath = np.zeros(nsim, dtype=np.int64)
+        self.ended = np.zeros(nsim, dtype=np.int64)
+        self.error = [""] * nsim
         self.steps = 0  # substeps simulated, all simulations together
 
-    def run(self) -> Iterator[list[int]]:
-        """Step until every push ends; yield the indices of the pushes that ended at each control step."""
+    def free(self) -> np.ndarray:
+        return np.flatnonzero(self.flags[detect.PHASE] == detect.DONE)
+
+    def running(self) -> int:
+        return int(np.count_nonzero(self.flags[detect.PHASE] != detect.DONE))
+
+    def load(self, slots: Sequence[int], pushes: Sequence[_Push]) -> None:
+        """Start the given pushes in the given free slots: reset, place the object, set the base moving."""
+        e, d = self.engine, detect
+        slots = np.asarray(slots, dtype=np.int64)
+        for s, p in zip(slots, pushes):
+            self.pushes[s] = p
+            self.models[s] = finger_model(p.design, p.r, p.scenario, e)
+            actuates = p.scenario.link1_policy is Link1Policy.ACTUATE
+            self.push[:, s] = (p.design.phi1, p.design.phi2, p.design.k2, p.r, p.x, p.y0, p.scenario.mu,
+                               p.scenario.push_speed, p.scenario.travel_limit, float(actuates),
+                               _time_limit(p, e, actuates))
+            per_check = p.scenario.push_speed * e.timestep * e.check_every
+            self.flags[d.PATH_EVERY, s] = max(1, int(round(PATH_TRAVEL / per_check)))
+            self.error[s] = ""
+        self.batch.set_models(self.models)
+        ids = slots.astype(np.int32)
+        self.batch.reset(ids)
+        self.mocap[slots, 0, :] = np.stack([self.push[d.X, slots], self.push[d.Y0, slots], np.zeros(slots.size)], axis=1)
+        self.qvel[slots, self.lay.base_q] = self.push[d.SPEED, slots]
+        self.ctrl[slots, self.lay.base_u] = self.push[d.SPEED, slots]
+        self.batch.forward(ids)
+        self.mem[:, slots] = 0.0
+        self.mem[d.Y_FIRST, slots] = np.nan
+        for row, value in ((d.PHASE, d.APPROACH), (d.PRESSED1, 0), (d.PRESSED2, 0), (d.AGE, 0), (d.SITE, -1),
+                           (d.OUTCOME, -1)):
+            self.flags[row, slots] = value
+        self.npath[slots] = 0
+
+    def step(self) -> list[int]:
+        """One control step of every running slot; the slots whose push ended at it."""
         e = self.engine
-        while True:
-            ids = np.flatnonzero(self.phase != _DONE)
-            if ids.size == 0:
-                return
-            self.steps += ids.size * e.check_every
-            try:
-                self.batch.step(ids.astype(np.int32), nstep=e.check_every)
-            except mjbatch.SimulationError as err:
-                for i in err.ids:
-                    self._fail(int(i), f"MuJoCo error: {self.batch.error(int(i))}")
-                ids = ids[self.phase[ids] != _DONE]
-            self.ncheck += 1
-            done = self._check(ids)
-            if done:
-                yield done
+        ids = np.flatnonzero(self.flags[detect.PHASE] != detect.DONE)
+        if ids.size == 0:
+            return []
+        self.steps += ids.size * e.check_every
+        failed = []
+        try:
+            self.batch.step(ids.astype(np.int32), nstep=e.check_every)
+        except mjbatch.SimulationError as err:
+            for i in err.ids:
+                self._fail(int(i), f"MuJoCo error: {self.batch.error(int(i))}")
+                failed.append(int(i))
+            ids = ids[self.flags[detect.PHASE, ids] != detect.DONE]
+        self.flags[detect.AGE, ids] += 1
+        warnings = self.batch.warning[:, :, 0].sum(axis=1)
+        k = detect.decide(ids, self.sensordata, self.qpos, self.qvel, self.ctrl, self.time, warnings, self.lay_codes,
+                          self.limits, self.push, self.mem, self.flags, self.path, self.npath, self.final, self.ended)
+        ended = [int(i) for i in self.ended[:k]]
+        for i in ended:
+            code = int(self.flags[detect.OUTCOME, i])
+            if code >= detect.ERROR_BASE:
+                why = detect.ERRORS[code - detect.ERROR_BASE].format(pen=e.penetration_tol, speed=e.max_joint_speed)
+                self.error[i] = why + (f" (warnings: {self._warnings(i)})" if warnings[i] else "")
+        return failed + ended
 
     def _fail(self, i: int, reason: str) -> None:
-        self.phase[i] = _DONE
+        self.flags[detect.PHASE, i] = detect.DONE
         self.error[i] = reason
-
-    def _check(self, ids: np.ndarray) -> list[int]:
-        e, lay = self.engine, self.lay
-        q, qv, sd = self.qpos[ids], self.qvel[ids], self.sensordata[ids]
-        y = q[:, lay.base_q]
-        centre = np.stack([self.x[ids], self.y0[ids] - y], axis=1)
-        c = classify(sd, q, lay, self.phi1[ids], self.phi2[ids], centre, self.r[ids], self.k2[ids])
-        touch = c.touch1 | c.touch2
-        phase = self.phase[ids]
-        warn = self.batch.warning[ids, :, 0].sum(axis=1) > 0
-        finite = np.isfinite(q).all(axis=1) & np.isfinite(qv).all(axis=1) & np.isfinite(sd).all(axis=1)
-
-        # first contact (a link actually on the object, not just inside the margin band):
-        # the push starts; with 'actuate', a link-1 first contact stops the base
-        start = (phase == _APPROACH) & (c.pressed1 | c.pressed2)
-        for j in np.flatnonzero(start):
-            i = ids[j]
-            self.y_first[i] = y[j]
-            self.first_site[i] = ContactSite.LINK1 if c.pressed1[j] and not c.pressed2[j] else (
-                ContactSite.TIP if c.tip[j] else ContactSite.LINK2)
-            self.phase[i] = _PUSH
-            if self.actuate[i] and self.first_site[i] is ContactSite.LINK1:
-                self.phase[i] = _ACTUATE
-                self.t_act[i] = self.time[i]
-                self.ctrl[i, lay.base_u] = 0.0
-        phase = self.phase[ids]
-        self.last_touch[ids[touch]] = y[touch]
-        self.pressed1[ids] |= c.pressed1
-        self.pressed2[ids] |= c.pressed2
-        acting = phase == _ACTUATE
-        if acting.any():
-            k = ids[acting]
-            self.ctrl[k, lay.motor_u] = self.k2[k] * (self.speed[k] / 1.0) * (self.time[k] - self.t_act[k])
-
-        # two-point contact: both links within the touch band, and each has pressed on the
-        # object at least once (the band bridges lift-off; it must not anticipate an arrival)
-        two_point = c.touch1 & c.touch2 & self.pressed1[ids] & self.pressed2[ids]
-        travel = y - self.y_first[ids]
-        ending = np.full(ids.size, -1, dtype=np.int8)
-        pushing = phase == _PUSH
-        started = pushing | acting
-        released = started & ~touch & (y - self.last_touch[ids] > RELEASE_TRAVEL)
-        folded = acting & (c.a2 - c.a1 >= math.pi)
-        limit = pushing & ((c.a1 <= e.limit_tol) | c.face)
-        jam = pushing & (np.abs(sd[:, lay.drive_force]) >= (1 - 1e-9) * e.jam_force)
-        jam |= acting & (self.ctrl[ids, lay.motor_u] > e.jam_force)
-        for code, mask in ((Ending.NO_CONTACT, (phase == _APPROACH) & (c.face | (centre[:, 1] - self.r[ids] <= 0))),
-                           (Ending.RELEASED, released | folded), (Ending.JAMMED, jam),
-                           (Ending.DEFLECTION_LIMIT, limit), (Ending.TWO_POINT, started & two_point)):
-            ending[mask] = _ENDINGS.index(code)
-        errors = {
-            "non-finite state": ~finite,
-            "MuJoCo warning": warn,
-            f"penetration beyond penetration_tol={e.penetration_tol:g} l": c.pen > e.penetration_tol,
-            "travel limit reached": started & (travel > self.travel_limit[ids]),
-        }
-
-        rec = started & ((self.ncheck % self.path_every == 0) | (ending >= 0))
-        for mask in errors.values():
-            rec &= ~mask
-        if rec.any():
-            self._record(ids[rec], travel, q, c, rec, actuating=acting[rec])
-
-        bad = np.zeros(ids.size, dtype=bool)
-        for mask in errors.values():
-            bad |= mask
-        finished = []
-        # Python work only for the pushes that end at this control step
-        for j in np.flatnonzero(bad | (ending >= 0)):
-            i = int(ids[j])
-            if bad[j]:
-                why = next(why for why, mask in errors.items() if mask[j])
-                self._fail(i, why + (f" (warnings: {self._warnings(i)})" if warn[j] else ""))
-            else:
-                self.phase[i] = _DONE
-                self.ending[i] = ending[j]
-                self.final[i] = self._final(j, i, c, q, travel)
-            finished.append(i)
-        return finished
 
     def _warnings(self, i: int) -> str:
         counts = self.batch.warning[i, :, 0]
         return ", ".join(f"{mujoco.mjtWarning(k).name}={int(v)}" for k, v in enumerate(counts) if v)
 
-    def _record(self, rows, travel, q, c, mask, actuating) -> None:
-        lay = self.lay
-        slot = self.npath[rows]
-        keep = slot < self.path.shape[1]
-        rows, slot = rows[keep], slot[keep]
-        sub = _select(c, np.flatnonzero(mask)[keep])
-        codes = sub.state_codes(self.mu[rows], actuating[keep])
-        p = np.where(sub.touch2[:, None], sub.p2, sub.p1)
-        fn = np.where(sub.touch2, sub.fn2, sub.fn1)
-        ft = np.where(sub.touch2, sub.ft2, sub.ft1)
-        qk = q[mask][keep]
-        self.path[rows, slot] = np.stack([travel[mask][keep], qk[:, lay.j1_q], qk[:, lay.j2_q], codes,
-                                          p[:, 0], p[:, 1], fn, ft], axis=1)
-        self.npath[rows] += 1
-
-    def _final(self, j, i, c, q, travel):
-        pts = []
-        if c.touch1[j]:
-            pts.append((ContactSite.LINK1, c.p1[j], c.beta1[j]))
-        if c.touch2[j]:
-            pts.append((ContactSite.TIP if c.tip[j] else ContactSite.LINK2, c.p2[j], c.beta2[j]))
-        return travel[j], q[j, self.lay.j1_q], q[j, self.lay.j2_q], pts
-
     def result(self, i: int) -> FingerResult:
-        p = self.pushes[i]
+        """Slot i's finished push, copied out: the slot takes another push next."""
+        p, d = self.pushes[i], detect
         sign = 1.0 if p.finger is Finger.RIGHT else -1.0
-        rows = self.path[i, :self.npath[i]]
+        rows = self.path[i, :self.npath[i]].copy()
         path = FingerPath(rows[:, 0], rows[:, 1], rows[:, 2], tuple(STATE_CODES[int(s)].value for s in rows[:, 3]),
                           sign * rows[:, 4], rows[:, 5], rows[:, 6], rows[:, 7])
-        fc_yc = self.y0[i] - self.y_first[i]
+        site = int(self.flags[d.SITE, i])
+        first = _SITES[site] if site >= 0 else ContactSite.NONE
+        fc_yc = self.push[d.Y0, i] - self.mem[d.Y_FIRST, i]
         if self.error[i]:
-            return FingerResult(p.finger, Ending.NO_CONTACT, self.first_site[i], fc_yc, 0.0, 0.0, 0.0, (), path,
-                                Status.ERROR, self.error[i])
-        ending = _ENDINGS[self.ending[i]]
+            return FingerResult(p.finger, Ending.NO_CONTACT, first, fc_yc, 0.0, 0.0, 0.0, (), path, Status.ERROR,
+                                self.error[i])
+        ending = _ENDINGS[int(self.flags[d.OUTCOME, i])]
         if ending is Ending.NO_CONTACT:
             return FingerResult(p.finger, ending, ContactSite.NONE, math.nan, 0.0, 0.0, 0.0, (), path)
-        travel, th1, th2, pts = self.final[i]
-        contacts = tuple(ContactPoint(site, float(sign * pt[0]), float(pt[1]), float(beta)) for site, pt, beta in pts)
-        return FingerResult(p.finger, ending, self.first_site[i], float(fc_yc), float(travel), float(th1), float(th2),
-                            contacts, path)
+        travel, th1, th2, t1, p1x, p1y, beta1, t2, tip, p2x, p2y, beta2 = self.final[i]
+        contacts = []
+        if t1:
+            contacts.append(ContactPoint(ContactSite.LINK1, float(sign * p1x), float(p1y), float(beta1)))
+        if t2:
+            contacts.append(ContactPoint(ContactSite.TIP if tip else ContactSite.LINK2, float(sign * p2x), float(p2y),
+                                         float(beta2)))
+        return FingerResult(p.finger, ending, first, float(fc_yc), float(travel), float(th1), float(th2),
+                            tuple(contacts), path)
+
+
+def _time_limit(p: _Push, e: EngineOptions, actuates: bool) -> float:
+    """A push's simulated-time bound [s]: twice the time to cover start gap and travel limit, plus, with
+    actuate, the joint-2 motor's ramp to jam_force. Only a push that stops advancing without jamming
+    reaches it (an engine error, never a hang)."""
+    speed = p.scenario.push_speed
+    ramp = e.jam_force / (p.design.k2 * speed) if actuates else 0.0
+    return 2.0 * (e.start_gap + p.scenario.travel_limit) / speed + ramp
 
 
 class _PlainData:
@@ -285,14 +236,13 @@ class _PlainData:
         self._time = np.zeros(1)
 
     def set_models(self, models) -> None:
-        (self.model,) = models
-        self.data = mujoco.MjData(self.model)
+        (self.model,) = models  # same layout, so the one MjData serves it
 
-    def reset(self) -> None:
+    def reset(self, ids=None) -> None:
         mujoco.mj_resetData(self.model, self.data)
-        mujoco.mj_forward(self.model, self.data)
+        self._time[0] = 0.0
 
-    def forward(self) -> None:
+    def forward(self, ids=None) -> None:
         mujoco.mj_forward(self.model, self.data)
 
     def bind(self, name: str) -> np.ndarray:
@@ -311,68 +261,86 @@ class _PlainData:
         return ""
 
 
-def _select(c: Contacts, rows: np.ndarray) -> Contacts:
-    """Some rows of a classification."""
-    return Contacts(**{k: getattr(c, k)[rows] for k in Contacts.__dataclass_fields__})
-
-
-def _pushes(specs: Sequence[Spec], engine: EngineOptions) -> tuple[list[_Push], dict[tuple[int, Finger], FingerResult]]:
-    """The pushes to simulate, and the finger results geometry already decides (no contact)."""
+def _pushes_of(t: int, spec: Spec, engine: EngineOptions) -> tuple[list[_Push], dict[Finger, FingerResult]]:
+    """Trial t's pushes to simulate, and its finger results geometry already decides (no contact)."""
+    design, obj, scenario = spec
+    engine.check_object(obj)
     pushes, decided = [], {}
-    for t, (design, obj, scenario) in enumerate(specs):
-        engine.check_object(obj)
-        for finger, x in ((Finger.RIGHT, obj.xc), (Finger.LEFT, -obj.xc)):
-            yc, _ = first_contact(design, obj.r, x)
-            if math.isfinite(yc):
-                pushes.append(_Push(t, finger, design, obj.r, x, scenario, yc + engine.start_gap))
-            else:
-                decided[(t, finger)] = _no_contact(finger)
+    for finger, x in ((Finger.RIGHT, obj.xc), (Finger.LEFT, -obj.xc)):
+        yc, _ = first_contact(design, obj.r, x)
+        if math.isfinite(yc):
+            pushes.append(_Push(t, finger, design, obj.r, x, scenario, yc + engine.start_gap))
+        else:
+            decided[finger] = _no_contact(finger)
     return pushes, decided
 
 
-def run_trials(specs: Iterable[Spec], engine: EngineOptions | None = None, nthread: int = 0,
+def run_trials(specs: Iterable[Spec] | TrialQueue, engine: EngineOptions | None = None, nthread: int = 0,
                max_sims: int = MAX_SIMS, plain: bool = False, stats: dict | None = None) -> Iterator[list[TrialResult]]:
-    """Run trials on the batch; yield each group of trials as soon as both their pushes have ended.
+    """Run trials on one batch of slots; yield each group of trials as soon as both their pushes have ended.
 
-    specs: (design, object, scenario) triples. nthread: batch threads (0: all CPUs).
+    specs: (design, object, scenario) triples, or a TrialQueue, read as slots
+        free up: trials put on it while the results are consumed run in the same
+        batch; the run ends when it is empty and nothing runs. nthread: batch
+        threads (0: all CPUs).
+    max_sims: batch slots; a slot takes the next push as soon as its push ends.
     plain: run each push alone in a Python loop over mj_step instead (the reference).
     stats: if given, ``stats['steps']`` accumulates the substeps simulated.
-    Results are bit-identical at any thread count and chunking (each simulation
-    is independent, and detection only reads its own rows), and to ``plain``.
+    Results are bit-identical at any thread count and slot count (each slot is
+    reset before its push, and detection only reads its own rows), and to ``plain``.
     """
     engine = engine or EngineOptions()
-    specs = list(specs)
-    pushes, decided = _pushes(specs, engine)
-    waiting = {}
-    for t in range(len(specs)):
-        waiting[t] = 2 - sum((t, f) in decided for f in Finger)
-
-    def made(t):
-        design, obj, scenario = specs[t]
-        return TrialResult(BACKEND, design, obj, scenario, decided[(t, Finger.RIGHT)], decided[(t, Finger.LEFT)])
-
-    ready = [made(t) for t, w in waiting.items() if w == 0]
-    if ready:
-        yield ready
+    queue = specs if isinstance(specs, TrialQueue) else TrialQueue(specs)
+    trials: dict[int, Spec] = {}
+    results: dict[int, dict[Finger, FingerResult]] = {}
+    waiting: collections.deque[_Push] = collections.deque()
+    slots: _Slots | None = None
     size = 1 if plain else max_sims
-    for start in range(0, len(pushes), size):
-        chunk = _Chunk(pushes[start:start + size], engine, nthread, plain=plain)
-        for ended in _counted(chunk, stats):
-            ready = []
-            for i in ended:
-                p = chunk.pushes[i]
-                decided[(p.trial, p.finger)] = chunk.result(i)
-                waiting[p.trial] -= 1
-                if waiting[p.trial] == 0:
-                    ready.append(made(p.trial))
-            if ready:
-                yield ready
 
+    def made(t: int) -> TrialResult:
+        design, obj, scenario = trials.pop(t)
+        done = results.pop(t)
+        return TrialResult(BACKEND, design, obj, scenario, done[Finger.RIGHT], done[Finger.LEFT])
 
-def _counted(chunk: _Chunk, stats: dict | None) -> Iterator[list[int]]:
-    steps = 0
-    for ended in chunk.run():
+    def pull(room: int) -> list[TrialResult]:
+        """Read trials until room pushes wait (or the queue is empty); return the trials geometry decides."""
+        decided = []
+        while len(waiting) < room:
+            spec = queue.take()
+            if spec is None:
+                break
+            t = next(ids)
+            trials[t] = spec
+            pushes, results[t] = _pushes_of(t, spec, engine)
+            waiting.extend(pushes)
+            if not pushes:
+                decided.append(made(t))
+        return decided
+
+    ids = itertools.count()
+    while True:
+        ready = pull(size)
+        if ready:
+            yield ready
+            continue  # the consumer may have queued more
+        if not waiting and (slots is None or not slots.running()):
+            return
+        if slots is None:
+            p = waiting[0]
+            slots = _Slots(size, finger_model(p.design, p.r, p.scenario, engine), engine, nthread, plain=plain)
+        free = slots.free()
+        if free.size and waiting:
+            take = [waiting.popleft() for _ in range(min(free.size, len(waiting)))]
+            slots.load(free[:len(take)], take)
+        steps = slots.steps
+        ended = slots.step()
         if stats is not None:
-            stats["steps"] = stats.get("steps", 0) + chunk.steps - steps
-            steps = chunk.steps
-        yield ended
+            stats["steps"] = stats.get("steps", 0) + slots.steps - steps
+        ready = []
+        for s in ended:
+            p = slots.pushes[s]
+            results[p.trial][p.finger] = slots.result(s)
+            if len(results[p.trial]) == 2:
+                ready.append(made(p.trial))
+        if ready:
+            yield ready

@@ -29,11 +29,16 @@ def test_actuate_closes_link2_onto_the_object():
 
 
 def test_push_policy_on_link1_reaches_the_deflection_limit():
-    """Same trial with 'push': link 1 deflects (th2 stays 0) until a1 = 0 within limit_tol."""
+    """Same trial with 'push': link 1 deflects (th2 stays 0) until it lies on the face.
+
+    The push ends at a1 <= limit_tol or when the object meets the face, whichever
+    comes first; here the object (r = 0.1, on link 1 at x = 0.3) meets the face
+    when link 1 is within 0.1 deg of it (0.3 l x 0.1 deg = 5e-4 l < eps).
+    """
     design, obj = FingerDesign(45, 45, 1.0), GraspObject(0.1, 0.3)
     right = sim.run_trial(design, obj, Scenario(), ENGINE).right
     assert right.ending is Ending.DEFLECTION_LIMIT
-    assert design.phi1 + right.theta1 <= ENGINE.limit_tol + 1e-12
+    assert -ENGINE.limit_tol <= design.phi1 + right.theta1 < math.radians(0.1)
     assert abs(right.theta2) < math.radians(0.1)
 
 
@@ -43,7 +48,7 @@ def test_deliberately_unstable_setting_is_an_error_not_an_outcome():
     result = sim.run_trial(FingerDesign(25, 45, 1.0), GraspObject(0.9, 0.4), Scenario(), unstable)
     assert result.status is Status.ERROR
     assert result.outcome is None
-    assert "warning" in result.message or "penetration" in result.message or "non-finite" in result.message
+    assert any(why in result.message for why in ("warning", "penetration", "non-finite", "max_joint_speed"))
 
 
 def test_geometry_prunes_pushes_that_cannot_touch():
@@ -85,7 +90,9 @@ def test_batch_equals_one_by_one_bit_for_bit(nthread):
     """The batch (all trials at once, small chunks too) equals a plain mj_step loop per push, exactly."""
     plain = _by_key(run_trials(SPECS, ENGINE, plain=True))
     batched = _by_key(run_trials(SPECS, ENGINE, nthread=nthread))
-    chunked = _by_key(run_trials(SPECS, ENGINE, nthread=nthread, max_sims=3))
+    chunked = _by_key(run_trials(SPECS, ENGINE, nthread=nthread, max_sims=3))  # slots reused
+    serial = _by_key(run_trials(SPECS, ENGINE, nthread=nthread, max_sims=1))  # one slot for every push
     for key, ref in plain.items():
         _same(batched[key], ref)
         _same(chunked[key], ref)
+        _same(serial[key], ref)

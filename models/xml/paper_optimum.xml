@@ -5,7 +5,7 @@
 
  Why each physics option has its value:
  gravity 0 0 0: the paper's grasp is planar and quasi-static; only springs and contacts act.
- timestep=0.0025 s, push_speed=0.05 l/s: 0.00013 l of
+ timestep=0.0025 s, push_speed=0.2 l/s: 0.0005 l of
    travel per step, the coarsest pair certified by compliant-grasp convergence: a further
    halving of either changes no outcome and moves th1, th2 at two-point contact by < 0.5 deg
    (timestep 0.005 s fails: th2 at two-point contact moves by 0.64 deg).
@@ -31,9 +31,11 @@
    a capsule touching the cylinder is exactly a line touching a circle of radius r.
  joint damping = 0.1 s x stiffness, armature = 0.0025 s^2 x stiffness,
    link mass 1e-06: each joint relaxes in 0.1 s (near critical damping), so the
-   finger lags equilibrium by push_speed x 0.1 s = 0.005 l of travel.
- base_drive: velocity servo, kv=1000, force bound +-100 k2/l: the base
-   follows the prescribed speed; a push needing more force than the bound is jammed.
+   finger lags equilibrium by push_speed x 0.1 s = 0.02 l of travel.
+ base_drive: velocity servo, kv=1000 = jam_force / (jam_slowdown x push_speed),
+   force bound +-100 k2/l: the base follows the prescribed speed; a push needing more
+   force than the bound (the base slowed by 0.5 of its speed) is jammed. Base mass
+   1 = kv x drive_response (0.001 s), the servo's time constant.
  right_joint1/left_joint1 range: a1 = phi1 + th1 >= 0, the deflection limit (finger at the face).
  joint2 drives: motors, zero except in link1_policy=actuate, where joint 2 closes inward.
  contacts: explicit pairs only (links-object, face-object); the fingers never touch each other.

@@ -1,0 +1,199 @@
+"""One control step's decision for every running push, compiled: classify, update, record, end.
+
+The driver's rules (see :mod:`sim.driver`) applied row by row over the bound
+batch arrays, so that a control step costs microseconds of Python whatever
+the number of simulations: first contact (and, with ``actuate``, stopping the
+base), the per-push memory (last contact, which links have pressed), the
+joint-2 motor ramp, the endings, the engine-health errors, and the path
+points. Python sees only the pushes that end.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from .contacts import SLIDE_FRACTION, TIP_TOL, classify_rows
+
+# push phases
+APPROACH, PUSH, ACTUATE, DONE = 0, 1, 2, 3
+# endings, indices into driver._ENDINGS
+TWO_POINT, DEFLECTION_LIMIT, RELEASED, JAMMED, NO_CONTACT = 0, 1, 2, 3, 4
+# engine-health errors, indices into ERRORS (the first that applies is reported)
+NON_FINITE, WARNING, PENETRATION, TRAVEL_LIMIT, TIME_LIMIT, JOINT_SPEED = 0, 1, 2, 3, 4, 5
+ERRORS = ("non-finite state", "MuJoCo warning", "penetration beyond penetration_tol={pen:g} l", "travel limit reached",
+          "time limit reached: the push stopped advancing without jamming",
+          "a finger joint beyond max_joint_speed={speed:g} rad/s (unstable)")
+# first-contact sites, indices into driver._SITES
+SITE_LINK1, SITE_LINK2, SITE_TIP = 0, 1, 2
+# ContactState codes, indices into contacts.STATE_CODES
+_FREE, _TIP_STICK, _TIP_SLIDE, _LINK2_ROLL, _LINK2_SLIDE, _LINK1_ROLL, _LINK1_SLIDE, _ACTUATE, _TWO_POINT = range(9)
+# rows of the per-slot arrays
+PHI1, PHI2, K2, R, X, Y0, MU, SPEED, TRAVEL_LIMIT, ACTUATES, TIME_LIMIT_S = range(11)  # push: the push's constants
+PUSH_SIZE = 11
+# a side contact is on a link's outer side when the object's centre lies more than
+# 120 deg round from the link's inner normal (for a side contact it is 0 or 180 deg)
+OUTER_COS = -0.5
+Y_FIRST, LAST_TOUCH, T_ACT, CY = range(4)  # mem: float memory (CY: the object's centre height, scratch)
+PHASE, PRESSED1, PRESSED2, AGE, PATH_EVERY, SITE, OUTCOME = range(7)  # flags: integer memory
+# OUTCOME: -1 while running, then the ending, or ERROR_BASE + the error
+ERROR_BASE = 10
+# final[:, k]: travel, th1, th2, touch1, p1x, p1y, beta1, touch2, tip, p2x, p2y, beta2
+FINAL_SIZE = 12
+
+
+@numba.njit(cache=True)
+def _state_code(t1, t2, tip, fn1, fn2, ft1, ft2, mu, acting):
+    if t1 and t2:
+        return _TWO_POINT
+    if acting:
+        return _ACTUATE
+    if t2:
+        slide = abs(ft2) >= SLIDE_FRACTION * mu * fn2
+        if tip:
+            return _TIP_SLIDE if slide else _TIP_STICK
+        return _LINK2_SLIDE if slide else _LINK2_ROLL
+    if t1:
+        return _LINK1_SLIDE if abs(ft1) >= SLIDE_FRACTION * mu * fn1 else _LINK1_ROLL
+    return _FREE
+
+
+@numba.njit(cache=True)
+def _finite(row):
+    for v in row:
+        if not math.isfinite(v):
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def _passed_outside(t1, t2, tip, beta1, beta2, a1, a2):
+    """The object has passed the finger on the outside (SPEC section 2: released).
+
+    A side contact on a link's outer side (a capsule has one; the line model
+    cannot touch there), or a tip contact more than 90 deg round the object
+    away from the finger or beyond link 2's outer side (the analytic solver's
+    test of the same event).
+    """
+    if t1 and math.cos(beta1 - a1) < OUTER_COS:
+        return True
+    if t2 and not tip and math.cos(beta2 - a2) < OUTER_COS:
+        return True
+    return t2 and tip and (beta2 < -0.5 * math.pi or beta2 < a2 - math.pi)
+
+
+@numba.njit(cache=True)
+def decide(ids, sd, q, qv, ctrl, time, warnings, lay, limits, push, mem, flags, path, npath, final, ended):
+    """Advance the pushes in rows ids by one control step; return how many ended (their rows: ended[:k]).
+
+    sd, q, qv, ctrl, time: the batch's bound sensordata, qpos, qvel, ctrl (written:
+        the base stops on an actuate link-1 contact, the joint-2 motor ramps), time.
+    warnings: (nsim,) MuJoCo warning count.
+    lay: int64 (link1, link2, face, j1_q, j2_q, base_q, drive_force, base_u, motor_u).
+    limits: (limit_tol, jam_force, penetration_tol, release_travel, max_joint_speed).
+    push, mem, flags: the per-slot rows named above (mem and flags are updated).
+    path: (nsim, rows, 8) path points (travel, th1, th2, state, px, py, fn, ft); npath: their count.
+    final: (nsim, FINAL_SIZE), written for the pushes that end.
+    """
+    link1, link2, face, j1, j2, base_q, drive, base_u, motor_u = (lay[0], lay[1], lay[2], lay[3], lay[4], lay[5],
+                                                                  lay[6], lay[7], lay[8])
+    limit_tol, jam_force, pen_tol, release_travel, max_speed = limits[0], limits[1], limits[2], limits[3], limits[4]
+    n = ids.size
+    for j in range(n):
+        i = ids[j]
+        mem[CY, i] = push[Y0, i] - q[i, base_q]
+    cf = np.empty((5, n), dtype=np.bool_)
+    cv = np.empty((2, n, 2))
+    cval = np.empty((9, n))
+    classify_rows(ids, sd, q, link1, link2, j1, j2, push[PHI1], push[PHI2], push[X], mem[CY], push[R], push[K2],
+                  TIP_TOL, cf, cv, cval)
+    k = 0
+    for j in range(n):
+        i = ids[j]
+        t1, t2, tip, pr1, pr2 = cf[0, j], cf[1, j], cf[2, j], cf[3, j], cf[4, j]
+        beta1, beta2, fn1, fn2, ft1, ft2 = cval[0, j], cval[1, j], cval[2, j], cval[3, j], cval[4, j], cval[5, j]
+        pen, a1, a2 = cval[6, j], cval[7, j], cval[8, j]
+        y = q[i, base_q]
+        on_face = sd[i, face] > 0
+        touch = t1 or t2
+        ph = flags[PHASE, i]
+        # first contact (a link actually on the object, not just inside the margin band): the
+        # push starts; with 'actuate', a link-1 first contact stops the base
+        if ph == APPROACH and (pr1 or pr2):
+            mem[Y_FIRST, i] = y
+            site = SITE_LINK1 if pr1 and not pr2 else (SITE_TIP if tip else SITE_LINK2)
+            flags[SITE, i] = site
+            ph = PUSH
+            if push[ACTUATES, i] > 0 and site == SITE_LINK1:
+                ph = ACTUATE
+                mem[T_ACT, i] = time[i]
+                ctrl[i, base_u] = 0.0
+            flags[PHASE, i] = ph
+        if touch:
+            mem[LAST_TOUCH, i] = y
+        if pr1:
+            flags[PRESSED1, i] = 1
+        if pr2:
+            flags[PRESSED2, i] = 1
+        acting = ph == ACTUATE
+        if acting:
+            ctrl[i, motor_u] = push[K2, i] * push[SPEED, i] * (time[i] - mem[T_ACT, i])
+        pushing = ph == PUSH
+        started = pushing or acting
+        travel = y - mem[Y_FIRST, i]
+
+        # endings, the later overriding the earlier: two-point contact needs both links in the
+        # touch band, each having pressed on the object at least once (the band bridges
+        # lift-off; it must not anticipate an arrival)
+        ending = -1
+        if ph == APPROACH and (on_face or mem[CY, i] - push[R, i] <= 0):
+            ending = NO_CONTACT
+        if (started and not touch and y - mem[LAST_TOUCH, i] > release_travel) or (acting and a2 - a1 >= math.pi):
+            ending = RELEASED
+        if (pushing and abs(sd[i, drive]) >= (1 - 1e-9) * jam_force) or (acting and ctrl[i, motor_u] > jam_force):
+            ending = JAMMED
+        if pushing and (a1 <= limit_tol or on_face):
+            ending = DEFLECTION_LIMIT
+        if started and t1 and t2 and flags[PRESSED1, i] and flags[PRESSED2, i]:
+            ending = TWO_POINT
+        if started and _passed_outside(t1, t2, tip, beta1, beta2, a1, a2):
+            ending = RELEASED
+
+        error = -1
+        if time[i] > push[TIME_LIMIT_S, i]:
+            error = TIME_LIMIT
+        if started and travel > push[TRAVEL_LIMIT, i]:
+            error = TRAVEL_LIMIT
+        if abs(qv[i, j1]) > max_speed or abs(qv[i, j2]) > max_speed:
+            error = JOINT_SPEED
+        if pen > pen_tol:
+            error = PENETRATION
+        if warnings[i] > 0:
+            error = WARNING
+        if not (_finite(q[i]) and _finite(qv[i]) and _finite(sd[i])):
+            error = NON_FINITE
+
+        if error < 0 and started and (flags[AGE, i] % flags[PATH_EVERY, i] == 0 or ending >= 0):
+            m = npath[i]
+            if m < path.shape[1]:
+                two = t2
+                path[i, m, 0] = travel
+                path[i, m, 1] = q[i, j1]
+                path[i, m, 2] = q[i, j2]
+                path[i, m, 3] = _state_code(t1, t2, tip, fn1, fn2, ft1, ft2, push[MU, i], acting)
+                path[i, m, 4] = cv[1, j, 0] if two else cv[0, j, 0]
+                path[i, m, 5] = cv[1, j, 1] if two else cv[0, j, 1]
+                path[i, m, 6] = fn2 if two else fn1
+                path[i, m, 7] = ft2 if two else ft1
+                npath[i] = m + 1
+        if error >= 0 or ending >= 0:
+            flags[PHASE, i] = DONE
+            flags[OUTCOME, i] = ERROR_BASE + error if error >= 0 else ending
+            final[i, 0], final[i, 1], final[i, 2] = travel, q[i, j1], q[i, j2]
+            final[i, 3], final[i, 4], final[i, 5], final[i, 6] = t1, cv[0, j, 0], cv[0, j, 1], beta1
+            final[i, 7], final[i, 8], final[i, 9], final[i, 10], final[i, 11] = t2, tip, cv[1, j, 0], cv[1, j, 1], beta2
+            ended[k] = i
+            k += 1
+    return k
