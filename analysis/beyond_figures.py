@@ -7,7 +7,6 @@ every figure captioned with what was run and the reading used.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np

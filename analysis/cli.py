@@ -11,10 +11,11 @@ import argparse
 import json
 import math
 import sys
+from pathlib import Path
 
 from compliant_grasp.models import (
     ClosureReading, CompliantGraspError, FingerDesign, FingersOption, GraspObject, Link1Policy,
-    NotBuiltError, ParameterError, Scenario,
+    NotBuiltError, ParameterError, Scenario, SweepGrid,
 )
 
 BACKENDS = ("analytic", "engine")
@@ -226,8 +227,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="analytic: also rerun the grid at half the step and report what changes")
 
     p = sub.add_parser("convergence", help="engine quasi-staticity: halve push speed and time step on fixed trials")
-    p.add_argument("--levels", type=int, default=3, help="halvings of each sequence (default 3)")
+    p.add_argument("--levels", type=int, default=5,
+                   help="levels of the speed sequence from 0.8 l/s (default 5; the time step gets one fewer, from 0.005 s)")
     p.add_argument("-o", "--output", default=None, help="also plot th1, th2 per level to this .png")
+    p.add_argument("--grid-step", type=float, default=None,
+                   help="instead: certify push speeds on a sub-grid of this phi step [deg] (whole xc scans)")
+    p.add_argument("--speeds", type=_number_list, default=(0.4, 0.2, 0.1),
+                   help="with --grid-step: push speeds [l/s], fastest first (default 0.4,0.2,0.1)")
+    p.add_argument("--store-dir", default="results/speed_certificate",
+                   help="with --grid-step: folder of the per-speed stores (reruns resume)")
     p.add_argument("--json", action="store_true")
     return parser
 
@@ -386,6 +394,8 @@ def cmd_bench(args):
 
 
 def cmd_convergence(args):
+    if args.grid_step is not None:
+        return _speed_certificate(args)
     from compliant_grasp.sim.convergence import plot, study
 
     result = study(levels=args.levels)
@@ -402,6 +412,25 @@ def cmd_convergence(args):
         for v in result["verdict"][key]:
             print(f"  {v['from']} -> {v['to']}: outcomes equal {v['outcomes_equal']}, "
                   f"max angle change {v['max_angle_change_deg']:.3f} deg, converged {v['converged']}")
+    chosen, defaults = result["chosen"], result["defaults"]
+    print(f"chosen: push_speed {chosen['push_speed']:g} l/s, timestep {chosen['timestep']:g} s "
+          f"(the defaults: {defaults['push_speed']:g} l/s, {defaults['timestep']:g} s)")
+
+
+def _speed_certificate(args):
+    from compliant_grasp.analysis.speed_certificate import certify_speeds
+
+    if len(args.speeds) < 2:
+        raise ParameterError(f"--speeds={args.speeds!r} is out of range; valid: two or more speeds > 0 [l/s]")
+    result = certify_speeds(SweepGrid(phi_step_deg=args.grid_step), list(args.speeds), args.store_dir)
+    (Path(args.store_dir) / "certificate.json").write_text(json.dumps(result, indent=1))  # the report shows it
+    if args.json:
+        print(json.dumps(result))
+        return
+    for p in result["pairs"]:
+        print(f"push speed {p['from']:g} -> {p['to']:g} l/s on {p['cells']} cells: (xc)max changed in {p['changed']}, "
+              f"by more than one xc step in {p['changed_beyond_one_step']} (largest {p['max_change']:.2f} l): "
+              f"{'certified' if p['certified'] else 'not certified'}")
 
 
 def cmd_optimum(args):

@@ -143,8 +143,9 @@ class RayExecutor:
         ray, remote = self._ray, self._remote
         run_ref = ray.put(runner.run)
 
-        def run(specs: list[Spec]) -> Iterator[list[TrialResult]]:
+        def run(specs) -> Iterator[list[TrialResult]]:
             t0 = time.monotonic()
+            specs = list(specs)  # a streaming sweep's queue: what is queued now (the sweep reruns for the rest)
             size = self.task_trials
             pending = [remote.remote(run_ref, specs[i:i + size], self.path_points)
                        for i in range(0, len(specs), size)]

@@ -152,9 +152,13 @@ def gallery_examples(store: ResultStore, grid: SweepGrid) -> dict:
 def _convergence(store: ResultStore) -> dict | None:
     """The engine's convergence study, cached next to the store (run once; a few dozen trials)."""
     path = Path(store.path).with_name("convergence.json") if store.path != ":memory:" else None
-    if path is not None and path.exists():
-        return json.loads(path.read_text())
-    return None
+    if path is None or not path.exists():
+        return None
+    conv = json.loads(path.read_text())
+    cert = path.with_name("speed_certificate") / "certificate.json"
+    if cert.exists():
+        conv["speed_certificate"] = json.loads(cert.read_text())
+    return conv
 
 
 def _table(headers, rows, cls="") -> str:
@@ -427,9 +431,32 @@ def _convergence_html(conv) -> str:
         for s in steps:
             rows.append([_e(key), _e(s["from"]), _e(s["to"]), _e(s["outcomes_equal"]),
                          _fmt(s["max_angle_change_deg"], 3), _e(s["converged"])])
-    return ("<p>Convergence: a fixed set of trials rerun while halving the push speed and, separately, the time "
-            f"step (trials phi1, phi2, k1/k2, r/l, xc: {_e(conv.get('trials'))}).</p>"
-            + _table(["halving", "from", "to", "outcomes equal", "max angle change [deg]", "converged"], rows))
+    chosen, defaults = conv.get("chosen", {}), conv.get("defaults", {})
+    pick = (f"<p>Chosen by the rule (the coarsest level from which every further halving changes no outcome and "
+            f"moves th1, th2 by less than 0.5 deg): push speed {_e(chosen.get('push_speed'))} l/s, time step "
+            f"{_e(chosen.get('timestep'))} s. Defaults used by this run: push speed {_e(defaults.get('push_speed'))} "
+            f"l/s, time step {_e(defaults.get('timestep'))} s.</p>") if chosen else ""
+    return ("<p>Convergence: a fixed set of trials rerun while halving the push speed and, at the chosen speed, the "
+            f"time step (trials phi1, phi2, k1/k2, r/l, xc: {_e(conv.get('trials'))}).</p>"
+            + _table(["halving", "from", "to", "outcomes equal", "max angle change [deg]", "converged"], rows) + pick
+            + _certificate_html(conv.get("speed_certificate")))
+
+
+def _certificate_html(cert) -> str:
+    """The push-speed certificate on a sub-grid (whole xc scans at each speed), when it was run."""
+    if not cert:
+        return ("<p>Push-speed certificate on a sub-grid: not run for this store (<code>compliant-grasp "
+                "convergence --grid-step 15</code>).</p>")
+    g = cert["grid"]
+    rows = [[_fmt(p["from"], 3), _fmt(p["to"], 3), p["cells"], p["changed"], p["changed_beyond_one_step"],
+             _fmt(p["max_change"], 2), _e("yes" if p["certified"] else "no")] for p in cert["pairs"]]
+    runs = "; ".join(f"{r['push_speed']:g} l/s: {r['trials_run']} trials, {r['errors']} errors, {r['wall_s']:.0f} s"
+                     for r in cert.get("runs", []))
+    return (f"<p>Push-speed certificate: every cell of the {g['phi_step_deg']:g}-degree sub-grid (k1/k2 "
+            f"{_e(g['k_ratios'])}, r/l {_e(g['radii'])}) scanned in the engine at each speed; a speed is certified "
+            f"when halving it moves no (xc)max by more than one xc step ({g['xc_step']:g} l). Runs: {_e(runs)}.</p>"
+            + _table(["speed [l/s]", "halved to", "cells", "(xc)max changed", "by more than one step",
+                      "largest change [l]", "certified"], rows))
 
 
 def _videos_html(videos) -> str:

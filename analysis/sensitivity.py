@@ -75,7 +75,7 @@ FACTORS: dict[str, tuple] = {
     "timestep": (0.0025, 0.005, 0.01),
     "tolerance": (1e-10, 1e-6),
     "integrator": ("implicitfast", "euler"),
-    "push_speed": (0.025, 0.05, 0.1),
+    "push_speed": (0.1, 0.2, 0.4),
     "eps": (0.005, 0.01),
     "solref_timeconst": (0.01, 0.02),
 }
@@ -190,7 +190,7 @@ class CostBook:
             self._db = sqlite3.connect(store.path, timeout=30.0)
             self._db.execute("CREATE TABLE IF NOT EXISTS sensitivity_cost (setting TEXT PRIMARY KEY, "
                              "trials INTEGER NOT NULL, steps INTEGER NOT NULL, wall_s REAL NOT NULL)")
-        self.version = store.version
+        self.version = store.version_of("engine")
 
     def _key(self, setting: Setting) -> str:
         return json.dumps({"options": options_text(setting.engine.as_dict()), "push_speed": setting.push_speed,
@@ -355,7 +355,7 @@ def evaluate_setting(store: ResultStore, subset: Subset, setting: Setting, analy
     scenario = setting.scenario()
     text = options_text(setting.engine.as_dict())
     rows = [t for t in store.trials("engine") if t.options == text and t.scenario == scenario
-            and t.version == store.version]
+            and t.version == store.version_of("engine")]
     by_cell: dict = {}
     for t in rows:
         by_cell.setdefault((t.design.phi1_deg, t.design.phi2_deg, t.design.k_ratio, t.obj.r), {})[round(t.obj.xc, 9)] = t
@@ -398,7 +398,7 @@ def evaluate_setting(store: ResultStore, subset: Subset, setting: Setting, analy
     creeps = []
     if creep_cases:
         specs = [(t.design, t.obj, scenario) for t in creep_cases]
-        stats, t0 = {}, time.monotonic()
+        stats = {}
         engine = {(t.design, t.obj.xc): t for g in sim.run_trials(specs, setting.engine, nthread, stats=stats) for t in g}
         for ta in creep_cases:
             te = engine.get((ta.design, ta.obj.xc))

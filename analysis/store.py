@@ -13,8 +13,9 @@ repeats a few dozen texts hundreds of thousands of times); the view
 ``trials_readable`` shows them as text, and the CSV export reads it.
 
 The unique ``key`` is a hash over every parameter, the backend's options and
-the package version: a changed parameter or option never reuses a row, and a
-rerun (``INSERT OR IGNORE``) never duplicates one. WAL mode keeps committed rows
+the row's version, the package version plus a hash of the source the backend
+depends on (:func:`code_version`): a changed parameter, option or backend code
+never reuses a row, and a rerun (``INSERT OR IGNORE``) never duplicates one. WAL mode keeps committed rows
 safe when a writer is killed mid-sweep.
 
 Paths are stored decimated to at most ``path_points`` steps (every step where
@@ -27,6 +28,7 @@ end deflections are full-precision columns), zlib-compressed.
 from __future__ import annotations
 
 import csv
+import functools
 import hashlib
 import json
 import math
@@ -67,8 +69,28 @@ _ALL_COLUMNS = ("id", "key", "backend", *_PARAM_COLUMNS, "options", "version", "
 
 
 def package_version() -> str:
-    """The installed compliant-grasp version, stored with every row."""
+    """The installed compliant-grasp version."""
     return _dist_version("compliant-grasp")
+
+
+# the source a backend's results depend on (package folders, or files of one): a row's
+# version carries a hash of it, so rows from older code are never reused
+_BACKEND_SOURCES = {
+    "engine": ("models", "sim"),
+    "analytic": ("models", "analysis/kernel.py", "analysis/solver.py", "analysis/statics.py"),
+}
+
+
+@functools.lru_cache(maxsize=None)
+def code_version(backend: str) -> str:
+    """The package version plus a hash of the source the backend's results depend on (models/ for others)."""
+    root = Path(__file__).resolve().parent.parent
+    digest = hashlib.sha256()
+    for part in _BACKEND_SOURCES.get(backend, ("models",)):
+        here = root / part
+        for f in sorted(here.glob("*.py")) if here.is_dir() else [here]:
+            digest.update(f.name.encode() + b"\0" + f.read_bytes())
+    return f"{package_version()}+{digest.hexdigest()[:12]}"
 
 
 def _canonical(obj) -> str:
@@ -262,8 +284,12 @@ class ResultStore:
     def __exit__(self, *exc) -> None:
         self.close()
 
+    def version_of(self, backend: str) -> str:
+        """The version stored with a backend's rows: the package version and its code's hash."""
+        return code_version(backend)
+
     def key(self, backend: str, design, obj, scenario, options: dict | None = None) -> str:
-        return trial_key(backend, design, obj, scenario, options, self.version)
+        return trial_key(backend, design, obj, scenario, options, self.version_of(backend))
 
     def known_keys(self, backend: str | None = None) -> set[str]:
         """Keys of the stored trials (of one backend, or all)."""
@@ -291,7 +317,7 @@ class ResultStore:
             rows.append([
                 self.key(t.backend, d, o, s, options), t.backend,
                 d.phi1_deg, d.phi2_deg, d.k_ratio, d.k2, d.link_length, o.r, o.xc,
-                s.mu, s.push_speed, s.travel_limit, s.link1_policy.value, message_id(opts), self.version,
+                s.mu, s.push_speed, s.travel_limit, s.link1_policy.value, message_id(opts), self.version_of(t.backend),
                 outcome.value if outcome is not None else None, finger.value, t.status.value, message_id(t.message),
                 deciding.first_contact.value, _num(deciding.theta1), _num(deciding.theta2),
                 *_finger_values(t.right, self.path_points, message_id),

@@ -4,9 +4,11 @@ A *cell* is one xc scan: a design (phi1, phi2, k1/k2), an object radius and a
 scenario. Its xc values come from :func:`models.xc_scan` (outside in, pruned by
 geometry). A backend runner either takes whole scans at once (the analytic
 solver: every xc of every cell is solved, so every reading can be applied
-later), or a few xc values per cell per round (the engine): a cell then stops
-at its first success under the runner's ``stop`` reading, as the paper's scan
-does. Every weaker reading succeeds there too, so the stored trials give the
+later), or streams (the engine): each cell keeps a few xc values in flight on
+one queue that the backend reads while it runs, the next xc of a cell joining
+as one of its trials fails, and the cell stops at its first success under the
+runner's ``stop`` reading, as the paper's scan does (the trials still in flight
+then finish and are stored too). Every weaker reading succeeds there too, so the stored trials give the
 ``(xc)max`` of the stop reading and of every weaker one, and the outcome just
 outside it; stricter readings need whole scans (``stop=None``), which
 :func:`run_sweep` can run for chosen cells only.
@@ -28,12 +30,13 @@ from dataclasses import dataclass, field
 
 from compliant_grasp.models import (
     TWO_POINT, ClosureReading, ContactSite, FingerDesign, FingersOption, GraspObject, Link1Policy, NotBuiltError, Outcome,
-    Scenario, SweepGrid, TrialResult, xc_scan,
+    Scenario, SweepGrid, TrialQueue, TrialResult, xc_scan,
 )
 
 from .store import ResultStore, StoredTrial
 
 Spec = tuple[FingerDesign, GraspObject, Scenario]
+IN_FLIGHT = 3000  # trials in flight in a streaming sweep: the engine's 2048 slots stay full
 
 
 @dataclass
@@ -44,7 +47,7 @@ class Runner:
     options: the backend's options (part of every row's key), or None.
     run: maps a list of trials to an iterator of lists of finished results
         (each list is committed at once; yield as soon as results finish).
-    chunk: xc values per cell per round, or None for whole scans at once.
+    chunk: xc values per cell in flight, or None for whole scans at once.
     stop: with a chunk, the (reading, fingers) whose first success ends a scan.
     """
 
@@ -149,9 +152,10 @@ def analytic_runner(workers: int | None = None, step: int = 128, timeout_s: floa
     return Runner("analytic", getattr(solver, "SOLVER_OPTIONS", None), run, None)
 
 
-def engine_runner(engine_options=None, chunk: int = 8, stop=(TWO_POINT, FingersOption.INDEPENDENT)) -> Runner:
-    """The MuJoCo driver's batch sweep, chunk xc values per cell per round, each scan ending at
-    its first success under stop (the paper's scan, under the default reading)."""
+def engine_runner(engine_options=None, chunk: int | None = None, stop=(TWO_POINT, FingersOption.INDEPENDENT)) -> Runner:
+    """The MuJoCo driver's streaming sweep: chunk xc values per cell in flight (None: enough to keep
+    the batch full, see :func:`lookahead`), each scan ending at its first success under stop (the
+    paper's scan, under the default reading)."""
     try:
         from compliant_grasp import sim
     except ModuleNotFoundError as e:
@@ -163,10 +167,15 @@ def engine_runner(engine_options=None, chunk: int = 8, stop=(TWO_POINT, FingersO
 
     opts = engine_options or getattr(sim, "DEFAULT_OPTIONS", None) or EngineOptions()
 
-    def run(specs: list[Spec]) -> Iterator[list[TrialResult]]:
+    def run(specs) -> Iterator[list[TrialResult]]:
         yield from batch(specs, opts)
 
-    return Runner("engine", opts.as_dict(), run, chunk, stop)
+    return Runner("engine", opts.as_dict(), run, chunk or 0, stop)
+
+
+def lookahead(runner: Runner, scans: int) -> int:
+    """xc values per cell in flight: the runner's chunk, or enough for about IN_FLIGHT trials in all."""
+    return runner.chunk or max(2, math.ceil(IN_FLIGHT / max(scans, 1)))
 
 
 def actuate_reusable(push: StoredTrial | TrialResult) -> bool:
@@ -271,7 +280,6 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
     stored: dict[str, StoredTrial | TrialResult] = {s.key: s for s in store.trials(runner.name)}
     progress = Progress(f"{runner.name} ({policy.value})", sum(len(x) for _, _, x in scans), stream, every_s)
     pos = [0] * len(scans)
-    active = list(range(len(scans)))
 
     def known(design, obj) -> tuple[StoredTrial | TrialResult | None, bool]:
         """The stored trial (or the reusable push trial, flagged True), or None."""
@@ -283,35 +291,39 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
             return push, True
         return None, False
 
-    while active:
-        todo: list[Spec] = []
-        owner: dict[str, int] = {}
-        finished: set[int] = set()
-        for i in active:
-            design, r, xcs = scans[i]
-            budget = runner.chunk or len(xcs)
-            while budget > 0 and pos[i] < len(xcs):
-                obj = GraspObject(r, float(xcs[pos[i]]))
-                pos[i] += 1
-                hit, reused = known(design, obj)
-                if hit is None:
-                    todo.append((design, obj, scenario))
-                    owner[store.key(runner.name, design, obj, scenario, runner.options)] = i
-                    budget -= 1
-                    continue
-                if reused:
-                    summary.reused_push += 1
-                else:
-                    summary.skipped_stored += 1
-                progress.advance(1)
-                if runner.chunk is not None and succeeds(hit, runner.stop):
-                    finished.add(i)
-                    break
-            if pos[i] >= len(xcs):
-                finished.add(i)
-        pending: list[TrialResult] = []
-        last = time.monotonic()
-        for results in runner.run(todo) if todo else ():
+    streaming = runner.chunk is not None
+    ahead = lookahead(runner, len(scans)) if streaming else None
+    queue = TrialQueue()
+    owner: dict[str, int] = {}
+    flying = [0] * len(scans)
+    finished = [False] * len(scans)
+
+    def fill(i: int) -> None:
+        """Queue cell i's next xc values (up to its share in flight), skipping what the store holds."""
+        design, r, xcs = scans[i]
+        while not finished[i] and pos[i] < len(xcs) and (ahead is None or flying[i] < ahead):
+            obj = GraspObject(r, float(xcs[pos[i]]))
+            pos[i] += 1
+            hit, reused = known(design, obj)
+            if hit is None:
+                queue.put((design, obj, scenario))
+                owner[store.key(runner.name, design, obj, scenario, runner.options)] = i
+                flying[i] += 1
+                continue
+            if reused:
+                summary.reused_push += 1
+            else:
+                summary.skipped_stored += 1
+            progress.advance(1)
+            if streaming and succeeds(hit, runner.stop):
+                finished[i] = True
+
+    for i in range(len(scans)):
+        fill(i)
+    pending: list[TrialResult] = []
+    last = time.monotonic()
+    while len(queue):  # a backend that reads the queue lazily drains it in one run
+        for results in runner.run(queue if streaming else list(queue)):
             pending.extend(t for t in results if not t.right.message.startswith(NOT_STORED))
             for t in results:
                 key = store.key(runner.name, t.design, t.obj, t.scenario, runner.options)
@@ -320,15 +332,17 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
                 if t.status.value == "error":
                     summary.errors += 1
                     summary.error_messages.append(f"{t.design} {t.obj}: {t.message}")
-                if runner.chunk is not None and key in owner and succeeds(t, runner.stop):
-                    finished.add(owner[key])
+                if streaming and key in owner:
+                    i = owner.pop(key)
+                    flying[i] -= 1
+                    finished[i] = finished[i] or succeeds(t, runner.stop)
+                    fill(i)
             if time.monotonic() - last >= commit_s:
                 store.put(pending, runner.options)
                 progress.advance(len(pending))
                 pending, last = [], time.monotonic()
-        store.put(pending, runner.options)
-        progress.advance(len(pending))
-        active = [i for i in active if i not in finished]
+    store.put(pending, runner.options)
+    progress.advance(len(pending))
     progress.finish()
     summary.wall_s = time.monotonic() - t0
     return summary

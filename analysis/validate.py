@@ -19,7 +19,7 @@ from pathlib import Path
 
 from compliant_grasp.models import NotBuiltError, Scenario, SweepGrid
 
-from .store import ResultStore
+from .store import ResultStore, code_version
 from .sweep import SweepSummary, analytic_runner, engine_runner, run_sweep
 
 BACKENDS = ("analytic", "engine")
@@ -123,10 +123,13 @@ def report_videos(store_path, out_dir, grid: SweepGrid, stream) -> dict:
 
 
 def convergence(store_path, stream) -> dict | None:
-    """The engine's convergence study, run once and cached as convergence.json next to the store."""
+    """The engine's convergence study, cached as convergence.json next to the store for the engine code that ran it."""
     path = Path(store_path).with_name("convergence.json")
+    version = code_version("engine")
     if path.exists():
-        return json.loads(path.read_text())
+        cached = json.loads(path.read_text())
+        if cached.get("code_version") == version:
+            return cached
     try:
         from compliant_grasp.sim import convergence as conv
     except ImportError as e:
@@ -135,6 +138,7 @@ def convergence(store_path, stream) -> dict | None:
     t0 = time.monotonic()
     result = conv.study()
     result["wall_s"] = time.monotonic() - t0
+    result["code_version"] = version
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(result, indent=1))
     stream.write(f"convergence study done in {result['wall_s']:.1f} s\n")

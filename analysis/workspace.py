@@ -103,7 +103,7 @@ def load_scans(store: ResultStore, backend: str, grid: SweepGrid, policy: Link1P
     if text is None:
         counts = Counter(t.options for t in rows)
         text = counts.most_common(1)[0][0] if counts else ""
-    wanted = [t for t in rows if t.options == text and t.version == store.version and t.scenario.mu == grid.mu]
+    wanted = [t for t in rows if t.options == text and t.version == store.version_of(backend) and t.scenario.mu == grid.mu]
     cells: dict[Cell, dict[float, StoredTrial]] = defaultdict(dict)
     for t in wanted:
         if t.scenario.link1_policy is policy:
