@@ -75,7 +75,7 @@ FACTORS: dict[str, tuple] = {
     "timestep": (0.0025, 0.005, 0.01),
     "tolerance": (1e-10, 1e-6),
     "integrator": ("implicitfast", "euler"),
-    "push_speed": (0.1, 0.2, 0.4),
+    "push_speed": (0.05, 0.1, 0.2),
     "eps": (0.005, 0.01),
     "solref_timeconst": (0.01, 0.02),
 }

@@ -133,11 +133,13 @@ def push_right(design: FingerDesign, r: float, xc: float, scenario: Scenario,
         return _no_contact(finger, int(info[4]))
     sign = -1.0 if finger is Finger.LEFT else 1.0
     message = MESSAGES[int(info[4])]
+    if code == kernel.END_ERROR and not message:  # the first contact's state has no solution
+        message = "internal solver error: the contact state at first contact could not be solved"
     if design.degenerate and code != kernel.END_NO_CONTACT:
         message = f"{message} (degenerate design {design.degenerate}: tiny perturbations can change the outcome)"
     if code == kernel.END_ERROR:
         return FingerResult(finger, Ending.JAMMED, _SITES[int(info[1])], float(info[2]), float(info[5]),
-                            0.0, 0.0, (), FingerPath.empty(), Status.ERROR, message or "internal solver error")
+                            0.0, 0.0, (), FingerPath.empty(), Status.ERROR, message)
     path = FingerPath(b.ys[:n].copy(), b.th1[:n].copy(), b.th2[:n].copy(),
                       tuple([_STATES[s] for s in b.states[:n].tolist()]), sign * b.px[:n], b.py[:n].copy(),
                       b.fn[:n].copy(), b.ft[:n].copy())

@@ -264,6 +264,7 @@ class ResultStore:
         self._db.execute("PRAGMA synchronous=NORMAL")
         self._db.executescript(_schema_sql())
         self.version = package_version()
+        self._keys: dict[tuple, str] = {}
         self._messages = {text: i for i, text in self._db.execute("SELECT id, text FROM texts")}
         self._new_messages: dict[str, int] = {}
 
@@ -289,7 +290,12 @@ class ResultStore:
         return code_version(backend)
 
     def key(self, backend: str, design, obj, scenario, options: dict | None = None) -> str:
-        return trial_key(backend, design, obj, scenario, options, self.version_of(backend))
+        """The trial's key, computed once per trial and store (a sweep asks for it several times)."""
+        memo = (backend, design, obj, scenario, options_text(options))
+        k = self._keys.get(memo)
+        if k is None:
+            k = self._keys[memo] = trial_key(backend, design, obj, scenario, options, self.version_of(backend))
+        return k
 
     def known_keys(self, backend: str | None = None) -> set[str]:
         """Keys of the stored trials (of one backend, or all)."""

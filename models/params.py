@@ -8,7 +8,7 @@ link lengths. Each group validates itself at construction and raises
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass, fields
 
 from .errors import ParameterError
 from .options import Link1Policy
@@ -31,7 +31,8 @@ class _Params:
     """Shared helpers: a plain dict of the fields, and a stable key for caches and stores."""
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        # the fields are scalars, enums and tuples of scalars: a shallow copy is asdict's result
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
     def replace(self, **changes):
         values = {f.name: getattr(self, f.name) for f in fields(self)}
@@ -129,7 +130,7 @@ class Scenario(_Params):
     """
 
     mu: float = 2.0
-    push_speed: float = 0.2
+    push_speed: float = 0.1
     travel_limit: float = 4.0
     link1_policy: Link1Policy = Link1Policy.PUSH
 
@@ -207,7 +208,7 @@ class EngineOptions(_Params):
     integrator: str = "implicitfast"
     cone: str = "elliptic"
     impratio: float = 10.0
-    noslip_iterations: int = 0
+    noslip_iterations: int = 3
     solver: str = "newton"
     iterations: int = 100
     tolerance: float = 1e-10

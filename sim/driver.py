@@ -60,6 +60,7 @@ RELEASE_TRAVEL = 0.02  # travel without contact after which a contact counts as 
 PATH_TRAVEL = 0.005  # travel between two recorded path points at the slowest push of a chunk [l]
 PATH_ROWS = 2000  # recorded path points per push, at most
 MAX_SIMS = 2048  # simulations per batch
+REFILL_SHARE = 32  # refill when 1/REFILL_SHARE of the slots (or every waiting push) are free
 
 Spec = tuple[FingerDesign, GraspObject, Scenario]
 
@@ -192,7 +193,7 @@ class _Slots:
         p, d = self.pushes[i], detect
         sign = 1.0 if p.finger is Finger.RIGHT else -1.0
         rows = self.path[i, :self.npath[i]].copy()
-        path = FingerPath(rows[:, 0], rows[:, 1], rows[:, 2], tuple(STATE_CODES[int(s)].value for s in rows[:, 3]),
+        path = FingerPath(rows[:, 0], rows[:, 1], rows[:, 2], tuple(STATE_CODES[int(s)] for s in rows[:, 3]),
                           sign * rows[:, 4], rows[:, 5], rows[:, 6], rows[:, 7])
         site = int(self.flags[d.SITE, i])
         first = _SITES[site] if site >= 0 else ContactSite.NONE
@@ -329,7 +330,8 @@ def run_trials(specs: Iterable[Spec] | TrialQueue, engine: EngineOptions | None 
             p = waiting[0]
             slots = _Slots(size, finger_model(p.design, p.r, p.scenario, engine), engine, nthread, plain=plain)
         free = slots.free()
-        if free.size and waiting:
+        # slots are refilled a few dozen at a time: each refill hands the batch every slot's model
+        if free.size and waiting and free.size >= min(len(waiting), size // REFILL_SHARE, slots.running() + 1):
             take = [waiting.popleft() for _ in range(min(free.size, len(waiting)))]
             slots.load(free[:len(take)], take)
         steps = slots.steps

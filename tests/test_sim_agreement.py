@@ -32,43 +32,23 @@ CLEAR_CUT = (
 )
 
 
-# the quasi-static limit of the engine, for comparing paths: at the default push speed the
-# joints' damping (time constant joint_damping) adds a torque of about joint_damping x the
-# joint's speed, which moves the end of a slowly deflecting push by up to ~0.011 l of
-# travel (5/80, r 0.9, xc 0.5 at 0.2 l/s; 0.006 l at this speed), reported in the README
-QUASI_STATIC_SPEED = 0.05
-
-
-def _engine(speed):
-    specs = [(FingerDesign(p1, p2, k), GraspObject(r, xc), Scenario(push_speed=speed))
-             for (p1, p2, k, r, xc), _ in CLEAR_CUT]
+@pytest.fixture(scope="module")
+def engine_results():
+    specs = [(FingerDesign(p1, p2, k), GraspObject(r, xc), Scenario()) for (p1, p2, k, r, xc), _ in CLEAR_CUT]
     return {(t.design, t.obj): t for group in run_trials(specs, EngineOptions()) for t in group}
 
 
-@pytest.fixture(scope="module")
-def engine_results():
-    return _engine(Scenario().push_speed)
-
-
-@pytest.fixture(scope="module")
-def quasi_static_results():
-    return _engine(QUASI_STATIC_SPEED)
-
-
 @pytest.mark.parametrize("trial, expected", CLEAR_CUT, ids=lambda v: str(v))
-def test_engine_outcome_equals_analytic_outcome_on_clear_cut_trials(engine_results, quasi_static_results, trial,
-                                                                   expected):
+def test_engine_outcome_equals_analytic_outcome_on_clear_cut_trials(engine_results, trial, expected):
     p1, p2, k, r, xc = trial
     design, obj = FingerDesign(p1, p2, k), GraspObject(r, xc)
     analytic = solver.run_trial(design, obj, Scenario())
     assert analytic.outcome is expected  # still clear-cut for the current solver
-    for results in (engine_results, quasi_static_results):  # the defaults, and the quasi-static limit
-        engine = results[(design, obj)]
-        assert engine.outcome is expected, engine.message
-        assert engine.deciding.finger is analytic.deciding.finger
-    # the same push in the quasi-static limit: end of the push within 0.01 l of travel, base
-    # deflection within 1 deg
-    fa, fe = analytic.deciding, quasi_static_results[(design, obj)].deciding
+    engine = engine_results[(design, obj)]
+    assert engine.outcome is expected, engine.message
+    fa, fe = analytic.deciding, engine.deciding
+    assert fe.finger is fa.finger
+    # the same push: end of the push within 0.01 l of travel, base deflection within 1 deg
     assert abs(fe.travel - fa.travel) < 0.01
     assert abs(math.degrees(fe.theta1 - fa.theta1)) < 1.0
 

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from compliant_grasp.analysis import cli, solver
@@ -134,6 +134,7 @@ def trials(draw):
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(trials())
+@example((FingerDesign(85.44976087586707, 0.0, 1.0), GraspObject(1.0, 0.0), Scenario(mu=0.0)))  # error at first contact
 def test_random_trials_end_in_one_outcome_without_nan(spec):
     design, obj, scenario = spec
     t = solver.run_trial(design, obj, scenario)
@@ -147,7 +148,11 @@ def test_random_trials_end_in_one_outcome_without_nan(spec):
         assert math.isfinite(f.theta1) and math.isfinite(f.theta2) and math.isfinite(f.travel)
         assert all(math.isfinite(c.beta_rad) for c in f.contacts)
         assert (f.ending.value == "two_point") == (len(f.contacts) == 2)
-    assert t.outcome_under(EQUATOR, FingersOption.COMMON_STOP)[0] in set(Outcome)
+    failed = Status.ERROR in (t.right.status, t.left.status)
+    for reading, fingers in ((TWO_POINT, FingersOption.INDEPENDENT), (EQUATOR, FingersOption.COMMON_STOP)):
+        outcome = t.outcome_under(reading, fingers)[0]
+        # a solver error on either finger makes the trial an error, never an outcome
+        assert outcome is None if failed else outcome in set(Outcome)
 
 
 def test_cli_trial_and_xcmax_json(capsys):

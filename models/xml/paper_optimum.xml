@@ -5,10 +5,12 @@
 
  Why each physics option has its value:
  gravity 0 0 0: the paper's grasp is planar and quasi-static; only springs and contacts act.
- timestep=0.0025 s, push_speed=0.2 l/s: 0.0005 l of
-   travel per step, the coarsest pair certified by compliant-grasp convergence: a further
-   halving of either changes no outcome and moves th1, th2 at two-point contact by < 0.5 deg
-   (timestep 0.005 s fails: th2 at two-point contact moves by 0.64 deg).
+ timestep=0.0025 s, push_speed=0.1 l/s: 0.00025 l of
+   travel per step. compliant-grasp convergence: on its six trials a further halving of
+   either changes no outcome and moves th1, th2 by < 0.5 deg from 0.4 l/s down (timestep
+   0.005 s fails: an outcome changes). On whole xc scans of the 15-deg sub-grid (convergence
+   --grid-step 15) halving the speed moves (xc)max by more than one xc step in 45 of 252
+   cells from 0.4 l/s, in 14 from 0.2 l/s and in none from 0.1 l/s: the default is 0.1 l/s.
  Why the contacts chatter: MuJoCo's convex friction model can only slide by moving apart
    in the normal direction (about mu x the slip), so with mu = 2 a sliding link lifts off by
    ~1e-4..1e-3 l every few steps and the joint springs press it back; without friction
@@ -19,7 +21,10 @@
    implicitly, so the light, heavily damped fingers stay stable at this step.
  cone=elliptic, impratio=10: an elliptic cone with friction impedance 10x the
    normal one keeps a sticking tip from creeping (MuJoCo's advice for contact without slip).
- noslip_iterations=0: the noslip post-solver measurably changed nothing here.
+ noslip_iterations=3: the noslip post-solver removes the soft contact's creep of
+   a sticking tip: without it, each halving of the push speed grew (xc)max by 0.02-0.05 l on
+   soft-base designs (more creep per unit travel), away from the analytic value; 3, 10 and 30
+   iterations give identical scans.
  solver=newton, iterations=100, tolerance=1e-10: contact forces converged
    to far below the k2 force scale, so fn and ft are quasi-static equilibrium forces.
  contact solref=[0.01, 1.0], solimp=[0.99, 0.9999, 0.001, 0.5, 2.0]: solref[0] >= 2 timesteps for
@@ -31,18 +36,18 @@
    a capsule touching the cylinder is exactly a line touching a circle of radius r.
  joint damping = 0.1 s x stiffness, armature = 0.0025 s^2 x stiffness,
    link mass 1e-06: each joint relaxes in 0.1 s (near critical damping), so the
-   finger lags equilibrium by push_speed x 0.1 s = 0.02 l of travel.
- base_drive: velocity servo, kv=1000 = jam_force / (jam_slowdown x push_speed),
+   finger lags equilibrium by push_speed x 0.1 s = 0.01 l of travel.
+ base_drive: velocity servo, kv=2000 = jam_force / (jam_slowdown x push_speed),
    force bound +-100 k2/l: the base follows the prescribed speed; a push needing more
    force than the bound (the base slowed by 0.5 of its speed) is jammed. Base mass
-   1 = kv x drive_response (0.001 s), the servo's time constant.
+   2 = kv x drive_response (0.001 s), the servo's time constant.
  right_joint1/left_joint1 range: a1 = phi1 + th1 >= 0, the deflection limit (finger at the face).
  joint2 drives: motors, zero except in link1_policy=actuate, where joint 2 closes inward.
  contacts: explicit pairs only (links-object, face-object); the fingers never touch each other.
 -->
   <compiler angle="radian"/>
 
-  <option timestep="0.0025" impratio="10" tolerance="1e-10" gravity="0 0 0" integrator="implicitfast" cone="elliptic"/>
+  <option timestep="0.0025" impratio="10" tolerance="1e-10" gravity="0 0 0" integrator="implicitfast" cone="elliptic" noslip_iterations="3"/>
 
   <default>
     <default class="compliant_grasp">
@@ -62,7 +67,7 @@
       <geom name="object_visual" class="visual" size="0.89 0.2" type="cylinder" rgba="0.8 0.5 0.2 0.6"/>
     </body>
     <body name="base">
-      <inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>
+      <inertial pos="0 0 0" mass="2" diaginertia="2 2 2"/>
       <joint name="base_slide" type="slide" axis="0 1 0"/>
       <geom name="face" class="collision" size="3 0.01 0.1" type="box"/>
       <body name="right_finger" pos="0 0 0.05">
@@ -103,7 +108,7 @@
   </contact>
 
   <actuator>
-    <general name="base_drive" joint="base_slide" forcelimited="true" forcerange="-100 100" input="vel" biastype="affine" gainprm="1000" biasprm="0 0 -1000"/>
+    <general name="base_drive" joint="base_slide" forcelimited="true" forcerange="-100 100" input="vel" biastype="affine" gainprm="2000" biasprm="0 0 -2000"/>
     <general name="right_joint2_drive" joint="right_joint2"/>
     <general name="left_joint2_drive" joint="left_joint2"/>
   </actuator>
