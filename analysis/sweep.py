@@ -174,7 +174,8 @@ def engine_runner(engine_options=None, chunk: int | None = None, stop=(TWO_POINT
 
 
 def lookahead(runner: Runner, scans: int) -> int:
-    """xc values per cell in flight: the runner's chunk, or enough for about IN_FLIGHT trials in all."""
+    """xc values per cell in flight: the runner's chunk, or enough for about IN_FLIGHT trials over the
+    scans still running (so the batch stays full as scans finish)."""
     return runner.chunk or max(2, math.ceil(IN_FLIGHT / max(scans, 1)))
 
 
@@ -292,15 +293,17 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
         return None, False
 
     streaming = runner.chunk is not None
-    ahead = lookahead(runner, len(scans)) if streaming else None
+    running = [len(scans)]  # scans not finished, for the lookahead
     queue = TrialQueue()
     owner: dict[str, int] = {}
     flying = [0] * len(scans)
     finished = [False] * len(scans)
+    closed = [False] * len(scans)
 
     def fill(i: int) -> None:
         """Queue cell i's next xc values (up to its share in flight), skipping what the store holds."""
         design, r, xcs = scans[i]
+        ahead = lookahead(runner, running[0]) if streaming else None
         while not finished[i] and pos[i] < len(xcs) and (ahead is None or flying[i] < ahead):
             obj = GraspObject(r, float(xcs[pos[i]]))
             pos[i] += 1
@@ -317,6 +320,9 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
             progress.advance(1)
             if streaming and succeeds(hit, runner.stop):
                 finished[i] = True
+        if not closed[i] and (finished[i] or (pos[i] >= len(xcs) and flying[i] == 0)):
+            closed[i] = True
+            running[0] -= 1
 
     for i in range(len(scans)):
         fill(i)
