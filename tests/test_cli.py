@@ -33,6 +33,10 @@ DESIGN = ["--phi1", "25", "--phi2", "45", "--k-ratio", "0.1", "--r", "0.9"]
         (["trial", *DESIGN, "--xc", "0.1", "--fingers", "one"], ["fingers", "independent, common_stop"]),
         (["trial", *DESIGN, "--xc", "0.1", "--backend", "bullet"], ["--backend", "analytic", "engine"]),
         (["xcmax", "--phi1", "60", "--phi2", "60", "--r", "0.5"], ["phi1_deg + phi2_deg", "120"]),
+        (["convergence", "--levels", "1"], ["levels", "1", ">= 2"]),
+        (["convergence", "--grid-step", "7"], ["phi_step_deg", "7", "divides 90"]),
+        (["convergence", "--grid-step", "15", "--speeds", "0.2"], ["--speeds", "two or more"]),
+        (["convergence", "--grid-step", "15", "--speeds", "0.2,0"], ["0.2,0", "> 0"]),
     ],
 )
 def test_bad_arguments_exit_2_with_one_line(argv, words, capsys):
