@@ -15,8 +15,8 @@ repeats a few dozen texts hundreds of thousands of times); the view
 The unique ``key`` is a hash over every parameter, the backend's options and
 the row's version, the package version plus a hash of the source the backend
 depends on (:func:`code_version`): a changed parameter, option or backend code
-never reuses a row, and a rerun (``INSERT OR IGNORE``) never duplicates one. WAL mode keeps committed rows
-safe when a writer is killed mid-sweep.
+never reuses a row, and a rerun (``INSERT OR IGNORE``) never duplicates one.
+WAL mode keeps committed rows safe when a writer is killed mid-sweep.
 
 Paths are stored decimated to at most ``path_points`` steps (every step where
 the contact state changes, and the step before it, is always kept, so

@@ -8,9 +8,9 @@ later), or streams (the engine): each cell keeps a few xc values in flight on
 one queue that the backend reads while it runs, the next xc of a cell joining
 as one of its trials fails, and the cell stops at its first success under the
 runner's ``stop`` reading, as the paper's scan does (the trials still in flight
-then finish and are stored too). Every weaker reading succeeds there too, so the stored trials give the
-``(xc)max`` of the stop reading and of every weaker one, and the outcome just
-outside it; stricter readings need whole scans (``stop=None``), which
+then finish and are stored too). Every weaker reading succeeds there too, so
+the stored trials give the ``(xc)max`` of the stop reading and of every weaker
+one, and the outcome just outside it; stricter readings need whole scans (``stop=None``), which
 :func:`run_sweep` can run for chosen cells only.
 
 With ``link1_policy=actuate`` only trials whose first contact is on link 1 push
@@ -47,7 +47,8 @@ class Runner:
     options: the backend's options (part of every row's key), or None.
     run: maps a list of trials to an iterator of lists of finished results
         (each list is committed at once; yield as soon as results finish).
-    chunk: xc values per cell in flight, or None for whole scans at once.
+    chunk: xc values per cell in flight (0: as many as keep about IN_FLIGHT trials in
+        flight, see :func:`lookahead`), or None for whole scans at once.
     stop: with a chunk, the (reading, fingers) whose first success ends a scan.
     """
 
@@ -293,7 +294,7 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
         return None, False
 
     streaming = runner.chunk is not None
-    running = [len(scans)]  # scans not finished, for the lookahead
+    running = len(scans)  # scans not finished, for the lookahead
     queue = TrialQueue()
     owner: dict[str, int] = {}
     flying = [0] * len(scans)
@@ -302,8 +303,9 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
 
     def fill(i: int) -> None:
         """Queue cell i's next xc values (up to its share in flight), skipping what the store holds."""
+        nonlocal running
         design, r, xcs = scans[i]
-        ahead = lookahead(runner, running[0]) if streaming else None
+        ahead = lookahead(runner, running) if streaming else None
         while not finished[i] and pos[i] < len(xcs) and (ahead is None or flying[i] < ahead):
             obj = GraspObject(r, float(xcs[pos[i]]))
             pos[i] += 1
@@ -322,7 +324,7 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
                 finished[i] = True
         if not closed[i] and (finished[i] or (pos[i] >= len(xcs) and flying[i] == 0)):
             closed[i] = True
-            running[0] -= 1
+            running -= 1
 
     for i in range(len(scans)):
         fill(i)

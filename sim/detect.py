@@ -22,10 +22,10 @@ APPROACH, PUSH, ACTUATE, DONE = 0, 1, 2, 3
 # endings, indices into driver._ENDINGS
 TWO_POINT, DEFLECTION_LIMIT, RELEASED, JAMMED, NO_CONTACT = 0, 1, 2, 3, 4
 # engine-health errors, indices into ERRORS (the first that applies is reported)
-NON_FINITE, WARNING, PENETRATION, TRAVEL_LIMIT, TIME_LIMIT, JOINT_SPEED = 0, 1, 2, 3, 4, 5
-ERRORS = ("non-finite state", "MuJoCo warning", "penetration beyond penetration_tol={pen:g} l", "travel limit reached",
-          "time limit reached: the push stopped advancing without jamming",
-          "a finger joint beyond max_joint_speed={speed:g} rad/s (unstable)")
+NON_FINITE, WARNING, PENETRATION, JOINT_SPEED, TRAVEL_LIMIT, TIME_LIMIT = 0, 1, 2, 3, 4, 5
+ERRORS = ("non-finite state", "MuJoCo warning", "penetration beyond penetration_tol={pen:g} l",
+          "a finger joint beyond max_joint_speed={speed:g} rad/s (unstable)", "travel limit reached",
+          "time limit reached: the push stopped advancing without jamming")
 # first-contact sites, indices into driver._SITES
 SITE_LINK1, SITE_LINK2, SITE_TIP = 0, 1, 2
 # ContactState codes, indices into contacts.STATE_CODES

@@ -57,7 +57,7 @@ from .model import finger_model, layout
 
 BACKEND = "engine"
 RELEASE_TRAVEL = 0.02  # travel without contact after which a contact counts as lost [l]
-PATH_TRAVEL = 0.005  # travel between two recorded path points at the slowest push of a chunk [l]
+PATH_TRAVEL = 0.005  # travel between two recorded path points of a push [l]
 PATH_ROWS = 2000  # recorded path points per push, at most
 MAX_SIMS = 2048  # simulations per batch
 REFILL_SHARE = 32  # refill when 1/REFILL_SHARE of the slots (or every waiting push) are free
