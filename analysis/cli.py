@@ -231,11 +231,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="levels of the speed sequence from 0.8 l/s (default 5; the time step gets one fewer, from 0.005 s)")
     p.add_argument("-o", "--output", default=None, help="also plot th1, th2 per level to this .png")
     p.add_argument("--grid-step", type=float, default=None,
-                   help="instead: certify push speeds on a sub-grid of this phi step [deg] (whole xc scans)")
-    p.add_argument("--speeds", type=_number_list, default=(0.4, 0.2, 0.1),
-                   help="with --grid-step: push speeds [l/s], fastest first (default 0.4,0.2,0.1)")
+                   help="instead: certify push speed and time step on a sub-grid of this phi step [deg] (whole xc scans)")
+    p.add_argument("--speeds", type=_number_list, default=(0.2, 0.1, 0.05),
+                   help="with --grid-step: push speeds [l/s], fastest first (default 0.2,0.1,0.05)")
+    p.add_argument("--timesteps", type=_number_list, default=None,
+                   help="with --grid-step: time steps [s], coarsest first; the speeds are halved at the first, "
+                        "these at the chosen speed (default: the engine's time step only)")
     p.add_argument("--store-dir", default="results/speed_certificate",
-                   help="with --grid-step: folder of the per-speed stores (reruns resume)")
+                   help="with --grid-step: folder of the per-setting stores (reruns resume)")
     p.add_argument("--json", action="store_true")
     return parser
 
@@ -414,21 +417,27 @@ def cmd_convergence(args):
                   f"max angle change {v['max_angle_change_deg']:.3f} deg, converged {v['converged']}")
     chosen, defaults = result["chosen"], result["defaults"]
     print(f"chosen: push_speed {chosen['push_speed']:g} l/s, timestep {chosen['timestep']:g} s "
+          f"(halved at {chosen['timestep_at_push_speed']:g} l/s) "
           f"(the defaults: {defaults['push_speed']:g} l/s, {defaults['timestep']:g} s)")
 
 
 def _speed_certificate(args):
-    from compliant_grasp.analysis.speed_certificate import certify_speeds
+    from compliant_grasp.analysis.speed_certificate import certify_settings
 
     if len(args.speeds) < 2:
         raise ParameterError(f"--speeds={args.speeds!r} is out of range; valid: two or more speeds > 0 [l/s]")
-    result = certify_speeds(SweepGrid(phi_step_deg=args.grid_step), list(args.speeds), args.store_dir)
+    timesteps = list(args.timesteps) if args.timesteps else None
+    if timesteps and any(not 0.0 < dt <= 0.1 for dt in timesteps):
+        raise ParameterError(f"--timesteps={args.timesteps!r} is out of range; valid: time steps 0 < dt <= 0.1 s")
+    result = certify_settings(SweepGrid(phi_step_deg=args.grid_step), list(args.speeds), args.store_dir, timesteps)
     (Path(args.store_dir) / "certificate.json").write_text(json.dumps(result, indent=1))  # the report shows it
     if args.json:
         print(json.dumps(result))
         return
     for p in result["pairs"]:
-        print(f"push speed {p['from']:g} -> {p['to']:g} l/s on {p['cells']} cells: (xc)max changed in {p['changed']}, "
+        (v0, dt0), (v1, dt1) = p["from"], p["to"]
+        print(f"{p['halved']} ({v0:g} l/s, {dt0:g} s) -> ({v1:g} l/s, {dt1:g} s) on {p['cells']} cells: "
+              f"(xc)max changed in {p['changed']}, "
               f"by more than one xc step in {p['changed_beyond_one_step']} (largest {p['max_change']:.2f} l): "
               f"{'certified' if p['certified'] else 'not certified'}")
 

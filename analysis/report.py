@@ -434,28 +434,31 @@ def _convergence_html(conv) -> str:
     chosen, defaults = conv.get("chosen", {}), conv.get("defaults", {})
     pick = (f"<p>Chosen by the rule (the coarsest level from which every further halving changes no outcome and "
             f"moves th1, th2 by less than 0.5 deg): push speed {_e(chosen.get('push_speed'))} l/s, time step "
-            f"{_e(chosen.get('timestep'))} s. Defaults used by this run: push speed {_e(defaults.get('push_speed'))} "
+            f"{_e(chosen.get('timestep'))} s (halved at {_e(chosen.get('timestep_at_push_speed'))} l/s). Defaults used by this run: push speed {_e(defaults.get('push_speed'))} "
             f"l/s, time step {_e(defaults.get('timestep'))} s.</p>") if chosen else ""
-    return ("<p>Convergence: a fixed set of trials rerun while halving the push speed and, at the chosen speed, the "
-            f"time step (trials phi1, phi2, k1/k2, r/l, xc: {_e(conv.get('trials'))}).</p>"
+    return ("<p>Convergence: a fixed set of trials rerun while halving the push speed and, at the push speed in use "
+            f"(the default), the time step (trials phi1, phi2, k1/k2, r/l, xc: {_e(conv.get('trials'))}).</p>"
             + _table(["halving", "from", "to", "outcomes equal", "max angle change [deg]", "converged"], rows) + pick
             + _certificate_html(conv.get("speed_certificate")))
 
 
 def _certificate_html(cert) -> str:
-    """The push-speed certificate on a sub-grid (whole xc scans at each speed), when it was run."""
+    """The push-speed and time-step certificate on a sub-grid (whole xc scans per setting), when it was run."""
     if not cert:
-        return ("<p>Push-speed certificate on a sub-grid: not run for this store (<code>compliant-grasp "
+        return ("<p>Push-speed and time-step certificate on a sub-grid: not run for this store (<code>compliant-grasp "
                 "convergence --grid-step 15</code>).</p>")
     g = cert["grid"]
-    rows = [[_fmt(p["from"], 3), _fmt(p["to"], 3), p["cells"], p["changed"], p["changed_beyond_one_step"],
-             _fmt(p["max_change"], 2), _e("yes" if p["certified"] else "no")] for p in cert["pairs"]]
-    runs = "; ".join(f"{r['push_speed']:g} l/s: {r['trials_run']} trials, {r['errors']} errors, {r['wall_s']:.0f} s"
-                     for r in cert.get("runs", []))
-    return (f"<p>Push-speed certificate: every cell of the {g['phi_step_deg']:g}-degree sub-grid (k1/k2 "
-            f"{_e(g['k_ratios'])}, r/l {_e(g['radii'])}) scanned in the engine at each speed; a speed is certified "
-            f"when halving it moves no (xc)max by more than one xc step ({g['xc_step']:g} l). Runs: {_e(runs)}.</p>"
-            + _table(["speed [l/s]", "halved to", "cells", "(xc)max changed", "by more than one step",
+    rows = [[_e(p["halved"]), f"{p['from'][0]:g} l/s, {p['from'][1]:g} s", f"{p['to'][0]:g} l/s, {p['to'][1]:g} s",
+             p["cells"], p["changed"], p["changed_beyond_one_step"], _fmt(p["max_change"], 2),
+             _e("yes" if p["certified"] else "no")] for p in cert["pairs"]]
+    runs = "; ".join(f"{r['push_speed']:g} l/s at {r['timestep']:g} s: {r['trials_run']} trials, {r['errors']} errors, "
+                     f"{r['wall_s']:.0f} s" for r in cert.get("runs", []))
+    return (f"<p>Push-speed and time-step certificate: every cell of the {g['phi_step_deg']:g}-degree sub-grid "
+            f"(k1/k2 {_e(g['k_ratios'])}, r/l {_e(g['radii'])}) scanned in the engine at each setting; a setting is "
+            f"certified when halving it moves no (xc)max by more than one xc step ({g['xc_step']:g} l). The speed is "
+            f"halved first, then the time step at the chosen speed ({cert['chosen_speed']:g} l/s). "
+            f"Runs: {_e(runs)}.</p>"
+            + _table(["halved", "from", "to", "cells", "(xc)max changed", "by more than one step",
                       "largest change [l]", "certified"], rows))
 
 

@@ -1,10 +1,12 @@
-"""The engine's push speed, certified on a sub-grid: every cell's (xc)max at a speed and at half of it.
+"""The engine's push speed and time step, certified on a sub-grid: every cell's (xc)max at a setting and at half of it.
 
-The convergence study (:mod:`sim.convergence`) picks the speed on six fixed
-trials; this checks the pick where it matters, on whole xc scans: a speed is
+The convergence study (:mod:`sim.convergence`) picks the settings on six fixed
+trials; this checks the pick where it matters, on whole xc scans: a setting is
 certified on a grid when halving it moves no cell's (xc)max (default reading)
-by more than one xc step. Each speed's trials go to a store of their own, so
-the main store never mixes speeds.
+by more than one xc step. The push speed is halved first, at the first time
+step; then the time step, at the chosen speed (the fastest whose halving is
+certified). Each setting's trials go to a store of their own, so the main
+store never mixes settings.
 """
 
 from __future__ import annotations
@@ -18,31 +20,52 @@ from .sweep import engine_runner, run_sweep
 from .workspace import load_scans, workspace
 
 
-def certify_speeds(grid: SweepGrid, speeds: list[float], folder, engine: EngineOptions | None = None,
-                   stream=None) -> dict:
-    """Sweep the grid at each speed (engine, push policy) and compare each speed's (xc)max with the next one's."""
+def store_name(push_speed: float, timestep: float) -> str:
+    """The file of one setting's store inside the certificate's folder."""
+    return f"speed_{push_speed:g}_dt_{timestep:g}.sqlite"
+
+
+def certify_settings(grid: SweepGrid, speeds: list[float], folder, timesteps: list[float] | None = None,
+                     engine: EngineOptions | None = None, stream=None) -> dict:
+    """Sweep the grid (engine, push policy) at each speed, then at each time step; compare each level with the next."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
+    engine = engine or EngineOptions()
+    timesteps = list(timesteps or [engine.timestep])
     values, runs = {}, []
-    for v in speeds:
-        with ResultStore(folder / f"speed_{v:g}.sqlite") as store:
-            summary = run_sweep(grid, engine_runner(engine), store, scenario=Scenario(push_speed=v), stream=stream)
-            ws = workspace(load_scans(store, "engine", grid))
-        values[v] = {cell: (w.value if w.complete else None) for cell, w in ws.cells.items()}
-        runs.append({"push_speed": v, **summary.to_json()})
-    pairs = []
-    for fast, slow in zip(speeds, speeds[1:]):
-        diffs = [(cell, values[fast][cell], values[slow][cell]) for cell in values[fast]
-                 if values[fast][cell] is not None and values[slow].get(cell) is not None]
-        moved = [(c, a, b) for c, a, b in diffs if abs(a - b) > 1e-9]
-        beyond = [(c, a, b) for c, a, b in moved if abs(a - b) > grid.xc_step + 1e-9]
-        pairs.append({
-            "from": fast, "to": slow, "cells": len(diffs), "changed": len(moved),
-            "changed_beyond_one_step": len(beyond),
-            "max_change": max((abs(a - b) for _, a, b in moved), default=0.0),
-            "certified": not beyond,
-            "largest": [{"cell": list(c), "fast": a, "slow": b}
-                        for c, a, b in sorted(moved, key=lambda m: -abs(m[1] - m[2]))[:10]],
-        })
+
+    def level(v: float, dt: float) -> dict:
+        if (v, dt) not in values:
+            with ResultStore(folder / store_name(v, dt)) as store:
+                summary = run_sweep(grid, engine_runner(engine.replace(timestep=dt)), store,
+                                    scenario=Scenario(push_speed=v), stream=stream)
+                ws = workspace(load_scans(store, "engine", grid))
+            values[v, dt] = {cell: (w.value if w.complete else None) for cell, w in ws.cells.items()}
+            runs.append({"push_speed": v, "timestep": dt, **summary.to_json()})
+        return values[v, dt]
+
+    pairs = [_pair(grid, "push_speed", (fast, timesteps[0]), (slow, timesteps[0]),
+                   level(fast, timesteps[0]), level(slow, timesteps[0]))
+             for fast, slow in zip(speeds, speeds[1:])]
+    chosen = next((p["from"][0] for p in pairs if p["certified"]), speeds[-1])
+    pairs += [_pair(grid, "timestep", (chosen, coarse), (chosen, fine), level(chosen, coarse), level(chosen, fine))
+              for coarse, fine in zip(timesteps, timesteps[1:])]
     return {"grid": {"phi_step_deg": grid.phi_step_deg, "k_ratios": list(grid.k_ratios), "radii": list(grid.radii),
-                     "mu": grid.mu, "xc_step": grid.xc_step}, "speeds": list(speeds), "runs": runs, "pairs": pairs}
+                     "mu": grid.mu, "xc_step": grid.xc_step}, "speeds": list(speeds), "timesteps": timesteps,
+            "chosen_speed": chosen, "runs": runs, "pairs": pairs}
+
+
+def _pair(grid: SweepGrid, halved: str, coarse: tuple, fine: tuple, a_values: dict, b_values: dict) -> dict:
+    """One halving: how many cells' (xc)max moved, and by more than one xc step."""
+    diffs = [(cell, a_values[cell], b_values[cell]) for cell in a_values
+             if a_values[cell] is not None and b_values.get(cell) is not None]
+    moved = [(c, a, b) for c, a, b in diffs if abs(a - b) > 1e-9]
+    beyond = [(c, a, b) for c, a, b in moved if abs(a - b) > grid.xc_step + 1e-9]
+    return {
+        "halved": halved, "from": list(coarse), "to": list(fine), "cells": len(diffs), "changed": len(moved),
+        "changed_beyond_one_step": len(beyond),
+        "max_change": max((abs(a - b) for _, a, b in moved), default=0.0),
+        "certified": bool(diffs) and not beyond,  # no cell compared certifies nothing
+        "largest": [{"cell": list(c), "coarse": a, "fine": b}
+                    for c, a, b in sorted(moved, key=lambda m: -abs(m[1] - m[2]))[:10]],
+    }

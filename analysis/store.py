@@ -74,9 +74,10 @@ def package_version() -> str:
 
 
 # the source a backend's results depend on (package folders, or files of one): a row's
-# version carries a hash of it, so rows from older code are never reused
+# version carries a hash of it, so rows from older code are never reused (the engine's
+# bench and convergence study only call the driver, so editing them keeps the rows)
 _BACKEND_SOURCES = {
-    "engine": ("models", "sim"),
+    "engine": ("models", "sim/contacts.py", "sim/detect.py", "sim/driver.py", "sim/model.py"),
     "analytic": ("models", "analysis/kernel.py", "analysis/solver.py", "analysis/statics.py"),
 }
 

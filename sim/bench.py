@@ -3,12 +3,18 @@
 The trial set is a sweep-like sample large enough to fill the batch: every
 cell of the 15-degree grid (all k ratios and radii), at BENCH_XC_PER_CELL xc
 values spread evenly over the cell's geometric scan. All three figures are
-measured on the same trials; (a) steps one full batch of those pushes for the
-mean number of steps a push took in (b).
+measured on the same trials. (a) replays the simulation steps of (b) with no
+detection: the same pushes in the same slot pool, each stepped (by ids) for
+exactly the substeps it took in (b), so (a) and (b) simulate the same states
+and their ratio is the cost of detection and bookkeeping. A second raw figure
+steps one full batch of all those pushes together (ids None) for the mean
+push length: the engine's throughput on that mix, states the sweep never
+simulates included (pushes carry on past their endings).
 """
 
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -16,7 +22,7 @@ from mujoco import batch as mjbatch
 
 from compliant_grasp.models import EngineOptions, GraspObject, Scenario, SweepGrid, xc_scan
 
-from .driver import MAX_SIMS, _pushes_of, run_trials
+from .driver import MAX_SIMS, REFILL_SHARE, _pushes_of, run_trials
 from .model import finger_model, layout
 
 BENCH_GRID = SweepGrid(phi_step_deg=15.0)
@@ -34,6 +40,61 @@ def bench_specs(grid: SweepGrid = BENCH_GRID, per_cell: int = BENCH_XC_PER_CELL)
     return specs
 
 
+def _start(batch, lay, slots: np.ndarray, pushes: list, models: list, engine: EngineOptions) -> None:
+    """Start pushes in slots as the driver does: model, reset, object placed, base moving."""
+    for s, p in zip(slots, pushes):
+        models[s] = finger_model(p.design, p.r, p.scenario, engine)
+    batch.set_models(models)
+    ids = slots.astype(np.int32)
+    batch.reset(ids)
+    batch.bind("mocap_pos")[slots, 0, :] = np.array([[p.x, p.y0, 0.0] for p in pushes])
+    speed = np.array([p.scenario.push_speed for p in pushes])
+    batch.bind("qvel")[slots, lay.base_q] = speed
+    batch.bind("ctrl")[slots, lay.base_u] = speed
+    batch.forward(ids)
+
+
+def replay_steps(pushes: list, steps: list[int], engine: EngineOptions, nthread: int,
+                 max_sims: int = MAX_SIMS) -> tuple[int, float]:
+    """Step each push for its given substeps in a slot pool like the driver's, no detection; (substeps, seconds)."""
+    size = min(len(pushes), max_sims)
+    template = finger_model(pushes[0].design, pushes[0].r, pushes[0].scenario, engine)
+    batch = mjbatch.Batch(template, size, nthread)
+    lay = layout(template)
+    models = [template] * size
+    left = np.zeros(size, dtype=np.int64)  # substeps each slot still has to run
+    queue = list(zip(pushes, steps))[::-1]
+    total = 0
+    t = time.perf_counter()
+    while True:
+        free = np.flatnonzero(left <= 0)
+        running = size - free.size
+        if free.size and queue and free.size >= min(len(queue), size // REFILL_SHARE, running + 1):
+            take = [queue.pop() for _ in range(min(free.size, len(queue)))]
+            _start(batch, lay, free[:len(take)], [p for p, _ in take], models, engine)
+            left[free[:len(take)]] = [n for _, n in take]
+        ids = np.flatnonzero(left > 0)
+        if ids.size == 0:
+            break
+        batch.step(ids.astype(np.int32), nstep=engine.check_every)
+        left[ids] -= engine.check_every
+        total += ids.size * engine.check_every
+    return total, time.perf_counter() - t
+
+
+def full_batch_steps(pushes: list, per_sim: int, engine: EngineOptions, nthread: int) -> tuple[int, float]:
+    """Step the first MAX_SIMS pushes together (ids None) for per_sim substeps each; (substeps, seconds)."""
+    size = min(len(pushes), MAX_SIMS)
+    models = [finger_model(p.design, p.r, p.scenario, engine) for p in pushes[:size]]
+    batch = mjbatch.Batch(models[0], size, nthread)
+    _start(batch, layout(models[0]), np.arange(size), pushes[:size], models, engine)
+    calls = max(1, per_sim // engine.check_every)
+    t = time.perf_counter()
+    for _ in range(calls):
+        batch.step(nstep=engine.check_every)
+    return calls * engine.check_every * size, time.perf_counter() - t
+
+
 def bench(engine: EngineOptions | None = None, nthread: int = 0, specs=None) -> dict:
     """Simulation steps per second of (a) raw batch steps, (b) the sweep, (c) the plain loop, same trials."""
     engine = engine or EngineOptions()
@@ -47,22 +108,8 @@ def bench(engine: EngineOptions | None = None, nthread: int = 0, specs=None) -> 
     steps = stats["steps"]
 
     pushes = [p for t, spec in enumerate(specs) for p in _pushes_of(t, spec, engine)[0]]
-    size = min(len(pushes), MAX_SIMS)
-    models = [finger_model(p.design, p.r, p.scenario, engine) for p in pushes[:size]]
-    batch = mjbatch.Batch(models[0], size, nthread)
-    batch.set_models(models)
-    batch.reset()
-    lay = layout(models[0])
-    batch.bind("mocap_pos")[:, 0, :] = np.array([[p.x, p.y0, 0.0] for p in pushes[:size]])
-    speed = np.array([p.scenario.push_speed for p in pushes[:size]])
-    batch.bind("qvel")[:, lay.base_q] = speed
-    batch.bind("ctrl")[:, lay.base_u] = speed
-    per_sim = max(1, steps // size // engine.check_every)
-    t = time.perf_counter()
-    for _ in range(per_sim):
-        batch.step(nstep=engine.check_every)
-    raw_s = time.perf_counter() - t
-    raw_steps = per_sim * engine.check_every * size
+    raw_steps, raw_s = replay_steps(pushes, [stats["push_steps"][p.trial, p.finger] for p in pushes], engine, nthread)
+    full_steps, full_s = full_batch_steps(pushes, steps // len(pushes), engine, nthread)
 
     plain: dict = {}
     t = time.perf_counter()
@@ -76,12 +123,15 @@ def bench(engine: EngineOptions | None = None, nthread: int = 0, specs=None) -> 
         "plain_loop_steps_per_s": plain_rate,
         "sweep_over_raw": sweep_rate / raw_rate,
         "sweep_over_plain": sweep_rate / plain_rate,
+        "raw_full_batch_steps_per_s": full_steps / full_s,
+        "sweep_over_raw_full_batch": sweep_rate / (full_steps / full_s),
+        "replayed_steps_equal_sweep_steps": raw_steps == steps,
         "sweep_trials_per_s": len(specs) / sweep_s,
         "steps_per_push": steps / len(pushes),
         "trials": len(specs),
         "pushes": len(pushes),
-        "batch_slots": size,
-        "nthread": batch.nthread,
+        "batch_slots": min(len(pushes), MAX_SIMS),
+        "nthread": nthread or os.cpu_count(),  # Batch's 0: all CPUs
         "trial_set": {"grid_phi_step_deg": BENCH_GRID.phi_step_deg, "k_ratios": list(BENCH_GRID.k_ratios),
                       "radii": list(BENCH_GRID.radii), "xc_per_cell": BENCH_XC_PER_CELL,
                       "push_speed": Scenario().push_speed, "timestep": engine.timestep},

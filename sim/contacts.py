@@ -12,20 +12,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from compliant_grasp.models import ContactState
 
+from .detect import TIP_TOL, classify_rows
 from .model import Layout
-
-# a link-2 contact is at the tip (the capsule's end cap) when its point on the line
-# model lies within TIP_TOL [l] of the link's end. The sensors are one substep older
-# than qpos, so a test on the normal's lean (n . u2 > 0) misreads a side contact of a
-# fast-turning link (actuate) as a tip contact; positions lag by only ~1e-4 l.
-TIP_TOL = 1e-3
-# a contact slides when its friction uses this fraction of the cone, else it sticks (rolls)
-SLIDE_FRACTION = 0.99
 
 STATE_CODES = (ContactState.FREE, ContactState.TIP_STICK, ContactState.TIP_SLIDE, ContactState.LINK2_ROLL,
                ContactState.LINK2_SLIDE, ContactState.LINK1_ROLL, ContactState.LINK1_SLIDE, ContactState.ACTUATE,
@@ -90,52 +82,3 @@ def classify(sensordata: np.ndarray, qpos: np.ndarray, lay: Layout, phi1: np.nda
     return Contacts(touch1=touch1, touch2=touch2, pressed1=pressed1, pressed2=pressed2, tip=tip, p1=vec[0],
                     p2=vec[1], beta1=val[0], beta2=val[1], fn1=val[2], fn2=val[3], ft1=val[4], ft2=val[5],
                     pen=val[6], face=face, a1=val[7], a2=val[8])
-
-
-@numba.njit(cache=True)
-def classify_rows(ids, sd, q, link1, link2, j1, j2, phi1, phi2, cx, cy, r, k2, tip_tol, flags, vec, val):
-    """The per-row arithmetic of classify, compiled, for the simulations ids.
-
-    Inputs are per simulation (row ids[j]); outputs per entry j: flags (touch1,
-    touch2, tip, pressed1, pressed2), vec (p1, p2), val (beta1, beta2, fn1, fn2,
-    ft1, ft2, pen, a1, a2). A contact sensor block is (found, force(3), dist,
-    pos(3), normal(3), tangent(3)).
-    """
-    for j in range(ids.size):
-        i = ids[j]
-        a1 = phi1[i] + q[i, j1]
-        a2 = a1 + phi2[i] + q[i, j2]
-        val[7, j], val[8, j] = a1, a2
-        ox, oy = cx[i], cy[i]
-        deepest = 0.0
-        for k in range(2):
-            adr = link1 if k == 0 else link2
-            touch = sd[i, adr] > 0
-            flags[k, j] = touch
-            if not touch:
-                vec[k, j, 0] = vec[k, j, 1] = np.nan
-                val[k, j] = np.nan
-                val[2 + k, j] = val[4 + k, j] = 0.0
-                flags[3 + k, j] = False
-                continue
-            f1, f2 = sd[i, adr + 2], sd[i, adr + 3]
-            n0, n1, n2 = sd[i, adr + 8], sd[i, adr + 9], sd[i, adr + 10]
-            s0, s1, s2 = sd[i, adr + 11], sd[i, adr + 12], sd[i, adr + 13]
-            # second tangent = normal x first tangent; the sensor force acts on the
-            # object (geom2), the finger feels its opposite
-            u0, u1 = n1 * s2 - n2 * s1, n2 * s0 - n0 * s2
-            fx, fy = -(f1 * s0 + f2 * u0), -(f1 * s1 + f2 * u1)
-            px, py = ox - r[i] * n0, oy - r[i] * n1
-            vec[k, j, 0], vec[k, j, 1] = px, py
-            val[k, j] = np.arctan2(px - ox, -(py - oy))
-            val[2 + k, j] = sd[i, adr + 1] / k2[i]
-            # t = rot90 of the normal from the object's centre to the contact (-n): the analytic
-            # solver's tangent; along a link it is the link's direction, base to tip
-            val[4 + k, j] = (fx * n1 - fy * n0) / k2[i]
-            dist = sd[i, adr + 4]
-            flags[3 + k, j] = dist <= 0.0
-            deepest = max(deepest, -dist)
-        val[6, j] = deepest
-        # the tip: link 2's contact within tip_tol of its end (joint 2 sits l = 1 along link 1)
-        flags[2, j] = flags[1, j] and ((vec[1, j, 0] - np.cos(a1)) * np.cos(a2)
-                                       + (vec[1, j, 1] - np.sin(a1)) * np.sin(a2) > 1.0 - tip_tol)

@@ -1,7 +1,9 @@
 """Quasi-staticity, shown: a fixed set of trials rerun while halving the push speed and the time step.
 
 Each level halves the speed of the one before, from a speed too fast to be
-quasi-static down; then, at the chosen speed, the time step likewise. A level
+quasi-static down; then, at the push speed in use (the default, which the
+sub-grid certificate of :mod:`analysis.speed_certificate` picks at or below
+this study's choice), the time step likewise. A level
 is converged when the next halving changes no outcome and moves th1, th2 at
 the end of every push by less than ``ANGLE_TOL_DEG``; the chosen setting is the
 coarsest level from which every finer level of its sequence is converged too.
@@ -70,14 +72,16 @@ def _coarsest(seq: list[Level], verdicts: list[dict]) -> Level:
 
 def study(engine: EngineOptions | None = None, speed: float = COARSEST_SPEED, timestep: float = COARSEST_TIMESTEP,
           levels: int = 5) -> dict:
-    """Halve the push speed from speed (levels levels), choose; then halve the time step from timestep at it."""
+    """Halve the push speed from speed (levels levels), choose; then halve the time step from timestep at the
+    default push speed (the one every sweep uses)."""
     if not (isinstance(levels, int) and levels >= 2):
         raise ParameterError(f"levels={levels!r} is out of range; valid: an integer >= 2")
     engine = engine or EngineOptions()
     speeds = [_run(speed / 2 ** i, engine, f"v={speed / 2 ** i:g}") for i in range(levels)]
     speed_verdicts = _verdicts(speeds)
     chosen_speed = _coarsest(speeds, speed_verdicts).push_speed
-    steps = [_run(chosen_speed, engine.replace(timestep=timestep / 2 ** i), f"dt={timestep / 2 ** i:g}")
+    in_use = Scenario().push_speed
+    steps = [_run(in_use, engine.replace(timestep=timestep / 2 ** i), f"dt={timestep / 2 ** i:g}")
              for i in range(levels - 1)]
     step_verdicts = _verdicts(steps)
     chosen_step = _coarsest(steps, step_verdicts).timestep
@@ -86,7 +90,7 @@ def study(engine: EngineOptions | None = None, speed: float = COARSEST_SPEED, ti
             "levels": {k: [{"name": l.name, "push_speed": l.push_speed, "timestep": l.timestep,
                             "rows": [list(r) for r in l.rows]} for l in seq] for k, seq in seqs.items()},
             "verdict": {"push_speed": speed_verdicts, "timestep": step_verdicts},
-            "chosen": {"push_speed": chosen_speed, "timestep": chosen_step},
+            "chosen": {"push_speed": chosen_speed, "timestep": chosen_step, "timestep_at_push_speed": in_use},
             "defaults": {"push_speed": Scenario().push_speed, "timestep": engine.timestep}}
 
 

@@ -6,6 +6,11 @@ the number of simulations: first contact (and, with ``actuate``, stopping the
 base), the per-push memory (last contact, which links have pressed), the
 joint-2 motor ramp, the endings, the engine-health errors, and the path
 points. Python sees only the pushes that end.
+
+Every compiled function, and every constant they read, lives in this one
+file: numba's on-disk cache checks only the source file of the function it
+caches, so a kernel calling into another file keeps running the old callee
+after that file is edited (it did: a classification change had no effect).
 """
 
 from __future__ import annotations
@@ -15,7 +20,13 @@ import math
 import numba
 import numpy as np
 
-from .contacts import SLIDE_FRACTION, TIP_TOL, classify_rows
+# a link-2 contact is at the tip (the capsule's end cap) when its point on the line
+# model lies within TIP_TOL [l] of the link's end. The sensors are one substep older
+# than qpos, so a test on the normal's lean (n . u2 > 0) misreads a side contact of a
+# fast-turning link (actuate) as a tip contact; positions lag by only ~1e-4 l.
+TIP_TOL = 1e-3
+# a contact slides when its friction uses this fraction of the cone, else it sticks (rolls)
+SLIDE_FRACTION = 0.99
 
 # push phases
 APPROACH, PUSH, ACTUATE, DONE = 0, 1, 2, 3
@@ -69,6 +80,14 @@ def _finite(row):
 
 
 @numba.njit(cache=True)
+def _warned(counters):
+    for k in range(counters.shape[0]):
+        if counters[k, 0] > 0:
+            return True
+    return False
+
+
+@numba.njit(cache=True)
 def _passed_outside(t1, t2, tip, beta1, beta2, a1, a2):
     """The object has passed the finger on the outside (SPEC section 2: released).
 
@@ -85,12 +104,12 @@ def _passed_outside(t1, t2, tip, beta1, beta2, a1, a2):
 
 
 @numba.njit(cache=True)
-def decide(ids, sd, q, qv, ctrl, time, warnings, lay, limits, push, mem, flags, path, npath, final, ended):
+def decide(ids, sd, q, qv, ctrl, time, warning, lay, limits, push, mem, flags, path, npath, final, ended):
     """Advance the pushes in rows ids by one control step; return how many ended (their rows: ended[:k]).
 
     sd, q, qv, ctrl, time: the batch's bound sensordata, qpos, qvel, ctrl (written:
         the base stops on an actuate link-1 contact, the joint-2 motor ramps), time.
-    warnings: (nsim,) MuJoCo warning count.
+    warning: the batch's (nsim, mjNWARNING, 2) warning counters (a row with any count is an error).
     lay: int64 (link1, link2, face, j1_q, j2_q, base_q, drive_force, base_u, motor_u).
     limits: (limit_tol, jam_force, penetration_tol, release_travel, max_joint_speed).
     push, mem, flags: the per-slot rows named above (mem and flags are updated).
@@ -103,6 +122,7 @@ def decide(ids, sd, q, qv, ctrl, time, warnings, lay, limits, push, mem, flags, 
     n = ids.size
     for j in range(n):
         i = ids[j]
+        flags[AGE, i] += 1
         mem[CY, i] = push[Y0, i] - q[i, base_q]
     cf = np.empty((5, n), dtype=np.bool_)
     cv = np.empty((2, n, 2))
@@ -170,7 +190,7 @@ def decide(ids, sd, q, qv, ctrl, time, warnings, lay, limits, push, mem, flags, 
             error = JOINT_SPEED
         if pen > pen_tol:
             error = PENETRATION
-        if warnings[i] > 0:
+        if _warned(warning[i]):
             error = WARNING
         if not (_finite(q[i]) and _finite(qv[i]) and _finite(sd[i])):
             error = NON_FINITE
@@ -197,3 +217,89 @@ def decide(ids, sd, q, qv, ctrl, time, warnings, lay, limits, push, mem, flags, 
             ended[k] = i
             k += 1
     return k
+
+
+@numba.njit(cache=True)
+def _one_contact_at_a_ridge(j, a1, a2, dist1, dist2, tip_tol, flags, vec, val):
+    """Entry j's two contacts become one when the line model cannot touch both links at once.
+
+    The side of the finger facing the object is convex at the knee when link 2
+    turns outward from link 1 (a2 <= a1: a straight finger, or one bent back
+    past straight): a circle outside a convex polyline touches it at one point,
+    so no two-point contact exists there (SPEC section 2 needs "a second contact
+    on the other link"). The capsules still report two contacts while the object
+    rolls over the knee: both end caps at the knee, or one link's side with the
+    other's end cap inside the touch band. Likewise two contacts within tip_tol
+    of the knee on a nearly straight finger are one point. The contact kept is
+    the nearer one (link 1 on a tie, as the line model's first contact at a
+    straight knee, :func:`models.approach.first_contact`), with both forces.
+    """
+    c1, s1, c2, s2 = np.cos(a1), np.sin(a1), np.cos(a2), np.sin(a2)
+    along1 = vec[0, j, 0] * c1 + vec[0, j, 1] * s1
+    along2 = (vec[1, j, 0] - c1) * c2 + (vec[1, j, 1] - s1) * s2
+    at_knee = along1 >= 1.0 - tip_tol and along2 <= tip_tol
+    if a2 > a1 and not at_knee:
+        return
+    keep, drop = (0, 1) if dist1 <= dist2 else (1, 0)
+    val[2 + keep, j] += val[2 + drop, j]
+    val[4 + keep, j] += val[4 + drop, j]
+    flags[3 + keep, j] = flags[3, j] or flags[4, j]
+    flags[drop, j] = flags[3 + drop, j] = False
+    vec[drop, j, 0] = vec[drop, j, 1] = np.nan
+    val[drop, j] = np.nan
+    val[2 + drop, j] = val[4 + drop, j] = 0.0
+
+
+@numba.njit(cache=True)
+def classify_rows(ids, sd, q, link1, link2, j1, j2, phi1, phi2, cx, cy, r, k2, tip_tol, flags, vec, val):
+    """The per-row arithmetic of classify, compiled, for the simulations ids.
+
+    Inputs are per simulation (row ids[j]); outputs per entry j: flags (touch1,
+    touch2, tip, pressed1, pressed2), vec (p1, p2), val (beta1, beta2, fn1, fn2,
+    ft1, ft2, pen, a1, a2). A contact sensor block is (found, force(3), dist,
+    pos(3), normal(3), tangent(3)).
+    """
+    for j in range(ids.size):
+        i = ids[j]
+        a1 = phi1[i] + q[i, j1]
+        a2 = a1 + phi2[i] + q[i, j2]
+        val[7, j], val[8, j] = a1, a2
+        ox, oy = cx[i], cy[i]
+        deepest = dist1 = dist2 = 0.0
+        for k in range(2):
+            adr = link1 if k == 0 else link2
+            touch = sd[i, adr] > 0
+            flags[k, j] = touch
+            if not touch:
+                vec[k, j, 0] = vec[k, j, 1] = np.nan
+                val[k, j] = np.nan
+                val[2 + k, j] = val[4 + k, j] = 0.0
+                flags[3 + k, j] = False
+                continue
+            f1, f2 = sd[i, adr + 2], sd[i, adr + 3]
+            n0, n1, n2 = sd[i, adr + 8], sd[i, adr + 9], sd[i, adr + 10]
+            s0, s1, s2 = sd[i, adr + 11], sd[i, adr + 12], sd[i, adr + 13]
+            # second tangent = normal x first tangent; the sensor force acts on the
+            # object (geom2), the finger feels its opposite
+            u0, u1 = n1 * s2 - n2 * s1, n2 * s0 - n0 * s2
+            fx, fy = -(f1 * s0 + f2 * u0), -(f1 * s1 + f2 * u1)
+            px, py = ox - r[i] * n0, oy - r[i] * n1
+            vec[k, j, 0], vec[k, j, 1] = px, py
+            val[k, j] = np.arctan2(px - ox, -(py - oy))
+            val[2 + k, j] = sd[i, adr + 1] / k2[i]
+            # t = rot90 of the normal from the object's centre to the contact (-n): the analytic
+            # solver's tangent; along a link it is the link's direction, base to tip
+            val[4 + k, j] = (fx * n1 - fy * n0) / k2[i]
+            dist = sd[i, adr + 4]
+            if k == 0:
+                dist1 = dist
+            else:
+                dist2 = dist
+            flags[3 + k, j] = dist <= 0.0
+            deepest = max(deepest, -dist)
+        val[6, j] = deepest
+        if flags[0, j] and flags[1, j]:
+            _one_contact_at_a_ridge(j, a1, a2, dist1, dist2, tip_tol, flags, vec, val)
+        # the tip: link 2's contact within tip_tol of its end (joint 2 sits l = 1 along link 1)
+        flags[2, j] = flags[1, j] and ((vec[1, j, 0] - np.cos(a1)) * np.cos(a2)
+                                       + (vec[1, j, 1] - np.sin(a1)) * np.sin(a2) > 1.0 - tip_tol)

@@ -168,16 +168,16 @@ class _Slots:
                 self._fail(int(i), f"MuJoCo error: {self.batch.error(int(i))}")
                 failed.append(int(i))
             ids = ids[self.flags[detect.PHASE, ids] != detect.DONE]
-        self.flags[detect.AGE, ids] += 1
-        warnings = self.batch.warning[:, :, 0].sum(axis=1)
-        k = detect.decide(ids, self.sensordata, self.qpos, self.qvel, self.ctrl, self.time, warnings, self.lay_codes,
-                          self.limits, self.push, self.mem, self.flags, self.path, self.npath, self.final, self.ended)
+        k = detect.decide(ids, self.sensordata, self.qpos, self.qvel, self.ctrl, self.time, self.batch.warning,
+                          self.lay_codes, self.limits, self.push, self.mem, self.flags, self.path, self.npath,
+                          self.final, self.ended)
         ended = [int(i) for i in self.ended[:k]]
         for i in ended:
             code = int(self.flags[detect.OUTCOME, i])
             if code >= detect.ERROR_BASE:
                 why = detect.ERRORS[code - detect.ERROR_BASE].format(pen=e.penetration_tol, speed=e.max_joint_speed)
-                self.error[i] = why + (f" (warnings: {self._warnings(i)})" if warnings[i] else "")
+                warned = self._warnings(i)
+                self.error[i] = why + (f" (warnings: {warned})" if warned else "")
         return failed + ended
 
     def _fail(self, i: int, reason: str) -> None:
@@ -286,7 +286,9 @@ def run_trials(specs: Iterable[Spec] | TrialQueue, engine: EngineOptions | None 
         threads (0: all CPUs).
     max_sims: batch slots; a slot takes the next push as soon as its push ends.
     plain: run each push alone in a Python loop over mj_step instead (the reference).
-    stats: if given, ``stats['steps']`` accumulates the substeps simulated.
+    stats: if given, ``stats['steps']`` accumulates the substeps simulated and
+        ``stats['push_steps'][(trial, finger)]`` holds each push's substeps
+        (trial: the spec's index in the order read).
     Results are bit-identical at any thread count and slot count (each slot is
     reset before its push, and detection only reads its own rows), and to ``plain``.
     """
@@ -342,6 +344,8 @@ def run_trials(specs: Iterable[Spec] | TrialQueue, engine: EngineOptions | None 
         for s in ended:
             p = slots.pushes[s]
             results[p.trial][p.finger] = slots.result(s)
+            if stats is not None:
+                stats.setdefault("push_steps", {})[p.trial, p.finger] = int(slots.flags[detect.AGE, s]) * engine.check_every
             if len(results[p.trial]) == 2:
                 ready.append(made(p.trial))
         if ready:

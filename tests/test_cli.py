@@ -37,6 +37,7 @@ DESIGN = ["--phi1", "25", "--phi2", "45", "--k-ratio", "0.1", "--r", "0.9"]
         (["convergence", "--grid-step", "7"], ["phi_step_deg", "7", "divides 90"]),
         (["convergence", "--grid-step", "15", "--speeds", "0.2"], ["--speeds", "two or more"]),
         (["convergence", "--grid-step", "15", "--speeds", "0.2,0"], ["0.2,0", "> 0"]),
+        (["convergence", "--grid-step", "15", "--timesteps", "0.005,0.5"], ["--timesteps", "0.5", "<= 0.1"]),
     ],
 )
 def test_bad_arguments_exit_2_with_one_line(argv, words, capsys):

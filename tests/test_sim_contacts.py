@@ -15,13 +15,16 @@ ENGINE = EngineOptions()
 DEPTH = 1e-4  # placed penetration [l]
 
 
-def _classify(design, r, th, centre):
+def _classify(design, r, th, centre, sensordata=None):
+    """Classify one placed configuration; sensordata, if a list, receives the raw sensor values."""
     model = finger_model(design, r, Scenario(), ENGINE)
     lay = layout(model)
     data = mujoco.MjData(model)
     data.qpos[lay.j1_q], data.qpos[lay.j2_q] = th
     data.mocap_pos[0] = [centre[0], centre[1], 0.0]
     mujoco.mj_forward(model, data)
+    if sensordata is not None:
+        sensordata.append((data.sensordata.copy(), lay))
     return classify(data.sensordata[None], data.qpos[None], lay, np.array([design.phi1]), np.array([design.phi2]),
                     np.array([centre]), np.array([r]), np.array([design.k2]))
 
@@ -81,6 +84,44 @@ def test_object_in_the_knee_touches_both_links():
     assert c.beta1[0] == pytest.approx(a1, abs=1e-6)
     assert c.beta2[0] == pytest.approx(a2, abs=1e-6)
     assert c.pen[0] == pytest.approx(DEPTH, abs=1e-9)
+
+
+@pytest.mark.parametrize("th2", [0.0, -0.2])
+def test_object_on_a_convex_knee_is_one_link1_contact(th2):
+    """A straight finger (or one bent outward) touched at the knee: both capsules' caps report the same point.
+
+    That is one contact of the line model, counted once on link 1 with both
+    caps' force, never a two-point contact.
+    """
+    straight = FingerDesign(30, 0, 1.0)
+    th = (0.0, th2)
+    joint2, _ = right_finger_points(straight, *th)
+    a1 = straight.phi1 + th[0]
+    a2 = a1 + th2
+    bisector = _normal(a1) + _normal(a2)
+    centre = joint2 + (0.2 - DEPTH) * bisector / np.linalg.norm(bisector)
+    raw = []
+    c = _classify(straight, 0.2, th, centre, raw)
+    (sd, lay), = raw
+    assert sd[lay.link1] > 0 and sd[lay.link2] > 0  # both capsules report the contact
+    assert c.touch1[0] and c.pressed1[0] and not c.touch2[0] and not c.pressed2[0]
+    np.testing.assert_allclose(c.p1[0], joint2, atol=2 * DEPTH)
+    assert np.isnan(c.p2[0]).all() and c.fn2[0] == 0.0
+    assert c.beta1[0] == pytest.approx(contact_beta(joint2, centre), abs=1e-3)
+    # the one contact carries both caps' normal force (the solver may put it on either cap)
+    assert sd[lay.link1 + 1] + sd[lay.link2 + 1] > 0
+    assert c.fn1[0] == pytest.approx((sd[lay.link1 + 1] + sd[lay.link2 + 1]) / straight.k2, rel=1e-12)
+
+
+def test_object_just_beside_a_straight_knee_stays_on_one_link():
+    """Away from the knee (more than the tip tolerance along link 2) the contact is link 2's own."""
+    straight = FingerDesign(30, 0, 1.0)
+    joint2, _ = right_finger_points(straight, 0.0, 0.0)
+    a = straight.phi1
+    centre = joint2 + 0.05 * np.array([math.cos(a), math.sin(a)]) + (0.2 - DEPTH) * _normal(a)
+    c = _classify(straight, 0.2, (0.0, 0.0), centre)
+    assert c.touch2[0] and not c.touch1[0] and not c.tip[0]
+    assert c.beta2[0] == pytest.approx(a, abs=1e-6)
 
 
 def test_far_object_touches_nothing():

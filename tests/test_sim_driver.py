@@ -96,3 +96,19 @@ def test_batch_equals_one_by_one_bit_for_bit(nthread):
         _same(batched[key], ref)
         _same(chunked[key], ref)
         _same(serial[key], ref)
+
+
+def test_bench_replay_steps_exactly_the_sweeps_substeps():
+    """The bench's raw figure (a) replays each push of (b) for the substeps it took, refills included."""
+    from compliant_grasp.sim.bench import bench_specs, replay_steps
+    from compliant_grasp.sim.driver import _pushes_of
+
+    specs = bench_specs()[::150]
+    stats: dict = {}
+    for _ in run_trials(specs, ENGINE, 1, max_sims=4, stats=stats):
+        pass
+    pushes = [p for t, spec in enumerate(specs) for p in _pushes_of(t, spec, ENGINE)[0]]
+    steps = [stats["push_steps"][p.trial, p.finger] for p in pushes]
+    assert len(pushes) > 4 and sum(steps) == stats["steps"]
+    total, seconds = replay_steps(pushes, steps, ENGINE, 1, max_sims=4)
+    assert total == stats["steps"] and seconds > 0

@@ -1,6 +1,10 @@
-"""The push-speed certificate: per-speed stores, (xc)max compared cell by cell."""
+"""The push-speed and time-step certificate: per-setting stores, (xc)max compared cell by cell."""
 
-from compliant_grasp.analysis.speed_certificate import certify_speeds
+import json
+
+import pytest
+
+from compliant_grasp.analysis.speed_certificate import certify_settings, store_name
 from compliant_grasp.analysis.store import ResultStore
 from compliant_grasp.analysis.workspace import load_scans, workspace
 from compliant_grasp.models import SweepGrid
@@ -8,25 +12,40 @@ from compliant_grasp.models import SweepGrid
 GRID = SweepGrid(phi_step_deg=45.0, k_ratios=(1.0,), radii=(0.5,), xc_step=0.1)
 
 
-def test_certificate_compares_each_cell_of_its_own_stores(tmp_path):
-    result = certify_speeds(GRID, [0.2, 0.1], tmp_path)
-    (pair,) = result["pairs"]
-    values = {}
-    for v in (0.2, 0.1):
-        with ResultStore(tmp_path / f"speed_{v:g}.sqlite") as store:
-            assert {t.scenario.push_speed for t in store.trials("engine")} == {v}  # one speed per store
-            values[v] = {c: w.value for c, w in workspace(load_scans(store, "engine", GRID)).cells.items()
-                         if w.complete}
-    both = set(values[0.2]) & set(values[0.1])
-    moved = [c for c in both if abs(values[0.2][c] - values[0.1][c]) > 1e-9]
+def _values(folder, speed, timestep):
+    with ResultStore(folder / store_name(speed, timestep)) as store:
+        trials = store.trials("engine")
+        assert {t.scenario.push_speed for t in trials} == {speed}  # one setting per store
+        assert {json.loads(t.options)["timestep"] for t in trials} == {timestep}
+        return {c: w.value for c, w in workspace(load_scans(store, "engine", GRID)).cells.items() if w.complete}
+
+
+def _check_pair(pair, coarse, fine):
+    both = set(coarse) & set(fine)
+    moved = [c for c in both if abs(coarse[c] - fine[c]) > 1e-9]
     assert pair["cells"] == len(both) > 0
     assert pair["changed"] == len(moved)
-    assert pair["certified"] == all(abs(values[0.2][c] - values[0.1][c]) <= GRID.xc_step + 1e-9 for c in both)
-    assert [r["push_speed"] for r in result["runs"]] == [0.2, 0.1]
+    assert pair["certified"] == all(abs(coarse[c] - fine[c]) <= GRID.xc_step + 1e-9 for c in both)
 
 
-def test_a_rerun_resumes_from_the_stores(tmp_path):
-    first = certify_speeds(GRID, [0.2, 0.1], tmp_path)
-    again = certify_speeds(GRID, [0.2, 0.1], tmp_path)
+def test_certificate_compares_each_cell_of_its_own_stores(tmp_path):
+    result = certify_settings(GRID, [0.4, 0.2], tmp_path, timesteps=[0.005, 0.0025])
+    speed_pair, step_pair = result["pairs"]
+    assert speed_pair["halved"] == "push_speed" and step_pair["halved"] == "timestep"
+    assert speed_pair["from"] == [0.4, 0.005] and speed_pair["to"] == [0.2, 0.005]
+    v = result["chosen_speed"]
+    assert v == (0.4 if speed_pair["certified"] else 0.2)
+    assert step_pair["from"] == [v, 0.005] and step_pair["to"] == [v, 0.0025]
+    _check_pair(speed_pair, _values(tmp_path, 0.4, 0.005), _values(tmp_path, 0.2, 0.005))
+    _check_pair(step_pair, _values(tmp_path, v, 0.005), _values(tmp_path, v, 0.0025))
+    # each setting is swept once, even when the time-step halving reuses a speed level
+    settings = [(r["push_speed"], r["timestep"]) for r in result["runs"]]
+    assert len(settings) == len(set(settings)) == 3
+
+
+@pytest.mark.parametrize("speeds", [[0.4, 0.2]])
+def test_a_rerun_resumes_from_the_stores(tmp_path, speeds):
+    first = certify_settings(GRID, speeds, tmp_path)
+    again = certify_settings(GRID, speeds, tmp_path)
     assert all(r["trials_run"] == 0 for r in again["runs"])
     assert again["pairs"] == first["pairs"]

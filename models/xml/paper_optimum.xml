@@ -7,10 +7,13 @@
  gravity 0 0 0: the paper's grasp is planar and quasi-static; only springs and contacts act.
  timestep=0.0025 s, push_speed=0.1 l/s: 0.00025 l of
    travel per step. compliant-grasp convergence: on its six trials a further halving of
-   either changes no outcome and moves th1, th2 by < 0.5 deg from 0.4 l/s down (timestep
-   0.005 s fails: an outcome changes). On whole xc scans of the 15-deg sub-grid (convergence
-   --grid-step 15) halving the speed moves (xc)max by more than one xc step in 45 of 252
-   cells from 0.4 l/s, in 14 from 0.2 l/s and in none from 0.1 l/s: the default is 0.1 l/s.
+   the speed changes no outcome and moves th1, th2 by < 0.5 deg from 0.4 l/s down. Whole xc
+   scans of the 15-deg sub-grid (convergence --grid-step 15) chose 0.1 l/s: halving the
+   speed moved (xc)max by more than one xc step in 14 of 252 cells from 0.2 l/s and in none
+   from 0.1 l/s (before the convex-knee rule; results/speed_certificate/certificate.json
+   holds the run of the current code, shown in the report). timestep 0.005 s is not certified
+   (halving it at 0.05 l/s moves 8 of 252 cells by more than one step, and it gives 10-20x
+   the penetration errors), although it passes on the six trials at 0.1 l/s.
  Why the contacts chatter: MuJoCo's convex friction model can only slide by moving apart
    in the normal direction (about mu x the slip), so with mu = 2 a sliding link lifts off by
    ~1e-4..1e-3 l every few steps and the joint springs press it back; without friction
