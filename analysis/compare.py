@@ -7,6 +7,7 @@ compared where both scans are complete.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from compliant_grasp.models import ClosureReading, FingersOption, Outcome
@@ -14,6 +15,14 @@ from compliant_grasp.models import ClosureReading, FingersOption, Outcome
 from .workspace import Scans, Workspace
 
 LABELS = tuple(o.value for o in Outcome) + ("error",)
+
+Cell = tuple  # (phi1_deg, phi2_deg, k_ratio, r)
+
+
+def non_degenerate(cell: Cell) -> bool:
+    """Not on the degenerate edges phi1 = 0 or phi2 = 0 (SPEC section 2, item 5: tiny perturbations
+    change their outcome), which the report keeps but also leaves out of a second agreement figure."""
+    return cell[0] > 0.0 and cell[1] > 0.0
 
 
 @dataclass(frozen=True)
@@ -49,10 +58,12 @@ def _label(outcome: Outcome | None) -> str:
 
 
 def confusion(a: Scans, b: Scans, reading: ClosureReading = ClosureReading(None),
-              fingers: FingersOption = FingersOption.INDEPENDENT) -> Confusion:
-    """The outcome confusion matrix over every trial stored for both backends."""
+              fingers: FingersOption = FingersOption.INDEPENDENT, keep: Callable[[Cell], bool] | None = None) -> Confusion:
+    """The outcome confusion matrix over every trial stored for both backends (of the cells keep accepts)."""
     counts = {x: {y: 0 for y in LABELS} for x in LABELS}
     for cell, trials in a.cells.items():
+        if keep is not None and not keep(cell):
+            continue
         other = b.cells.get(cell, {})
         for xc, ta in trials.items():
             tb = other.get(xc)
@@ -109,10 +120,13 @@ class XcMaxAgreement:
                 "largest_disagreements": [d.to_json() for d in self.largest]}
 
 
-def xc_max_agreement(a: Workspace, b: Workspace, n_largest: int = 10) -> XcMaxAgreement:
-    """Compare two workspaces design by design; list the n largest differences."""
+def xc_max_agreement(a: Workspace, b: Workspace, n_largest: int = 10,
+                     keep: Callable[[Cell], bool] | None = None) -> XcMaxAgreement:
+    """Compare two workspaces design by design (the cells keep accepts); list the n largest differences."""
     diffs = []
     for cell, wa in a.cells.items():
+        if keep is not None and not keep(cell):
+            continue
         wb = b.cells.get(cell)
         if wb is None or not (wa.complete and wb.complete):
             continue

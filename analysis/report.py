@@ -25,7 +25,7 @@ from compliant_grasp.models import (
 from . import figures
 from .beyond import beyond_sections
 from .claims import evaluate
-from .compare import LABELS, confusion, xc_max_agreement
+from .compare import LABELS, confusion, non_degenerate, xc_max_agreement
 from .reading_study import reading_study, threshold_curves
 from .store import ResultStore
 from .workspace import Scans, load_scans, workspace
@@ -213,12 +213,19 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, grid_label: str, 
     push = {b: s for (b, p), s in scans.items() if p is Link1Policy.PUSH}
     default = {b: workspace(s, reading, fingers) for b, s in push.items()}
 
-    conf = agreement = None
+    conf = agreement = conf_nd = agreement_nd = None
     if len(push) == 2:
         conf = confusion(push["analytic"], push["engine"], reading, fingers)
         agreement = xc_max_agreement(default["analytic"], default["engine"], n_largest=15)
+        conf_nd = confusion(push["analytic"], push["engine"], reading, fingers, keep=non_degenerate)
+        agreement_nd = xc_max_agreement(default["analytic"], default["engine"], n_largest=15, keep=non_degenerate)
     claims = {b: evaluate(ws) for b, ws in default.items()}
     head, explanation = _verdict(agreement, conf, claims) if conf else _verdict(None, None, claims)
+    if agreement_nd is not None and agreement_nd.designs:
+        explanation += (f" Leaving out the degenerate designs (phi1 = 0 or phi2 = 0, SPEC section 2 item 5): "
+                        f"(xc)max within 0.02 for {100 * agreement_nd.share_002:.1f} % of {agreement_nd.designs} "
+                        f"designs (within 0.01: {100 * agreement_nd.share_001:.1f} %), outcomes agree on "
+                        f"{100 * conf_nd.agreement:.1f} % of {conf_nd.total} trials.")
 
     study = reading_study([s for s in scans.values() if s.n_trials])
     study_agreement = {}
@@ -280,6 +287,8 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, grid_label: str, 
         "default_reading": {"closure": reading.name, "link1_policy": "push", "fingers": fingers.value},
         "confusion": conf.to_json() if conf else None,
         "xc_max_agreement": agreement.to_json() if agreement else None,
+        "confusion_non_degenerate": conf_nd.to_json() if conf_nd else None,
+        "xc_max_agreement_non_degenerate": agreement_nd.to_json() if agreement_nd else None,
         "claims": {b: [c.to_json() for c in cs] for b, cs in claims.items()},
         "reading_study": [r.to_json() | ({"xc_max_share_within_0.02": study_agreement[k].share_002}
                                          if (k := (r.policy, r.reading.name, r.fingers)) in study_agreement else {})

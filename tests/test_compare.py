@@ -8,7 +8,7 @@ from compliant_grasp.models import (
     ClosureReading, ContactPoint, ContactSite, Ending, Finger, FingerDesign, FingerResult, GraspObject,
     Link1Policy, Scenario, SweepGrid, xc_scan,
 )
-from compliant_grasp.analysis.compare import confusion, xc_max_agreement
+from compliant_grasp.analysis.compare import confusion, non_degenerate, xc_max_agreement
 from compliant_grasp.analysis.store import StoredTrial
 from compliant_grasp.analysis.workspace import Scans, workspace
 
@@ -103,3 +103,19 @@ def test_incomplete_scans_are_not_compared():
     short[(0.0, 90.0)] = ["released"]  # stops before any success: (xc)max unknown
     agree = xc_max_agreement(workspace(_scans("analytic", A), EQ), workspace(_scans("engine", short), EQ))
     assert agree.designs == 2
+
+
+def test_keep_restricts_both_figures_to_the_cells_it_accepts():
+    not_straight_base = lambda cell: cell[:2] != (0.0, 0.0)  # noqa: E731
+    c = confusion(_scans("analytic", A), _scans("engine", B), EQ, keep=not_straight_base)
+    assert c.total == 15 - 6 and c.agreeing == 12 - 5  # (0,0) had 6 matched trials, 5 agreeing
+    wa, wb = workspace(_scans("analytic", A), EQ), workspace(_scans("engine", B), EQ)
+    agree = xc_max_agreement(wa, wb, keep=not_straight_base)
+    assert agree.designs == 2 and agree.within_002 == 1
+
+
+def test_every_cell_on_a_degenerate_edge_is_left_out():
+    assert not any(non_degenerate(cell) for cell in _scans("analytic", A).cells)
+    assert non_degenerate((25.0, 45.0, 0.1, 0.9))
+    wa, wb = workspace(_scans("analytic", A), EQ), workspace(_scans("engine", B), EQ)
+    assert xc_max_agreement(wa, wb, keep=non_degenerate).designs == 0

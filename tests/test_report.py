@@ -78,6 +78,11 @@ def test_summary_json_matches_the_store(report):
     assert agree["designs_compared"] > 0 and 0.0 <= agree["share_within_0.02"] <= 1.0
     # the stand-in engine's workspace edge lies 0.03 further out: no design agrees within 0.02 where both succeed
     assert agree["share_within_0.01"] <= agree["share_within_0.02"] < 1.0
+    # the second figure leaves the degenerate edges (phi1 = 0 or phi2 = 0) out, and only them
+    nd, nd_conf = summary["xc_max_agreement_non_degenerate"], summary["confusion_non_degenerate"]
+    assert 0 < nd["designs_compared"] < agree["designs_compared"]
+    assert 0 < nd_conf["matched_trials"] < summary["confusion"]["matched_trials"]
+    assert all(d["phi1_deg"] > 0 and d["phi2_deg"] > 0 for d in nd["largest_disagreements"])
     assert {c["id"] for c in summary["claims"]["analytic"]} >= {"max_independent_of_k", "near_optimum"}
     readings = {(r["backend"], r["closure"], r["link1_policy"], r["fingers"]) for r in summary["reading_study"]}
     assert ("analytic", "equator", "actuate", "common_stop") in readings
