@@ -78,6 +78,9 @@ def package_version() -> str:
 # bench and convergence study only call the driver, so editing them keeps the rows)
 _BACKEND_SOURCES = {
     "engine": ("models", "sim/contacts.py", "sim/detect.py", "sim/driver.py", "sim/model.py"),
+    # the cached convergence study (analysis.validate): the engine's source and the study's own
+    "convergence": ("models", "sim/contacts.py", "sim/detect.py", "sim/driver.py", "sim/model.py",
+                    "sim/convergence.py"),
     "analytic": ("models", "analysis/kernel.py", "analysis/solver.py", "analysis/statics.py"),
 }
 

@@ -123,9 +123,10 @@ def report_videos(store_path, out_dir, grid: SweepGrid, stream) -> dict:
 
 
 def convergence(store_path, stream) -> dict | None:
-    """The engine's convergence study, cached as convergence.json next to the store for the engine code that ran it."""
+    """The engine's convergence study, cached as convergence.json next to the store for the engine and study code
+    that ran it."""
     path = Path(store_path).with_name("convergence.json")
-    version = code_version("engine")
+    version = code_version("convergence")
     if path.exists():
         cached = json.loads(path.read_text())
         if cached.get("code_version") == version:

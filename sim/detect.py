@@ -220,24 +220,26 @@ def decide(ids, sd, q, qv, ctrl, time, warning, lay, limits, push, mem, flags, p
 
 
 @numba.njit(cache=True)
-def _one_contact_at_a_ridge(j, a1, a2, dist1, dist2, tip_tol, flags, vec, val):
-    """Entry j's two contacts become one when the line model cannot touch both links at once.
+def _one_contact_at_the_knee(j, a1, a2, dist1, dist2, tip_tol, flags, vec, val):
+    """Entry j's two contacts become one where the line model cannot touch both links at once.
 
-    The side of the finger facing the object is convex at the knee when link 2
-    turns outward from link 1 (a2 <= a1: a straight finger, or one bent back
-    past straight): a circle outside a convex polyline touches it at one point,
-    so no two-point contact exists there (SPEC section 2 needs "a second contact
-    on the other link"). The capsules still report two contacts while the object
-    rolls over the knee: both end caps at the knee, or one link's side with the
-    other's end cap inside the touch band. Likewise two contacts within tip_tol
-    of the knee on a nearly straight finger are one point. The contact kept is
-    the nearer one (link 1 on a tie, as the line model's first contact at a
-    straight knee, :func:`models.approach.first_contact`), with both forces.
+    - A convex knee: when link 2 turns outward from link 1 (a2 <= a1: a straight
+      finger, or one bent back past straight) the finger's side facing the
+      object is convex, and a circle touches a convex outline at one point.
+    - A contact at the knee itself (within tip_tol of it, on either link): a
+      circle through the knee cannot touch either link's line anywhere else
+      without crossing it, so the other contact is not a second one.
+    SPEC section 2 needs "a second contact on the other link" for two-point
+    contact. The capsules still report two contacts in both cases while the
+    object rolls over the knee (both end caps, or one link's end cap with the
+    other's side inside the touch band). The contact kept is the nearer one
+    (link 1 on a tie, as the line model's first contact at a straight knee,
+    :func:`models.approach.first_contact`), with both forces.
     """
     c1, s1, c2, s2 = np.cos(a1), np.sin(a1), np.cos(a2), np.sin(a2)
     along1 = vec[0, j, 0] * c1 + vec[0, j, 1] * s1
     along2 = (vec[1, j, 0] - c1) * c2 + (vec[1, j, 1] - s1) * s2
-    at_knee = along1 >= 1.0 - tip_tol and along2 <= tip_tol
+    at_knee = along1 >= 1.0 - tip_tol or along2 <= tip_tol
     if a2 > a1 and not at_knee:
         return
     keep, drop = (0, 1) if dist1 <= dist2 else (1, 0)
@@ -299,7 +301,7 @@ def classify_rows(ids, sd, q, link1, link2, j1, j2, phi1, phi2, cx, cy, r, k2, t
             deepest = max(deepest, -dist)
         val[6, j] = deepest
         if flags[0, j] and flags[1, j]:
-            _one_contact_at_a_ridge(j, a1, a2, dist1, dist2, tip_tol, flags, vec, val)
+            _one_contact_at_the_knee(j, a1, a2, dist1, dist2, tip_tol, flags, vec, val)
         # the tip: link 2's contact within tip_tol of its end (joint 2 sits l = 1 along link 1)
         flags[2, j] = flags[1, j] and ((vec[1, j, 0] - np.cos(a1)) * np.cos(a2)
                                        + (vec[1, j, 1] - np.sin(a1)) * np.sin(a2) > 1.0 - tip_tol)

@@ -113,6 +113,24 @@ def test_object_on_a_convex_knee_is_one_link1_contact(th2):
     assert c.fn1[0] == pytest.approx((sd[lay.link1 + 1] + sd[lay.link2 + 1]) / straight.k2, rel=1e-12)
 
 
+def test_knee_cap_in_the_band_beside_a_side_contact_is_not_a_second_contact():
+    """A hair-concave knee (th2 = +1e-4 rad, so not convex): the object pressed on link 2's side just past
+    the knee has link 1's end cap inside the touch band. A circle touching link 2 there cannot also touch
+    the knee, so that is one contact, on link 2, not a two-point contact."""
+    straight = FingerDesign(30, 0, 1.0)
+    th = (0.0, 1e-4)
+    joint2, _ = right_finger_points(straight, *th)
+    a2 = straight.phi1 + th[1]
+    r = 0.2
+    centre = joint2 + 0.0135 * np.array([math.cos(a2), math.sin(a2)]) + (r - DEPTH) * _normal(a2)
+    raw = []
+    c = _classify(straight, r, th, centre, raw)
+    (sd, lay), = raw
+    assert sd[lay.link1] > 0 and sd[lay.link1 + 4] > 0  # link 1's cap is reported, inside the band, not pressed
+    assert c.touch2[0] and c.pressed2[0] and not c.touch1[0] and not c.tip[0]
+    assert c.beta2[0] == pytest.approx(a2, abs=1e-6)
+
+
 def test_object_just_beside_a_straight_knee_stays_on_one_link():
     """Away from the knee (more than the tip tolerance along link 2) the contact is link 2's own."""
     straight = FingerDesign(30, 0, 1.0)

@@ -199,3 +199,17 @@ def test_guarded_map_survives_a_hanging_item():
     out = sorted(x for part in guarded_map(_slow_square, chunks, 2, 1.0, lambda item: -item, item_timeout_s=1.0,
                                            skip=lambda item: item in (12, 14)) for x in part)
     assert out == sorted([x * x for x in range(20) if x not in (12, 13, 14)] + [-12, -13, -14])
+
+
+def test_each_backend_version_hashes_existing_source_of_its_own():
+    """Rows and caches are keyed by the source they depend on: every listed path exists, and the
+    convergence study's cache also follows the study's own module (the engine rows do not)."""
+    from compliant_grasp.analysis import store as store_module
+
+    root = Path(store_module.__file__).resolve().parent.parent
+    for parts in store_module._BACKEND_SOURCES.values():
+        assert all((root / part).exists() for part in parts)
+    assert "sim/convergence.py" not in store_module._BACKEND_SOURCES["engine"]
+    versions = {b: store_module.code_version(b) for b in ("engine", "analytic", "convergence")}
+    assert len(set(versions.values())) == 3
+    assert all(v.startswith(store_module.package_version() + "+") for v in versions.values())
