@@ -18,12 +18,11 @@ import os
 import time
 
 import numpy as np
-from mujoco import batch as mjbatch
 
 from compliant_grasp.models import EngineOptions, GraspObject, Scenario, SweepGrid, xc_scan
 
-from .driver import MAX_SIMS, REFILL_SHARE, _pushes_of, run_trials
-from .model import finger_model, layout
+from .driver import MAX_SIMS, REFILL_SHARE, _pushes_of, _Slots, run_trials
+from .model import finger_model
 
 BENCH_GRID = SweepGrid(phi_step_deg=15.0)
 BENCH_XC_PER_CELL = 6
@@ -40,58 +39,43 @@ def bench_specs(grid: SweepGrid = BENCH_GRID, per_cell: int = BENCH_XC_PER_CELL)
     return specs
 
 
-def _start(batch, lay, slots: np.ndarray, pushes: list, models: list, engine: EngineOptions) -> None:
-    """Start pushes in slots as the driver does: model, reset, object placed, base moving."""
-    for s, p in zip(slots, pushes):
-        models[s] = finger_model(p.design, p.r, p.scenario, engine)
-    batch.set_models(models)
-    ids = slots.astype(np.int32)
-    batch.reset(ids)
-    batch.bind("mocap_pos")[slots, 0, :] = np.array([[p.x, p.y0, 0.0] for p in pushes])
-    speed = np.array([p.scenario.push_speed for p in pushes])
-    batch.bind("qvel")[slots, lay.base_q] = speed
-    batch.bind("ctrl")[slots, lay.base_u] = speed
-    batch.forward(ids)
-
-
 def replay_steps(pushes: list, steps: list[int], engine: EngineOptions, nthread: int,
                  max_sims: int = MAX_SIMS) -> tuple[int, float]:
-    """Step each push for its given substeps in a slot pool like the driver's, no detection; (substeps, seconds)."""
+    """Step each push for its given substeps in the driver's slot pool, no detection; (substeps, seconds).
+
+    Pushes start exactly as in the sweep (the pool's own load, refilled by the
+    driver's rule); only the Batch.step calls are timed.
+    """
     size = min(len(pushes), max_sims)
-    template = finger_model(pushes[0].design, pushes[0].r, pushes[0].scenario, engine)
-    batch = mjbatch.Batch(template, size, nthread)
-    lay = layout(template)
-    models = [template] * size
+    slots = _Slots(size, finger_model(pushes[0].design, pushes[0].r, pushes[0].scenario, engine), engine, nthread)
     left = np.zeros(size, dtype=np.int64)  # substeps each slot still has to run
     queue = list(zip(pushes, steps))[::-1]
-    total = 0
-    t = time.perf_counter()
+    total, seconds = 0, 0.0
     while True:
         free = np.flatnonzero(left <= 0)
-        running = size - free.size
-        if free.size and queue and free.size >= min(len(queue), size // REFILL_SHARE, running + 1):
+        if free.size and queue and free.size >= min(len(queue), size // REFILL_SHARE, size - free.size + 1):
             take = [queue.pop() for _ in range(min(free.size, len(queue)))]
-            _start(batch, lay, free[:len(take)], [p for p, _ in take], models, engine)
+            slots.load(free[:len(take)], [p for p, _ in take])
             left[free[:len(take)]] = [n for _, n in take]
         ids = np.flatnonzero(left > 0)
         if ids.size == 0:
-            break
-        batch.step(ids.astype(np.int32), nstep=engine.check_every)
+            return total, seconds
+        t = time.perf_counter()
+        slots.batch.step(ids.astype(np.int32), nstep=engine.check_every)
+        seconds += time.perf_counter() - t
         left[ids] -= engine.check_every
         total += ids.size * engine.check_every
-    return total, time.perf_counter() - t
 
 
 def full_batch_steps(pushes: list, per_sim: int, engine: EngineOptions, nthread: int) -> tuple[int, float]:
     """Step the first MAX_SIMS pushes together (ids None) for per_sim substeps each; (substeps, seconds)."""
     size = min(len(pushes), MAX_SIMS)
-    models = [finger_model(p.design, p.r, p.scenario, engine) for p in pushes[:size]]
-    batch = mjbatch.Batch(models[0], size, nthread)
-    _start(batch, layout(models[0]), np.arange(size), pushes[:size], models, engine)
+    slots = _Slots(size, finger_model(pushes[0].design, pushes[0].r, pushes[0].scenario, engine), engine, nthread)
+    slots.load(np.arange(size), pushes[:size])
     calls = max(1, per_sim // engine.check_every)
     t = time.perf_counter()
     for _ in range(calls):
-        batch.step(nstep=engine.check_every)
+        slots.batch.step(nstep=engine.check_every)
     return calls * engine.check_every * size, time.perf_counter() - t
 
 
