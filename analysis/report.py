@@ -189,6 +189,15 @@ code{background:#f4f4f4;padding:0 .2em}
 """
 
 
+def _disagreements_table(largest) -> str:
+    return _table(
+        ["phi1 [deg]", "phi2 [deg]", "k1/k2", "r/l", "(xc)max analytic", "(xc)max engine", "difference",
+         "outcome beyond, analytic", "outcome beyond, engine"],
+        [[_fmt(d.phi1_deg, 0), _fmt(d.phi2_deg, 0), _fmt(d.k_ratio, 1), _fmt(d.r, 1), _fmt(d.xc_max[0]),
+          _fmt(d.xc_max[1]), _fmt(d.difference), _e(d.outcome_beyond[0]), _e(d.outcome_beyond[1])]
+         for d in largest])
+
+
 def _verdict_cell(v) -> str:
     cls = {True: "holds", False: "fails", None: "na"}[v]
     text = {True: "holds", False: "does not hold", None: "not evaluable"}[v]
@@ -336,12 +345,14 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, grid_label: str, 
         parts.append(f"<p>(xc)max agrees within 0.01 for {agreement.within_001} of {agreement.designs} designs "
                      f"({100 * agreement.share_001:.1f} %) and within 0.02 for {agreement.within_002} "
                      f"({100 * agreement.share_002:.1f} %); no success counts as 0.</p>")
-        parts.append("<p>Largest disagreements:</p>" + _table(
-            ["phi1 [deg]", "phi2 [deg]", "k1/k2", "r/l", "(xc)max analytic", "(xc)max engine", "difference",
-             "outcome beyond, analytic", "outcome beyond, engine"],
-            [[_fmt(d.phi1_deg, 0), _fmt(d.phi2_deg, 0), _fmt(d.k_ratio, 1), _fmt(d.r, 1), _fmt(d.xc_max[0]),
-              _fmt(d.xc_max[1]), _fmt(d.difference), _e(d.outcome_beyond[0]), _e(d.outcome_beyond[1])]
-             for d in agreement.largest]))
+        parts.append("<p>Largest disagreements:</p>" + _disagreements_table(agreement.largest))
+        if agreement_nd is not None and agreement_nd.designs:
+            parts.append(f"<p>Without the degenerate designs (phi1 = 0 or phi2 = 0): within 0.01 for "
+                         f"{agreement_nd.within_001} of {agreement_nd.designs} designs "
+                         f"({100 * agreement_nd.share_001:.1f} %), within 0.02 for {agreement_nd.within_002} "
+                         f"({100 * agreement_nd.share_002:.1f} %); outcomes agree on {conf_nd.agreeing} of "
+                         f"{conf_nd.total} trials ({100 * conf_nd.agreement:.1f} %). Their largest "
+                         "disagreements:</p>" + _disagreements_table(agreement_nd.largest))
     else:
         parts.append("<p>Not available: the store holds the trials of one backend only.</p>")
 

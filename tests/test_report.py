@@ -67,6 +67,7 @@ def test_report_opens_with_the_verdict_and_has_every_section(report):
         assert section in parser.ids
     text = " ".join(parser.text)
     assert "tiny test grid" in text and "two_point" in text and "equator" in text and "actuate" in text
+    assert "Without the degenerate designs (phi1 = 0 or phi2 = 0)" in text
 
 
 def test_summary_json_matches_the_store(report):
