@@ -76,11 +76,11 @@ def package_version() -> str:
 # the source a backend's results depend on (package folders, or files of one): a row's
 # version carries a hash of it, so rows from older code are never reused (the engine's
 # bench and convergence study only call the driver, so editing them keeps the rows)
+_ENGINE_SOURCES = ("models", "sim/contacts.py", "sim/detect.py", "sim/driver.py", "sim/model.py")
 _BACKEND_SOURCES = {
-    "engine": ("models", "sim/contacts.py", "sim/detect.py", "sim/driver.py", "sim/model.py"),
+    "engine": _ENGINE_SOURCES,
     # the cached convergence study (analysis.validate): the engine's source and the study's own
-    "convergence": ("models", "sim/contacts.py", "sim/detect.py", "sim/driver.py", "sim/model.py",
-                    "sim/convergence.py"),
+    "convergence": _ENGINE_SOURCES + ("sim/convergence.py",),
     "analytic": ("models", "analysis/kernel.py", "analysis/solver.py", "analysis/statics.py"),
 }
 
