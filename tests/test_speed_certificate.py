@@ -2,8 +2,6 @@
 
 import json
 
-import pytest
-
 from compliant_grasp.analysis.speed_certificate import certify_settings, store_name
 from compliant_grasp.analysis.store import ResultStore
 from compliant_grasp.analysis.workspace import load_scans, workspace
@@ -43,9 +41,8 @@ def test_certificate_compares_each_cell_of_its_own_stores(tmp_path):
     assert len(settings) == len(set(settings)) == 3
 
 
-@pytest.mark.parametrize("speeds", [[0.4, 0.2]])
-def test_a_rerun_resumes_from_the_stores(tmp_path, speeds):
-    first = certify_settings(GRID, speeds, tmp_path)
-    again = certify_settings(GRID, speeds, tmp_path)
+def test_a_rerun_resumes_from_the_stores(tmp_path):
+    first = certify_settings(GRID, [0.4, 0.2], tmp_path)
+    again = certify_settings(GRID, [0.4, 0.2], tmp_path)
     assert all(r["trials_run"] == 0 for r in again["runs"])
     assert again["pairs"] == first["pairs"]
