@@ -98,7 +98,31 @@ def write_report(store_path, out_dir, quick: bool = False, summaries: Sequence[S
 
 
 def report_videos(store_path, out_dir, grid: SweepGrid, stream) -> dict:
-    """Render the sample videos when the videos package is there; say why not otherwise."""
+    """Render the sample videos in a fresh child process; say why not when they fail.
+
+    The child is started by spawn (vfork and exec), not fork: after the full
+    sweep the main process holds tens of GB of address space, and the video
+    writer starts ffmpeg with a ``preexec_fn`` (imageio-ffmpeg's SIGINT guard),
+    which makes Python fork that whole process; under the kernel's heuristic
+    overcommit that fork can fail with ENOMEM (it did once, after the full
+    sweep). A small fresh process forks cheaply, and its memory is returned
+    when it ends.
+    """
+    import concurrent.futures as cf
+    import multiprocessing as mp
+
+    try:
+        with cf.ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn")) as pool:
+            clips = pool.submit(render_videos, str(store_path), str(out_dir), grid).result()
+    except Exception as e:  # the child died (killed, out of memory): reported, the report is still written
+        clips = {"status": "failed", "message": f"{type(e).__name__}: {e}"}
+    if clips["status"] == "failed":
+        stream.write(f"videos failed: {clips['message']}\n")
+    return clips
+
+
+def render_videos(store_path, out_dir, grid: SweepGrid) -> dict:
+    """Render the sample videos of the store's grid into out_dir/videos; a dict saying what was made, or why not."""
     try:
         from compliant_grasp.videos import render_gallery
     except ImportError as e:
@@ -112,7 +136,6 @@ def report_videos(store_path, out_dir, grid: SweepGrid, stream) -> dict:
             examples = gallery_examples(store, grid)
         gallery = render_gallery(folder, examples=examples or None)
     except Exception as e:  # a video failure must not lose the report; it is reported instead
-        stream.write(f"videos failed: {type(e).__name__}: {e}\n")
         return {"status": "failed", "message": f"{type(e).__name__}: {e}"}
     return {"status": "ok", "folder": str(folder), "wall_s": time.monotonic() - t0,
             "entries": [{"name": e.name, "file": f"videos/{Path(str(e.rendered.path)).name}"

@@ -1,0 +1,17 @@
+"""The main job's video step runs in a spawned child process and reports its failures instead of raising."""
+
+import io
+
+from compliant_grasp.analysis import validate
+
+
+def test_a_failing_video_step_is_reported_from_the_child(tmp_path):
+    broken = tmp_path / "results.sqlite"
+    broken.write_text("not a database")
+    stream = io.StringIO()
+    clips = validate.report_videos(broken, tmp_path / "report", validate.QUICK_GRID, stream)
+    assert clips["status"] == "failed"
+    assert "not a database" in clips["message"]
+    assert stream.getvalue().startswith("videos failed: ")
+    assert not (tmp_path / "report" / "videos").exists()
+
