@@ -439,7 +439,11 @@ def _speed_certificate(args):
         print(f"{p['halved']} ({v0:g} l/s, {dt0:g} s) -> ({v1:g} l/s, {dt1:g} s) on {p['cells']} cells: "
               f"(xc)max changed in {p['changed']}, "
               f"by more than one xc step in {p['changed_beyond_one_step']} (largest {p['max_change']:.2f} l): "
-              f"{'certified' if p['certified'] else 'not certified'}")
+              f"{'certified' if p['certified'] else 'not certified'}; off the degenerate edges "
+              f"{p['changed_beyond_one_step_off_degenerate_edge']} of {p['cells_off_degenerate_edge']} cells beyond one "
+              f"step: {'certified' if p['certified_off_degenerate_edge'] else 'not certified'}")
+    print(f"chosen push speed: {result['chosen_speed']:g} l/s; off the degenerate edges: "
+          f"{result['chosen_speed_off_degenerate_edge']:g} l/s")
 
 
 def cmd_optimum(args):

@@ -468,18 +468,24 @@ def _certificate_html(cert) -> str:
         return ("<p>Push-speed and time-step certificate on a sub-grid: not run for this store (<code>compliant-grasp "
                 "convergence --grid-step 15</code>).</p>")
     g = cert["grid"]
+    yes = lambda ok: _e("yes" if ok else "no")  # noqa: E731
     rows = [[_e(p["halved"]), f"{p['from'][0]:g} l/s, {p['from'][1]:g} s", f"{p['to'][0]:g} l/s, {p['to'][1]:g} s",
-             p["cells"], p["changed"], p["changed_beyond_one_step"], _fmt(p["max_change"], 2),
-             _e("yes" if p["certified"] else "no")] for p in cert["pairs"]]
+             p["cells"], p["changed"], p["changed_beyond_one_step"], _fmt(p["max_change"], 2), yes(p["certified"]),
+             p.get("changed_beyond_one_step_off_degenerate_edge", "-"),
+             yes(p["certified_off_degenerate_edge"]) if "certified_off_degenerate_edge" in p else "-"]
+            for p in cert["pairs"]]
     runs = "; ".join(f"{r['push_speed']:g} l/s at {r['timestep']:g} s: {r['trials_run']} trials, {r['errors']} errors, "
                      f"{r['wall_s']:.0f} s" for r in cert.get("runs", []))
     return (f"<p>Push-speed and time-step certificate: every cell of the {g['phi_step_deg']:g}-degree sub-grid "
             f"(k1/k2 {_e(g['k_ratios'])}, r/l {_e(g['radii'])}) scanned in the engine at each setting; a setting is "
             f"certified when halving it moves no (xc)max by more than one xc step ({g['xc_step']:g} l). The speed is "
-            f"halved first, then the time step at the chosen speed ({cert['chosen_speed']:g} l/s). "
-            f"Runs: {_e(runs)}.</p>"
+            f"halved first, then the time step at the chosen speed ({cert['chosen_speed']:g} l/s: the coarsest from "
+            f"which every further halving is certified). Off the degenerate edges (phi1 = 0 or phi2 = 0: the straight "
+            f"finger's knee bifurcation flips its branch with any perturbation, the speed among them) the rule chooses "
+            f"{_e(cert.get('chosen_speed_off_degenerate_edge', '-'))} l/s. Runs: {_e(runs)}.</p>"
             + _table(["halved", "from", "to", "cells", "(xc)max changed", "by more than one step",
-                      "largest change [l]", "certified"], rows))
+                      "largest change [l]", "certified", "by more than one step, off the degenerate edges",
+                      "certified off the degenerate edges"], rows))
 
 
 def _videos_html(videos) -> str:

@@ -60,11 +60,14 @@ def _verdicts(seq: list[Level]) -> list[dict]:
     return out
 
 
-def _coarsest(seq: list[Level], verdicts: list[dict]) -> Level:
-    """The coarsest level from which every further halving is converged (the finest if none is)."""
-    chosen = seq[-1]
-    for level, v in zip(reversed(seq[:-1]), reversed(verdicts)):
-        if not v["converged"]:
+def coarsest(levels: list, converged: list[bool]):
+    """The coarsest of levels (coarse to fine) from which every further halving is converged (the finest if none is).
+
+    converged[i]: whether halving levels[i] (to levels[i + 1]) is converged.
+    """
+    chosen = levels[-1]
+    for level, ok in zip(reversed(levels[:-1]), reversed(converged)):
+        if not ok:
             break
         chosen = level
     return chosen
@@ -79,12 +82,12 @@ def study(engine: EngineOptions | None = None, speed: float = COARSEST_SPEED, ti
     engine = engine or EngineOptions()
     speeds = [_run(speed / 2 ** i, engine, f"v={speed / 2 ** i:g}") for i in range(levels)]
     speed_verdicts = _verdicts(speeds)
-    chosen_speed = _coarsest(speeds, speed_verdicts).push_speed
+    chosen_speed = coarsest(speeds, [v["converged"] for v in speed_verdicts]).push_speed
     in_use = Scenario().push_speed
     steps = [_run(in_use, engine.replace(timestep=timestep / 2 ** i), f"dt={timestep / 2 ** i:g}")
              for i in range(levels - 1)]
     step_verdicts = _verdicts(steps)
-    chosen_step = _coarsest(steps, step_verdicts).timestep
+    chosen_step = coarsest(steps, [v["converged"] for v in step_verdicts]).timestep
     seqs = {"push_speed": speeds, "timestep": steps}
     return {"trials": [list(t) for t in CONVERGENCE_TRIALS], "reading": TWO_POINT.name,
             "levels": {k: [{"name": l.name, "push_speed": l.push_speed, "timestep": l.timestep,

@@ -6,6 +6,7 @@ from compliant_grasp.analysis.speed_certificate import certify_settings, store_n
 from compliant_grasp.analysis.store import ResultStore
 from compliant_grasp.analysis.workspace import load_scans, workspace
 from compliant_grasp.models import SweepGrid
+from compliant_grasp.sim.convergence import coarsest
 
 GRID = SweepGrid(phi_step_deg=45.0, k_ratios=(1.0,), radii=(0.5,), xc_step=0.1)
 
@@ -24,6 +25,10 @@ def _check_pair(pair, coarse, fine):
     assert pair["cells"] == len(both) > 0
     assert pair["changed"] == len(moved)
     assert pair["certified"] == all(abs(coarse[c] - fine[c]) <= GRID.xc_step + 1e-9 for c in both)
+    off_edge = [c for c in both if c[0] > 0 and c[1] > 0]  # phi1 = 0 and phi2 = 0 are the degenerate edges
+    assert pair["cells_off_degenerate_edge"] == len(off_edge) > 0
+    assert pair["certified_off_degenerate_edge"] == all(abs(coarse[c] - fine[c]) <= GRID.xc_step + 1e-9
+                                                        for c in off_edge)
 
 
 def test_certificate_compares_each_cell_of_its_own_stores(tmp_path):
@@ -33,6 +38,7 @@ def test_certificate_compares_each_cell_of_its_own_stores(tmp_path):
     assert speed_pair["from"] == [0.4, 0.005] and speed_pair["to"] == [0.2, 0.005]
     v = result["chosen_speed"]
     assert v == (0.4 if speed_pair["certified"] else 0.2)
+    assert result["chosen_speed_off_degenerate_edge"] == (0.4 if speed_pair["certified_off_degenerate_edge"] else 0.2)
     assert step_pair["from"] == [v, 0.005] and step_pair["to"] == [v, 0.0025]
     _check_pair(speed_pair, _values(tmp_path, 0.4, 0.005), _values(tmp_path, 0.2, 0.005))
     _check_pair(step_pair, _values(tmp_path, v, 0.005), _values(tmp_path, v, 0.0025))
@@ -46,3 +52,10 @@ def test_a_rerun_resumes_from_the_stores(tmp_path):
     again = certify_settings(GRID, [0.4, 0.2], tmp_path)
     assert all(r["trials_run"] == 0 for r in again["runs"])
     assert again["pairs"] == first["pairs"]
+
+
+def test_the_chosen_setting_is_the_coarsest_from_which_every_halving_converges():
+    levels = [0.4, 0.2, 0.1, 0.05]
+    assert coarsest(levels, [True, True, True]) == 0.4
+    assert coarsest(levels, [True, False, True]) == 0.1  # a certified halving above an uncertified one is not enough
+    assert coarsest(levels, [False, False, False]) == 0.05
