@@ -225,6 +225,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None, help="analytic: processes (default: the CPU count)")
     p.add_argument("--certify", action="store_true",
                    help="analytic: also rerun the grid at half the step and report what changes")
+    p.add_argument("--repeats", type=int, default=3,
+                   help="engine: times (a) raw and (b) sweep are measured, alternately; medians are printed (default 3)")
 
     p = sub.add_parser("convergence", help="engine quasi-staticity: halve push speed and time step on fixed trials")
     p.add_argument("--levels", type=int, default=5,
@@ -379,7 +381,7 @@ def cmd_export(args):
 def _bench_engine(args):
     from compliant_grasp.sim.bench import bench
 
-    _print(bench(), args.json)
+    _print(bench(repeats=args.repeats), args.json)
 
 
 def _bench_analytic(args):

@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from compliant_grasp.models import EngineOptions, GraspObject, Scenario, SweepGrid, xc_scan
+from compliant_grasp.models import EngineOptions, GraspObject, ParameterError, Scenario, SweepGrid, xc_scan
 
 from .driver import MAX_SIMS, REFILL_SHARE, _pushes_of, _Slots, run_trials
 from .model import finger_model
@@ -79,20 +79,32 @@ def full_batch_steps(pushes: list, per_sim: int, engine: EngineOptions, nthread:
     return calls * engine.check_every * size, time.perf_counter() - t
 
 
-def bench(engine: EngineOptions | None = None, nthread: int = 0, specs=None) -> dict:
-    """Simulation steps per second of (a) raw batch steps, (b) the sweep, (c) the plain loop, same trials."""
+def bench(engine: EngineOptions | None = None, nthread: int = 0, specs=None, repeats: int = 3) -> dict:
+    """Simulation steps per second of (a) raw batch steps, (b) the sweep, (c) the plain loop, same trials.
+
+    (b) and (a) are measured repeats times, alternately, and the figures are their
+    medians (the per-repeat ratios are listed too: on a shared machine one run
+    can be off by a fifth); the slow plain loop (c) runs once.
+    """
+    if not (isinstance(repeats, int) and repeats >= 1):
+        raise ParameterError(f"repeats={repeats!r} is out of range; valid: an integer >= 1")
     engine = engine or EngineOptions()
     specs = specs or bench_specs()
     run_trials(specs[:1], engine, nthread)  # compile the detection kernel before timing
-    stats: dict = {}
-    t = time.perf_counter()
-    for _ in run_trials(specs, engine, nthread, stats=stats):
-        pass
-    sweep_s = time.perf_counter() - t
-    steps = stats["steps"]
-
     pushes = [p for t, spec in enumerate(specs) for p in _pushes_of(t, spec, engine)[0]]
-    raw_steps, raw_s = replay_steps(pushes, [stats["push_steps"][p.trial, p.finger] for p in pushes], engine, nthread)
+    sweep_rates, raw_rates, replayed_equal = [], [], True
+    for _ in range(repeats):
+        stats: dict = {}
+        t = time.perf_counter()
+        for _ in run_trials(specs, engine, nthread, stats=stats):
+            pass
+        sweep_s = time.perf_counter() - t
+        steps = stats["steps"]
+        raw_steps, raw_s = replay_steps(pushes, [stats["push_steps"][p.trial, p.finger] for p in pushes], engine,
+                                        nthread)
+        sweep_rates.append(steps / sweep_s)
+        raw_rates.append(raw_steps / raw_s)
+        replayed_equal &= raw_steps == steps
     full_steps, full_s = full_batch_steps(pushes, steps // len(pushes), engine, nthread)
 
     plain: dict = {}
@@ -100,17 +112,21 @@ def bench(engine: EngineOptions | None = None, nthread: int = 0, specs=None) -> 
     for _ in run_trials(specs, engine, plain=True, stats=plain):
         pass
     plain_s = time.perf_counter() - t
-    raw_rate, sweep_rate, plain_rate = raw_steps / raw_s, steps / sweep_s, plain["steps"] / plain_s
+    raw_rate, sweep_rate, plain_rate = float(np.median(raw_rates)), float(np.median(sweep_rates)), plain["steps"] / plain_s
     return {
         "raw_batch_steps_per_s": raw_rate,
         "sweep_steps_per_s": sweep_rate,
         "plain_loop_steps_per_s": plain_rate,
         "sweep_over_raw": sweep_rate / raw_rate,
         "sweep_over_plain": sweep_rate / plain_rate,
+        "repeats": repeats,
+        "sweep_over_raw_per_repeat": [b / a for a, b in zip(raw_rates, sweep_rates)],
+        "raw_batch_steps_per_s_per_repeat": raw_rates,
+        "sweep_steps_per_s_per_repeat": sweep_rates,
         "raw_full_batch_steps_per_s": full_steps / full_s,
         "sweep_over_raw_full_batch": sweep_rate / (full_steps / full_s),
-        "replayed_steps_equal_sweep_steps": raw_steps == steps,
-        "sweep_trials_per_s": len(specs) / sweep_s,
+        "replayed_steps_equal_sweep_steps": replayed_equal,
+        "sweep_trials_per_s": len(specs) * sweep_rate / steps,
         "steps_per_push": steps / len(pushes),
         "trials": len(specs),
         "pushes": len(pushes),

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from compliant_grasp.models import (
-    ContactSite, EngineOptions, Ending, FingerDesign, GraspObject, Outcome, Scenario, Status,
+    ContactSite, EngineOptions, Ending, FingerDesign, GraspObject, Outcome, ParameterError, Scenario, Status,
 )
 from compliant_grasp import sim
 from compliant_grasp.sim.driver import run_trials
@@ -112,3 +112,15 @@ def test_bench_replay_steps_exactly_the_sweeps_substeps():
     assert len(pushes) > 4 and sum(steps) == stats["steps"]
     total, seconds = replay_steps(pushes, steps, ENGINE, 1, max_sims=4)
     assert total == stats["steps"] and seconds > 0
+
+
+def test_bench_repeats_a_and_b_and_reports_their_medians():
+    from compliant_grasp.sim.bench import bench, bench_specs
+
+    out = bench(ENGINE, nthread=1, specs=bench_specs()[::300], repeats=2)
+    assert out["repeats"] == 2 and out["replayed_steps_equal_sweep_steps"]
+    for name in ("raw_batch_steps_per_s", "sweep_steps_per_s"):
+        assert out[name] == pytest.approx(np.median(out[f"{name}_per_repeat"]))
+    assert out["sweep_over_raw"] == pytest.approx(out["sweep_steps_per_s"] / out["raw_batch_steps_per_s"])
+    with pytest.raises(ParameterError, match="repeats"):
+        bench(ENGINE, specs=bench_specs()[:1], repeats=0)
