@@ -474,8 +474,9 @@ def _certificate_html(cert) -> str:
              p.get("changed_beyond_one_step_off_degenerate_edge", "-"),
              yes(p["certified_off_degenerate_edge"]) if "certified_off_degenerate_edge" in p else "-"]
             for p in cert["pairs"]]
-    runs = "; ".join(f"{r['push_speed']:g} l/s at {r['timestep']:g} s: {r['trials_run']} trials, {r['errors']} errors, "
-                     f"{r['wall_s']:.0f} s" for r in cert.get("runs", []))
+    runs = "; ".join(f"{r['push_speed']:g} l/s at {r['timestep']:g} s: "
+                     f"{r.get('stored_trials', r['trials_run'])} trials, {r.get('stored_errors', r['errors'])} errors"
+                     for r in cert.get("runs", []))
     return (f"<p>Push-speed and time-step certificate: every cell of the {g['phi_step_deg']:g}-degree sub-grid "
             f"(k1/k2 {_e(g['k_ratios'])}, r/l {_e(g['radii'])}) scanned in the engine at each setting; a setting is "
             f"certified when halving it moves no (xc)max by more than one xc step ({g['xc_step']:g} l). The speed is "

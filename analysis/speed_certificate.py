@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from compliant_grasp.models import EngineOptions, Scenario, SweepGrid
+from compliant_grasp.models import EngineOptions, Scenario, Status, SweepGrid
 from compliant_grasp.sim.convergence import coarsest
 
 from .compare import non_degenerate
@@ -46,8 +46,12 @@ def certify_settings(grid: SweepGrid, speeds: list[float], folder, timesteps: li
                 summary = run_sweep(grid, engine_runner(engine.replace(timestep=dt)), store,
                                     scenario=Scenario(push_speed=v), stream=stream)
                 ws = workspace(load_scans(store, "engine", grid))
+                current = [t for t in store.trials("engine") if t.version == store.version_of("engine")]
             values[v, dt] = {cell: (w.value if w.complete else None) for cell, w in ws.cells.items()}
-            runs.append({"push_speed": v, "timestep": dt, **summary.to_json()})
+            # the stored figures describe the setting's whole sweep, also when this call resumed it
+            stored = {"stored_trials": len(current),
+                      "stored_errors": sum(Status.ERROR in (t.right.status, t.left.status) for t in current)}
+            runs.append({"push_speed": v, "timestep": dt, **stored, **summary.to_json()})
         return values[v, dt]
 
     pairs = [_pair(grid, "push_speed", (fast, timesteps[0]), (slow, timesteps[0]),

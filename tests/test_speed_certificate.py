@@ -45,12 +45,16 @@ def test_certificate_compares_each_cell_of_its_own_stores(tmp_path):
     # each setting is swept once, even when the time-step halving reuses a speed level
     settings = [(r["push_speed"], r["timestep"]) for r in result["runs"]]
     assert len(settings) == len(set(settings)) == 3
+    assert all(r["stored_trials"] == r["trials_run"] > 0 for r in result["runs"])
 
 
 def test_a_rerun_resumes_from_the_stores(tmp_path):
     first = certify_settings(GRID, [0.4, 0.2], tmp_path)
     again = certify_settings(GRID, [0.4, 0.2], tmp_path)
     assert all(r["trials_run"] == 0 for r in again["runs"])
+    # a resumed certificate still describes each setting's whole sweep
+    assert [(r["stored_trials"], r["stored_errors"]) for r in again["runs"]] == \
+        [(r["stored_trials"], r["stored_errors"]) for r in first["runs"]]
     assert again["pairs"] == first["pairs"]
 
 
