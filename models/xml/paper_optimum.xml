@@ -8,12 +8,14 @@
  timestep=0.0025 s, push_speed=0.1 l/s: 0.00025 l of
    travel per step. compliant-grasp convergence: on its six trials a further halving of
    the speed changes no outcome and moves th1, th2 by < 0.5 deg from 0.4 l/s down. Whole xc
-   scans of the 15-deg sub-grid (convergence --grid-step 15) chose 0.1 l/s: halving the
-   speed moved (xc)max by more than one xc step in 14 of 252 cells from 0.2 l/s and in none
-   from 0.1 l/s (before the convex-knee rule; results/speed_certificate/certificate.json
-   holds the run of the current code, shown in the report). timestep 0.005 s is not certified
-   (halving it at 0.05 l/s moves 8 of 252 cells by more than one step, and it gives 10-20x
-   the penetration errors), although it passes on the six trials at 0.1 l/s.
+   scans of the 15-deg sub-grid (convergence --grid-step 15) certify 0.1 l/s off the
+   degenerate edges: halving the speed moves (xc)max by more than one xc step in 15 of 252
+   cells from 0.2 l/s (3 of the 135 with phi1, phi2 > 0) and in 9 from 0.1 l/s, all of them
+   straight fingers (phi2 = 0), the knee bifurcation whose branch flips with any
+   perturbation, the speed among them (results/speed_certificate/certificate.json, in the
+   report). timestep 0.005 s is not certified, not even off those edges: halving the speed
+   at it moves 21 and 3 of those 135 cells beyond one step, halving the time step at
+   0.05 l/s moves 6, and it gives 4-13x the penetration errors; it passes on the six trials.
  Why the contacts chatter: MuJoCo's convex friction model can only slide by moving apart
    in the normal direction (about mu x the slip), so with mu = 2 a sliding link lifts off by
    ~1e-4..1e-3 l every few steps and the joint springs press it back; without friction
