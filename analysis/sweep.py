@@ -279,11 +279,13 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
              if wanted is None or (d.phi1_deg, d.phi2_deg, d.k_ratio, r) in wanted]
     summary = SweepSummary(runner.name, policy.value, len(scans), note=note)
 
-    stored: dict[str, StoredTrial | TrialResult] = {s.key: s for s in store.trials(runner.name)}
+    # what the store held when the sweep began (without paths); trials run now are not kept in memory
+    # (with their paths they grew a full-grid run by gigabytes): each xc is visited once
+    stored: dict[str, StoredTrial] = {s.key: s for s in store.trials(runner.name)}
     progress = Progress(f"{runner.name} ({policy.value})", sum(len(x) for _, _, x in scans), stream, every_s)
     pos = [0] * len(scans)
 
-    def known(design, obj) -> tuple[StoredTrial | TrialResult | None, bool]:
+    def known(design, obj) -> tuple[StoredTrial | None, bool]:
         """The stored trial (or the reusable push trial, flagged True), or None."""
         hit = stored.get(store.key(runner.name, design, obj, scenario, runner.options))
         if hit is not None or policy is Link1Policy.PUSH:
@@ -335,7 +337,6 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
             pending.extend(t for t in results if not t.right.message.startswith(NOT_STORED))
             for t in results:
                 key = store.key(runner.name, t.design, t.obj, t.scenario, runner.options)
-                stored[key] = t
                 summary.trials_run += 1
                 if t.status.value == "error":
                     summary.errors += 1

@@ -213,3 +213,28 @@ def test_each_backend_version_hashes_existing_source_of_its_own():
     versions = {b: store_module.code_version(b) for b in ("engine", "analytic", "convergence")}
     assert len(set(versions.values())) == 3
     assert all(v.startswith(store_module.package_version() + "+") for v in versions.values())
+
+
+@pytest.mark.parametrize("chunk", [None, 2], ids=["whole scans", "streaming"])
+def test_a_sweep_keeps_no_committed_trial_in_memory(tmp_path, chunk):
+    """A full-grid sweep must not grow with its results: once committed, a trial (and its path) is freed."""
+    import gc
+    import weakref
+
+    from compliant_grasp.analysis.sweep import Runner
+
+    made, alive_late = [], []
+
+    def run(specs):
+        for d, o, s in specs:
+            if len(made) % 5 == 4:
+                gc.collect()
+                alive_late.append(sum(ref() is not None for ref in made[:-2]))  # all but the last two are committed
+            t = fake_trial(d, o, s, "fake")
+            made.append(weakref.ref(t))
+            yield [t]
+
+    with ResultStore(tmp_path / "s.sqlite") as store:
+        summary = run_sweep(TINY, Runner("fake", None, run, chunk), store, stream=open("/dev/null", "w"), commit_s=0.0)
+    assert summary.trials_run == len(made) > 10
+    assert max(alive_late) == 0
