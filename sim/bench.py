@@ -82,9 +82,11 @@ def full_batch_steps(pushes: list, per_sim: int, engine: EngineOptions, nthread:
 def bench(engine: EngineOptions | None = None, nthread: int = 0, specs=None, repeats: int = 3) -> dict:
     """Simulation steps per second of (a) raw batch steps, (b) the sweep, (c) the plain loop, same trials.
 
-    (b) and (a) are measured repeats times, alternately, and the figures are their
-    medians (the per-repeat ratios are listed too: on a shared machine one run
-    can be off by a fifth); the slow plain loop (c) runs once.
+    (b) and (a) are measured repeats times, alternately, and the rates are their
+    medians; the ratio (b)/(a) is the median of the repeats' own ratios, each
+    pairing a (b) with the (a) measured right after it, so that a change of the
+    machine's load between repeats cancels (on a shared machine one run can be
+    off by a fifth). The slow plain loop (c) runs once.
     """
     if not (isinstance(repeats, int) and repeats >= 1):
         raise ParameterError(f"repeats={repeats!r} is out of range; valid: an integer >= 1")
@@ -117,7 +119,7 @@ def bench(engine: EngineOptions | None = None, nthread: int = 0, specs=None, rep
         "raw_batch_steps_per_s": raw_rate,
         "sweep_steps_per_s": sweep_rate,
         "plain_loop_steps_per_s": plain_rate,
-        "sweep_over_raw": sweep_rate / raw_rate,
+        "sweep_over_raw": float(np.median([b / a for a, b in zip(raw_rates, sweep_rates)])),
         "sweep_over_plain": sweep_rate / plain_rate,
         "repeats": repeats,
         "sweep_over_raw_per_repeat": [b / a for a, b in zip(raw_rates, sweep_rates)],

@@ -121,6 +121,8 @@ def test_bench_repeats_a_and_b_and_reports_their_medians():
     assert out["repeats"] == 2 and out["replayed_steps_equal_sweep_steps"]
     for name in ("raw_batch_steps_per_s", "sweep_steps_per_s"):
         assert out[name] == pytest.approx(np.median(out[f"{name}_per_repeat"]))
-    assert out["sweep_over_raw"] == pytest.approx(out["sweep_steps_per_s"] / out["raw_batch_steps_per_s"])
+    assert out["sweep_over_raw"] == pytest.approx(np.median(out["sweep_over_raw_per_repeat"]))
+    assert out["sweep_over_raw_per_repeat"] == pytest.approx(
+        [b / a for a, b in zip(out["raw_batch_steps_per_s_per_repeat"], out["sweep_steps_per_s_per_repeat"])])
     with pytest.raises(ParameterError, match="repeats"):
         bench(ENGINE, specs=bench_specs()[:1], repeats=0)
