@@ -66,45 +66,53 @@ def _solve_chunk(specs: list[Spec]) -> list[TrialResult]:
 
 
 def guarded_map(fn, chunks: list[list], workers: int, timeout_s: float, on_timeout, item_timeout_s: float = 5.0,
-                skip=lambda item: False) -> Iterator[list]:
-    """fn over chunks on worker processes, yielding each chunk's result as it is collected.
+                skip=lambda item: False, ahead: int = 4) -> Iterator[list]:
+    """fn over chunks on worker processes, yielding each chunk's result in order as it is collected.
 
-    A chunk not done within timeout_s of being waited for (item_timeout_s for a
-    single item) has its pool terminated: the chunks already done are kept, the
-    others retried item by item; an item that times out alone, or for which
+    At most ``ahead`` chunks per worker are submitted beyond the one being
+    collected, so results never pile up in memory faster than the consumer
+    takes them. A chunk not done within timeout_s of being waited for
+    (item_timeout_s for a single item) has its pool terminated: the chunks
+    already done are kept, the other submitted ones retried item by item, the
+    unsubmitted ones as they are; an item that times out alone, or for which
     ``skip(item)`` is then true, yields ``[on_timeout(item)]`` instead. One
     hanging item therefore cannot stall a sweep.
     """
+    import collections
     import multiprocessing as mp
 
-    queue = [c for c in chunks if c]
+    queue = collections.deque(c for c in chunks if c)
     while queue:
+        retry: list[list] = []
         with mp.get_context("fork").Pool(workers) as pool:
-            handles = [(c, pool.apply_async(fn, (c,))) for c in queue]
-            queue = []
-            for i, (chunk, h) in enumerate(handles):
+            inflight: collections.deque = collections.deque()
+            while queue or inflight:
+                while queue and len(inflight) < ahead * workers:
+                    c = queue.popleft()
+                    inflight.append((c, pool.apply_async(fn, (c,))))
+                chunk, h = inflight.popleft()
                 try:
                     result = h.get(timeout=timeout_s if len(chunk) > 1 else item_timeout_s)
                 except mp.TimeoutError:
                     if len(chunk) == 1:
                         yield [on_timeout(chunk[0])]
                     else:
-                        queue += [[item] for item in chunk]
-                    for c, other in handles[i + 1:]:
+                        retry += [[item] for item in chunk]
+                    for c, other in inflight:
                         if other.ready():
                             yield other.get()
                         else:
-                            queue += [[item] for item in c]
+                            retry += [[item] for item in c]
                     pool.terminate()
                     break
+                del h  # the collected result lives on only in the consumer
                 yield result
-        kept = []
-        for c in queue:
+        rest, queue = retry + list(queue), collections.deque()
+        for c in rest:
             if len(c) == 1 and skip(c[0]):
                 yield [on_timeout(c[0])]
             else:
-                kept.append(c)
-        queue = kept
+                queue.append(c)
 
 
 NOT_STORED = "not stored: "  # results whose message starts so are counted as errors but never stored
