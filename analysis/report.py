@@ -480,13 +480,24 @@ def _certificate_html(cert) -> str:
     return (f"<p>Push-speed and time-step certificate: every cell of the {g['phi_step_deg']:g}-degree sub-grid "
             f"(k1/k2 {_e(g['k_ratios'])}, r/l {_e(g['radii'])}) scanned in the engine at each setting; a setting is "
             f"certified when halving it moves no (xc)max by more than one xc step ({g['xc_step']:g} l). The speed is "
-            f"halved first, then the time step at the chosen speed ({cert['chosen_speed']:g} l/s: the coarsest from "
-            f"which every further halving is certified). Off the degenerate edges (phi1 = 0 or phi2 = 0: the straight "
-            f"finger's knee bifurcation flips its branch with any perturbation, the speed among them) the rule chooses "
-            f"{_e(cert.get('chosen_speed_off_degenerate_edge', '-'))} l/s. Runs: {_e(runs)}.</p>"
+            f"halved first, then the time step at the chosen speed, the coarsest from which every further halving is "
+            f"certified: {_chosen(cert, 'certified', 'chosen_speed')} over every cell; off the degenerate edges "
+            f"(phi1 = 0 or phi2 = 0: the straight finger's knee bifurcation flips its branch with any perturbation, "
+            f"the speed among them) {_chosen(cert, 'certified_off_degenerate_edge', 'chosen_speed_off_degenerate_edge')}."
+            f" Runs: {_e(runs)}.</p>"
             + _table(["halved", "from", "to", "cells", "(xc)max changed", "by more than one step",
                       "largest change [l]", "certified", "by more than one step, off the degenerate edges",
                       "certified off the degenerate edges"], rows))
+
+
+def _chosen(cert: dict, verdict: str, key: str) -> str:
+    """The certificate's chosen speed under one verdict, saying so when no speed halving certified."""
+    if key not in cert:
+        return "-"
+    speed_pairs = [p for p in cert["pairs"] if p["halved"] == "push_speed"]
+    if any(p.get(verdict) for p in speed_pairs):
+        return f"{cert[key]:g} l/s"
+    return f"none (no speed halving is certified; the rule falls back to the slowest speed run, {cert[key]:g} l/s)"
 
 
 def _videos_html(videos) -> str:

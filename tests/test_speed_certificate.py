@@ -63,3 +63,14 @@ def test_the_chosen_setting_is_the_coarsest_from_which_every_halving_converges()
     assert coarsest(levels, [True, True, True]) == 0.4
     assert coarsest(levels, [True, False, True]) == 0.1  # a certified halving above an uncertified one is not enough
     assert coarsest(levels, [False, False, False]) == 0.05
+
+
+def test_the_report_names_the_chosen_speed_or_says_that_none_certified():
+    from compliant_grasp.analysis.report import _chosen
+
+    cert = {"chosen_speed": 0.05, "chosen_speed_off_degenerate_edge": 0.1,
+            "pairs": [{"halved": "push_speed", "certified": False, "certified_off_degenerate_edge": False},
+                      {"halved": "push_speed", "certified": False, "certified_off_degenerate_edge": True}]}
+    assert _chosen(cert, "certified", "chosen_speed").startswith("none (no speed halving is certified")
+    assert _chosen(cert, "certified_off_degenerate_edge", "chosen_speed_off_degenerate_edge") == "0.1 l/s"
+    assert _chosen({"pairs": []}, "certified", "chosen_speed") == "-"  # a certificate from before the split
