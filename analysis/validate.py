@@ -100,13 +100,12 @@ def write_report(store_path, out_dir, quick: bool = False, summaries: Sequence[S
 def report_videos(store_path, out_dir, grid: SweepGrid, stream) -> dict:
     """Render the sample videos in a fresh child process; say why not when they fail.
 
-    The child is started by spawn (vfork and exec), not fork: after the full
-    sweep the main process holds tens of GB of address space, and the video
+    The child is started by spawn (vfork and exec), not fork: after a long
+    sweep the main process can hold tens of GB of address space, and the video
     writer starts ffmpeg with a ``preexec_fn`` (imageio-ffmpeg's SIGINT guard),
-    which makes Python fork that whole process; under the kernel's heuristic
-    overcommit that fork can fail with ENOMEM (it did once, after the full
-    sweep). A small fresh process forks cheaply, and its memory is returned
-    when it ends.
+    which makes Python fork that whole process instead of vforking; under the
+    kernel's heuristic overcommit that fork can fail with ENOMEM (it did once,
+    after the full-grid sweep). A small fresh process forks cheaply.
     """
     import concurrent.futures as cf
     import multiprocessing as mp

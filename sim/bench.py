@@ -115,14 +115,15 @@ def bench(engine: EngineOptions | None = None, nthread: int = 0, specs=None, rep
         pass
     plain_s = time.perf_counter() - t
     raw_rate, sweep_rate, plain_rate = float(np.median(raw_rates)), float(np.median(sweep_rates)), plain["steps"] / plain_s
+    ratios = [b / a for a, b in zip(raw_rates, sweep_rates)]
     return {
         "raw_batch_steps_per_s": raw_rate,
         "sweep_steps_per_s": sweep_rate,
         "plain_loop_steps_per_s": plain_rate,
-        "sweep_over_raw": float(np.median([b / a for a, b in zip(raw_rates, sweep_rates)])),
+        "sweep_over_raw": float(np.median(ratios)),
         "sweep_over_plain": sweep_rate / plain_rate,
         "repeats": repeats,
-        "sweep_over_raw_per_repeat": [b / a for a, b in zip(raw_rates, sweep_rates)],
+        "sweep_over_raw_per_repeat": ratios,
         "raw_batch_steps_per_s_per_repeat": raw_rates,
         "sweep_steps_per_s_per_repeat": sweep_rates,
         "raw_full_batch_steps_per_s": full_steps / full_s,
