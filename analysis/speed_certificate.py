@@ -45,8 +45,9 @@ def certify_settings(grid: SweepGrid, speeds: list[float], folder, timesteps: li
             with ResultStore(folder / store_name(v, dt)) as store:
                 summary = run_sweep(grid, engine_runner(engine.replace(timestep=dt)), store,
                                     scenario=Scenario(push_speed=v), stream=stream)
-                ws = workspace(load_scans(store, "engine", grid))
-                current = [t for t in store.trials("engine") if t.version == store.version_of("engine")]
+                rows = store.trials("engine")
+                ws = workspace(load_scans(store, "engine", grid, trials=rows))
+                current = [t for t in rows if t.version == store.version_of("engine")]
             values[v, dt] = {cell: (w.value if w.complete else None) for cell, w in ws.cells.items()}
             # the stored figures describe the setting's whole sweep, also when this call resumed it
             stored = {"stored_trials": len(current),

@@ -322,7 +322,8 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
             hit, reused = known(design, obj)
             if hit is None:
                 queue.put((design, obj, scenario))
-                owner[store.key(runner.name, design, obj, scenario, runner.options)] = i
+                if streaming:
+                    owner[store.key(runner.name, design, obj, scenario, runner.options)] = i
                 flying[i] += 1
                 continue
             if reused:
@@ -344,12 +345,12 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
         for results in runner.run(queue if streaming else list(queue)):
             pending.extend(t for t in results if not t.right.message.startswith(NOT_STORED))
             for t in results:
-                key = store.key(runner.name, t.design, t.obj, t.scenario, runner.options)
                 summary.trials_run += 1
                 if t.status.value == "error":
                     summary.errors += 1
                     summary.error_messages.append(f"{t.design} {t.obj}: {t.message}")
-                if streaming and key in owner:
+                key = store.key(runner.name, t.design, t.obj, t.scenario, runner.options) if streaming else None
+                if key in owner:
                     i = owner.pop(key)
                     flying[i] -= 1
                     finished[i] = finished[i] or succeeds(t, runner.stop)
