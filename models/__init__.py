@@ -5,16 +5,16 @@ from .closure import closure_holds
 from .errors import CompliantGraspError, NotBuiltError, ParameterError
 from .grid import SweepGrid, XcMax, xc_max_from, xc_scan
 from .geometry import contact_beta, link_angles, mirror_x, rest_reach, right_finger_points
-from .options import EQUATOR, TWO_POINT, ClosureReading, FingersOption, Link1Policy
+from .options import EQUATOR, TWO_POINT, ClosureReading, FingersOption, JamRule, Link1Policy
 from .outcomes import ContactSite, ContactState, Finger, Outcome, Status
 from .params import EngineOptions, FingerDesign, GraspObject, Scenario
 from .queue import TrialQueue
-from .results import ContactPoint, Ending, FingerPath, FingerResult, TrialResult, combine_fingers
+from .results import ContactPoint, Ending, FingerPath, FingerResult, SnapEvent, TrialResult, combine_fingers
 
 __all__ = [
     "ClosureReading", "CompliantGraspError", "ContactPoint", "ContactSite", "ContactState",
     "EQUATOR", "Ending", "EngineOptions", "Finger", "FingerDesign", "FingerPath", "FingerResult",
-    "FingersOption", "GraspObject", "Link1Policy", "NotBuiltError", "Outcome", "ParameterError",
-    "Scenario", "Status", "SweepGrid", "TrialQueue", "XcMax", "xc_max_from", "xc_scan", "TWO_POINT", "TrialResult", "closure_holds", "combine_fingers",
+    "FingersOption", "GraspObject", "JamRule", "Link1Policy", "NotBuiltError", "Outcome", "ParameterError",
+    "Scenario", "SnapEvent", "Status", "SweepGrid", "TrialQueue", "XcMax", "xc_max_from", "xc_scan", "TWO_POINT", "TrialResult", "closure_holds", "combine_fingers",
     "contact_beta", "link_angles", "mirror_x", "rest_reach", "right_finger_points",
 ]

@@ -25,6 +25,17 @@ class Link1Policy(str, enum.Enum):
         return _parse_enum(cls, text, "link1_policy")
 
 
+class JamRule(str, enum.Enum):
+    """What a push does where its quasi-static equilibrium branch ends (SPEC section 2, item 4)."""
+
+    SNAP = "snap"  # the finger jumps along the vanishing-viscosity flow and the push goes on
+    STOP = "stop"  # the push ends ``jammed`` where equilibrium is lost
+
+    @classmethod
+    def parse(cls, text: str) -> "JamRule":
+        return _parse_enum(cls, text, "jam_rule")
+
+
 class FingersOption(str, enum.Enum):
     """How the pushes of the two fingers combine (SPEC section 4)."""
 

@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass, fields
 
 from .errors import ParameterError
-from .options import Link1Policy
+from .options import JamRule, Link1Policy
 
 
 def _finite(owner: str, name: str, value) -> float:
@@ -127,12 +127,14 @@ class Scenario(_Params):
         travel_limit: the largest travel after first contact considered [l], > 0;
             the object reaches the face long before the default.
         link1_policy: 'push' or 'actuate' (SPEC section 2, item 3).
+        jam_rule: 'snap' or 'stop': what happens where equilibrium is lost (SPEC section 2, item 4).
     """
 
     mu: float = 2.0
     push_speed: float = 0.1
     travel_limit: float = 4.0
     link1_policy: Link1Policy = Link1Policy.PUSH
+    jam_rule: JamRule = JamRule.SNAP
 
     def __post_init__(self):
         o = "Scenario"
@@ -143,10 +145,12 @@ class Scenario(_Params):
         t = _finite(o, "travel_limit", self.travel_limit)
         _check(o, "travel_limit", t, t > 0.0, "travel_limit > 0")
         object.__setattr__(self, "link1_policy", Link1Policy.parse(self.link1_policy))
+        object.__setattr__(self, "jam_rule", JamRule.parse(self.jam_rule))
 
     def as_dict(self) -> dict:
         d = super().as_dict()
         d["link1_policy"] = self.link1_policy.value
+        d["jam_rule"] = self.jam_rule.value
         return d
 
 

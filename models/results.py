@@ -106,6 +106,29 @@ class FingerPath:
 
 
 @dataclass(frozen=True)
+class SnapEvent:
+    """One jump of a finger whose equilibrium branch ended (SPEC section 2, item 4, ``jam_rule=snap``).
+
+    travel: robot travel since this finger's first contact at the jump [l] (frozen during it).
+    th1_before, th2_before: deflections where equilibrium was lost [rad].
+    th1_after, th2_after: deflections where the finger came to rest [rad].
+    landed: the contact state the push goes on in (FREE: the finger came to rest off the object).
+    """
+
+    travel: float
+    th1_before: float
+    th2_before: float
+    th1_after: float
+    th2_after: float
+    landed: ContactState
+
+    def to_json(self) -> dict:
+        return {"travel": self.travel, "th1_before_deg": math.degrees(self.th1_before),
+                "th2_before_deg": math.degrees(self.th2_before), "th1_after_deg": math.degrees(self.th1_after),
+                "th2_after_deg": math.degrees(self.th2_after), "landed": self.landed.value}
+
+
+@dataclass(frozen=True)
 class FingerResult:
     """One finger's push, independent of the closure reading.
 
@@ -114,6 +137,7 @@ class FingerResult:
         by ``first_contact_yc - yc`` when the centre is at yc); NaN without contact.
     travel: robot travel from first contact to the end [l].
     theta1, theta2: deflections at the end [rad].
+    snaps: the push's jumps, in order of travel (empty under ``jam_rule=stop``).
     """
 
     finger: Finger
@@ -127,6 +151,7 @@ class FingerResult:
     path: FingerPath = field(default_factory=FingerPath.empty, repr=False, compare=False)
     status: Status = Status.OK
     message: str = ""
+    snaps: tuple[SnapEvent, ...] = ()
 
     def outcome(self, reading: ClosureReading) -> Outcome | None:
         """The SPEC section 4 outcome under a closure reading (None for an engine error)."""
