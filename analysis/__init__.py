@@ -1,30 +1,17 @@
-"""The analytic quasi-static solver, sweeps, store, comparison, figures, reports and the CLI.
+"""Everything above the two backends' shared domain, one layer per subpackage.
 
-Public surface, loaded on first use so that importing the CLI does not compile
-the solver's numba kernel:
+Imports go downwards only (checked by ``tests/test_layers.py``):
 
-- solver: ``run_trial``, ``run_trials``, ``xc_max``, ``SolverOptions``
-- whole grid: ``scan_grid`` (parallel analytic scan of a SweepGrid)
-- store and sweeps: ``ResultStore``, ``run_sweep``, ``analytic_runner``, ``engine_runner``
-- results: ``workspace``, ``build_report``, ``validate``
+- :mod:`.cli`: the ``compliant-grasp`` command (parse, call one library function, print);
+- :mod:`.jobs`: the main job, ``validate`` (sweeps, report and sample videos);
+- :mod:`compliant_grasp.videos` sits here, between the jobs and the report;
+- :mod:`.report`: the HTML report, its sections and figures;
+- :mod:`.studies`: studies beyond the paper (friction, width, optimum, engine settings);
+- :mod:`.evaluation`: workspaces, backend comparison, the paper's claims, the reading study;
+  :mod:`.runs`: sweeps over a design grid on a backend, and where their trials run;
+- :mod:`.store`: the persistent SQLite result store;
+- :mod:`.solver`: the analytic backend, the peer of :mod:`compliant_grasp.sim`;
+- :mod:`compliant_grasp.models`: the domain and the contract both backends implement.
+
+This package itself exports nothing: import the layer you need.
 """
-
-import importlib
-
-_EXPORTS = {
-    "run_trial": "solver", "run_trials": "solver", "xc_max": "solver", "SolverOptions": "solver",
-    "scan_grid": "analytic_sweep",
-    "ResultStore": "store",
-    "run_sweep": "sweep", "analytic_runner": "sweep", "engine_runner": "sweep",
-    "workspace": "workspace",
-    "build_report": "report",
-    "validate": "validate",
-}
-
-__all__ = sorted(_EXPORTS)
-
-
-def __getattr__(name):
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,20 +1,23 @@
 """The domain both backends share: parameter types, options, outcomes, the closure test,
 finger geometry, result types and the MJCF generator. Imports nothing of ours."""
 
+from .backend import Backend, Spec
 from .closure import closure_holds
-from .errors import CompliantGraspError, NotBuiltError, ParameterError
-from .grid import SweepGrid, XcMax, xc_max_from, xc_scan
+from .errors import CompliantGraspError, MissingDependencyError, ParameterError
+from .grid import PAPER_GRID, QUICK_GRID, SweepGrid, XcMax, grid_label, xc_max_from, xc_scan
 from .geometry import contact_beta, link_angles, mirror_x, rest_reach, right_finger_points
 from .options import EQUATOR, TWO_POINT, ClosureReading, FingersOption, JamRule, Link1Policy
 from .outcomes import ContactSite, ContactState, Finger, Outcome, Status
 from .params import EngineOptions, FingerDesign, GraspObject, Scenario
 from .queue import TrialQueue
-from .results import ContactPoint, Ending, FingerPath, FingerResult, SnapEvent, TrialResult, combine_fingers
+from .versioning import package_version, source_version
+from .results import ContactPoint, Ending, FingerPath, FingerResult, SnapEvent, TrialResult, actuate_reusable, combine_fingers
 
 __all__ = [
+    "Backend", "PAPER_GRID", "QUICK_GRID", "Spec", "grid_label",
     "ClosureReading", "CompliantGraspError", "ContactPoint", "ContactSite", "ContactState",
     "EQUATOR", "Ending", "EngineOptions", "Finger", "FingerDesign", "FingerPath", "FingerResult",
-    "FingersOption", "GraspObject", "JamRule", "Link1Policy", "NotBuiltError", "Outcome", "ParameterError",
-    "Scenario", "SnapEvent", "Status", "SweepGrid", "TrialQueue", "XcMax", "xc_max_from", "xc_scan", "TWO_POINT", "TrialResult", "closure_holds", "combine_fingers",
-    "contact_beta", "link_angles", "mirror_x", "rest_reach", "right_finger_points",
+    "FingersOption", "GraspObject", "JamRule", "Link1Policy", "MissingDependencyError", "Outcome", "ParameterError",
+    "Scenario", "SnapEvent", "Status", "SweepGrid", "TrialQueue", "XcMax", "xc_max_from", "xc_scan", "TWO_POINT", "TrialResult", "actuate_reusable", "closure_holds", "combine_fingers",
+    "contact_beta", "package_version", "source_version", "link_angles", "mirror_x", "rest_reach", "right_finger_points",
 ]

@@ -9,5 +9,5 @@ class ParameterError(CompliantGraspError, ValueError):
     """An input is outside its valid range; the message names the field, the value and the range."""
 
 
-class NotBuiltError(CompliantGraspError, NotImplementedError):
-    """A command or backend of the documented contract that is not implemented yet."""
+class MissingDependencyError(CompliantGraspError, ImportError):
+    """An optional dependency a command needs is not installed; the message says how to install it."""

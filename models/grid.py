@@ -98,3 +98,17 @@ def xc_max_from(xcs, outcomes, step: float = 0.01) -> XcMax:
             beyond = outcomes[i - 1] if i > 0 else Outcome.NO_CONTACT
             return XcMax(x, beyond, xcs[: i + 1], outcomes[: i + 1])
     return XcMax(None, outcomes[-1] if outcomes else Outcome.NO_CONTACT, xcs, outcomes)
+
+
+PAPER_GRID = SweepGrid()
+QUICK_GRID = SweepGrid(phi_step_deg=15.0, xc_step=0.05)  # validate --quick: a coarse look in about a minute
+
+
+def grid_label(grid: SweepGrid) -> str:
+    """How a grid is named in every output: the paper's grid, the quick grid, or a sub-grid, with its steps."""
+    if grid == PAPER_GRID:
+        return "the paper's full grid (phi step 5 deg, xc step 0.01)"
+    kind = "QUICK coarse grid" if grid == QUICK_GRID else "sub-grid"
+    return (f"{kind} (phi step {grid.phi_step_deg:g} deg, xc step {grid.xc_step:g}, "
+            f"k1/k2 {', '.join(f'{k:g}' for k in grid.k_ratios)}, r/l {', '.join(f'{r:g}' for r in grid.radii)}, "
+            f"mu {grid.mu:g}) - not the paper's grid")

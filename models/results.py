@@ -269,3 +269,13 @@ class TrialResult:
             "fingers": self.fingers.value,
             "link1_policy": self.scenario.link1_policy.value,
         }
+
+
+def actuate_reusable(push) -> bool:
+    """Whether a ``push`` trial (a TrialResult or a stored one) is also its ``actuate`` trial.
+
+    With ``link1_policy=actuate`` only a first contact on link 1 pushes
+    differently (SPEC section 2, item 3), so a push trial in which neither
+    finger first touches link 1 is the actuate trial too.
+    """
+    return ContactSite.LINK1 not in (push.right.first_contact, push.left.first_contact)

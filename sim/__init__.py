@@ -1,15 +1,17 @@
-"""The MuJoCo engine driver: push, contact classification, outcomes, batch runs.
+"""The MuJoCo engine backend: the quasi-static push simulated on ``mujoco.batch``.
 
-Public surface: :func:`run_trial` and :func:`xc_max` (the CLI's ``--backend
-engine``), :func:`run_trials` (many trials on one batch, yielding finished
-results as they end, for the sweep), and ``DEFAULT_OPTIONS``.
+Public surface, with the same signatures as the analytic solver's
+(:class:`compliant_grasp.models.Backend`): :func:`run_trial`, :func:`run_trials`
+(many trials on one batch, yielding finished results as they end) and
+:func:`xc_max`; also ``DEFAULT_OPTIONS`` and :func:`code_version`.
 """
 
 from compliant_grasp.models import EngineOptions
 
-from .api import run_trial, xc_max
-from .driver import BACKEND, run_trials
+from .api import run_trial, run_trials, xc_max
+from .driver import BACKEND
+from .model import RESULT_SOURCES, code_version
 
 DEFAULT_OPTIONS = EngineOptions()
 
-__all__ = ["BACKEND", "DEFAULT_OPTIONS", "run_trial", "run_trials", "xc_max"]
+__all__ = ["BACKEND", "DEFAULT_OPTIONS", "RESULT_SOURCES", "code_version", "run_trial", "run_trials", "xc_max"]

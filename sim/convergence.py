@@ -12,11 +12,15 @@ coarsest level from which every finer level of its sequence is converged too.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from dataclasses import dataclass
 
 from compliant_grasp.models import TWO_POINT, EngineOptions, ParameterError, FingerDesign, GraspObject, Scenario
 
+from compliant_grasp.models import source_version
+
 from .driver import run_trials
+from .model import RESULT_SOURCES
 
 ANGLE_TOL_DEG = 0.5
 CONVERGENCE_TRIALS = ((25, 45, 0.1, 0.9, 0.4), (10, 25, 0.1, 0.9, 0.4), (25, 40, 0.1, 0.9, 0.4),
@@ -97,23 +101,6 @@ def study(engine: EngineOptions | None = None, speed: float = COARSEST_SPEED, ti
             "defaults": {"push_speed": Scenario().push_speed, "timestep": engine.timestep}}
 
 
-def plot(result: dict, path) -> None:
-    """th1, th2 at the end of each trial against each halving level."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    for ax, (key, seq) in zip(axes, result["levels"].items()):
-        names = [lv["name"] for lv in seq]
-        for k, trial in enumerate(result["trials"]):
-            label = "{}/{}/{} r={} xc={}".format(*trial)
-            ax.plot(names, [lv["rows"][k][1] for lv in seq], "o-", label=f"th1 {label}")
-            ax.plot(names, [lv["rows"][k][2] for lv in seq], "x--")
-        ax.set_title(f"halving {key}")
-        ax.set_ylabel("deflection at the end [deg]")
-    axes[0].legend(fontsize=6)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+def code_version() -> str:
+    """The version of a cached study: the engine's result-deciding source and this module's own."""
+    return source_version((*RESULT_SOURCES, Path(__file__).resolve()))

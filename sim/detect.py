@@ -10,7 +10,7 @@ points. Python sees only the pushes that end.
 Every compiled function, and every constant they read, lives in this one
 file: numba's on-disk cache checks only the source file of the function it
 caches, so a kernel calling into another file keeps running the old callee
-after that file is edited (it did: a classification change had no effect).
+after that file is edited.
 """
 
 from __future__ import annotations

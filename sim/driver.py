@@ -50,6 +50,7 @@ from compliant_grasp.models import (
     GraspObject, Link1Policy, Scenario, Status, TrialQueue, TrialResult,
 )
 from compliant_grasp.models.approach import first_contact
+from compliant_grasp.models.backend import Spec
 
 from . import detect
 from .contacts import STATE_CODES
@@ -62,7 +63,6 @@ PATH_ROWS = 2000  # recorded path points per push, at most
 MAX_SIMS = 2048  # simulations per batch
 REFILL_SHARE = 32  # refill when 1/REFILL_SHARE of the slots (or every waiting push) are free
 
-Spec = tuple[FingerDesign, GraspObject, Scenario]
 
 _ENDINGS = (Ending.TWO_POINT, Ending.DEFLECTION_LIMIT, Ending.RELEASED, Ending.JAMMED, Ending.NO_CONTACT)  # detect's codes
 _SITES = (ContactSite.LINK1, ContactSite.LINK2, ContactSite.TIP)  # detect's SITE_* codes

@@ -11,13 +11,22 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from pathlib import Path
 
 import mujoco
 
-from compliant_grasp.models import EngineOptions, Finger, FingerDesign, GraspObject, Scenario
+from compliant_grasp.models import EngineOptions, Finger, FingerDesign, GraspObject, Scenario, source_version
 from compliant_grasp.models.mjcf import CONTACT_DIM, build_model
 
 SIDE = Finger.RIGHT
+
+# the files that decide an engine result (with models/): editing the bench or the convergence study keeps stored rows
+RESULT_SOURCES = tuple(Path(__file__).resolve().parent / f for f in ("contacts.py", "detect.py", "driver.py", "model.py"))
+
+
+def code_version() -> str:
+    """The version stored with every engine row: the package version and a hash of :data:`RESULT_SOURCES`."""
+    return source_version(RESULT_SOURCES)
 
 
 @dataclass(frozen=True)

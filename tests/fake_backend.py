@@ -17,7 +17,7 @@ import numpy as np
 from compliant_grasp.models import (
     ContactPoint, ContactSite, ContactState, Ending, Finger, FingerPath, FingerResult, TrialResult, rest_reach,
 )
-from compliant_grasp.analysis.sweep import Runner
+from compliant_grasp.analysis.runs import Runner
 
 
 def _path(n, states, th1_end, th2_end):

@@ -2,7 +2,9 @@
 
 import pytest
 
-from compliant_grasp.analysis import analytic_sweep, solver
+from compliant_grasp.analysis.solver import grid_scan as analytic_sweep
+
+from compliant_grasp.analysis.solver import trials as solver
 from compliant_grasp.models import EQUATOR, TWO_POINT, FingersOption, Scenario, SweepGrid
 
 SMALL = SweepGrid(phi_step_deg=30.0, k_ratios=(0.1, 10.0), radii=(0.5, 0.9))

@@ -3,11 +3,11 @@
 import re
 from html.parser import HTMLParser
 
-from compliant_grasp.analysis.beyond import beyond_sections
-from compliant_grasp.analysis.optimum import OptimumSettings, optimum_study, write_studies
-from compliant_grasp.analysis.sensitivity import Subset, sensitivity
+from compliant_grasp.analysis.report.beyond import beyond_sections
+from compliant_grasp.analysis.studies.optimum import OptimumSettings, optimum_study, write_studies
+from compliant_grasp.analysis.studies.sensitivity import Subset, sensitivity
 from compliant_grasp.analysis.store import ResultStore
-from compliant_grasp.analysis.studies import friction_study, width_study, write_json
+from compliant_grasp.analysis.studies.friction_width import friction_study, width_study, write_json
 from compliant_grasp.models import SweepGrid
 
 TINY = SweepGrid(phi_step_deg=45.0, k_ratios=(1.0,), radii=(0.5,), xc_step=0.05)

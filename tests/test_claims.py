@@ -4,8 +4,8 @@
 import pytest
 
 from compliant_grasp.models import ClosureReading, ContactSite, FingersOption, Link1Policy, Outcome, SweepGrid
-from compliant_grasp.analysis import claims
-from compliant_grasp.analysis.workspace import CellWorkspace, Workspace
+from compliant_grasp.analysis.evaluation import claims
+from compliant_grasp.analysis.evaluation.workspace import CellWorkspace, Workspace
 
 GRID = SweepGrid()
 PEAK = {0.1: 0.6, 0.5: 0.5, 0.9: 0.45}

@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-from compliant_grasp.analysis.cli import build_parser, main
+from compliant_grasp.analysis.cli.main import build_parser, main
 
 def exit_code(argv):
     """main()'s status, whether argparse exits or main returns."""

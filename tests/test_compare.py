@@ -8,9 +8,9 @@ from compliant_grasp.models import (
     ClosureReading, ContactPoint, ContactSite, Ending, Finger, FingerDesign, FingerResult, GraspObject,
     Link1Policy, Scenario, SweepGrid, xc_scan,
 )
-from compliant_grasp.analysis.compare import confusion, non_degenerate, xc_max_agreement
+from compliant_grasp.analysis.evaluation.compare import confusion, non_degenerate, xc_max_agreement
 from compliant_grasp.analysis.store import StoredTrial
-from compliant_grasp.analysis.workspace import Scans, workspace
+from compliant_grasp.analysis.evaluation.workspace import Scans, workspace
 
 GRID = SweepGrid(phi_step_deg=90.0, k_ratios=(1.0,), radii=(0.5,), xc_step=0.1)
 NONE = FingerResult(Finger.LEFT, Ending.NO_CONTACT, ContactSite.NONE, math.nan, 0.0, 0.0, 0.0, ())

@@ -6,11 +6,11 @@ import time
 
 import pytest
 
-from compliant_grasp.analysis.executors import RayExecutor, _slim, make_executor
-from compliant_grasp.analysis.solver import run_trial
+from compliant_grasp.analysis.runs.executors import RayExecutor, _slim, make_executor
+from compliant_grasp.analysis.solver.trials import run_trial
 from compliant_grasp.analysis.store import ResultStore, pack_path
-from compliant_grasp.analysis.sweep import analytic_runner, engine_runner, run_sweep
-from compliant_grasp.models import FingerDesign, GraspObject, NotBuiltError, ParameterError, Scenario, SweepGrid
+from compliant_grasp.analysis.runs import analytic_runner, engine_runner, run_sweep
+from compliant_grasp.models import FingerDesign, GraspObject, MissingDependencyError, ParameterError, Scenario, SweepGrid
 
 TINY = SweepGrid(phi_step_deg=45.0, k_ratios=(1.0,), radii=(0.5,), xc_step=0.05)
 ENGINE_GRID = SweepGrid(phi_step_deg=45.0, k_ratios=(1.0,), radii=(0.5,), xc_step=0.1)
@@ -43,7 +43,7 @@ def test_unknown_executor_names_the_choices():
 
 def test_ray_missing_is_reported_with_the_install_hint(monkeypatch):
     monkeypatch.setitem(sys.modules, "ray", None)
-    with pytest.raises(NotBuiltError, match=r"\[cluster\]"):
+    with pytest.raises(MissingDependencyError, match=r"\[cluster\]"):
         with RayExecutor(num_cpus=1):
             pass
 

@@ -4,10 +4,10 @@ import math
 
 import pytest
 
-from compliant_grasp.analysis.optimum import (
+from compliant_grasp.analysis.studies.optimum import (
     OptimumSettings, _around, _lattice, fine_xc_max, panel_optimum, sweet_spot, valid_design,
 )
-from compliant_grasp.analysis.solver import run_trial
+from compliant_grasp.analysis.solver.trials import run_trial
 from compliant_grasp.models import FingerDesign, GraspObject, Outcome, ParameterError, Scenario
 
 CHEAP = OptimumSettings(grid_step_deg=15.0, refine_steps_deg=(7.5,), seeds=2, xc_tol=1e-3, maxfev=12)

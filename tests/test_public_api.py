@@ -1,21 +1,24 @@
-"""Each subpackage's public surface resolves, and the analysis surface stays lazy (no numba at CLI import)."""
+"""Each subpackage's public surface resolves, and starting the CLI loads no plotting or video library."""
 
+import importlib
 import subprocess
 import sys
 
-import compliant_grasp.analysis as analysis
-import compliant_grasp.models as models
-import compliant_grasp.sim as sim
-import compliant_grasp.videos as videos
+import pytest
+
+PACKAGES = ("models", "sim", "videos", "analysis.solver", "analysis.store", "analysis.runs", "analysis.evaluation",
+            "analysis.studies", "analysis.report", "analysis.jobs", "analysis.cli")
 
 
-def test_every_exported_name_resolves():
-    for pkg in (models, sim, videos, analysis):
-        for name in pkg.__all__:
-            assert getattr(pkg, name) is not None, (pkg.__name__, name)
+@pytest.mark.parametrize("name", PACKAGES)
+def test_every_exported_name_resolves(name):
+    pkg = importlib.import_module(f"compliant_grasp.{name}")
+    assert pkg.__all__, name
+    for attr in pkg.__all__:
+        assert getattr(pkg, attr) is not None, (pkg.__name__, attr)
 
 
-def test_cli_import_does_not_compile_the_solver():
-    code = "import sys, compliant_grasp.analysis.cli; print('numba' in sys.modules)"
+def test_cli_start_loads_no_plotting_or_video_library():
+    code = "import sys, compliant_grasp.analysis.cli; print(sorted(m for m in ('matplotlib', 'imageio') if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "False"
+    assert out.strip() == "[]"

@@ -4,7 +4,9 @@ import math
 
 import pytest
 
-from compliant_grasp.analysis import reference, solver
+from compliant_grasp.analysis.solver import reference
+
+from compliant_grasp.analysis.solver import trials as solver
 from compliant_grasp.models import FingerDesign, Scenario
 
 SAMPLE = [

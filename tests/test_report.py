@@ -6,9 +6,9 @@ from html.parser import HTMLParser
 import pytest
 
 from compliant_grasp.models import Scenario, SweepGrid
-from compliant_grasp.analysis.report import build_report
+from compliant_grasp.analysis.report.build import build_report
 from compliant_grasp.analysis.store import ResultStore
-from compliant_grasp.analysis.sweep import run_sweep
+from compliant_grasp.analysis.runs import run_sweep
 
 from fake_backend import fake_runner
 
@@ -42,8 +42,7 @@ def report(tmp_path_factory):
         for policy in ("push", "actuate"):
             run_sweep(TINY, fake_runner("analytic"), store, Scenario(link1_policy=policy), stream=null)
             run_sweep(TINY, fake_runner("engine", shift=0.03, chunk=4), store, Scenario(link1_policy=policy), stream=null)
-        index = build_report(store, TINY, tmp / "report", "tiny test grid (phi step 45 deg) - not the paper's grid",
-                             rerun_overlays=False)
+        index = build_report(store, TINY, tmp / "report", rerun_overlays=False)
     return index
 
 
@@ -66,7 +65,7 @@ def test_report_opens_with_the_verdict_and_has_every_section(report):
     for section in ("agreement", "figures", "engine", "reading-study", "claims", "videos"):
         assert section in parser.ids
     text = " ".join(parser.text)
-    assert "tiny test grid" in text and "two_point" in text and "equator" in text and "actuate" in text
+    assert "sub-grid (phi step 45 deg" in text and "two_point" in text and "equator" in text and "actuate" in text
     assert "Without the degenerate designs (phi1 = 0 or phi2 = 0)" in text
 
 

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from compliant_grasp.analysis.sensitivity import (
+from compliant_grasp.analysis.studies.sensitivity import (
     FACTORS, CostBook, SettingResult, Subset, creep, pareto, recommend, sensitivity, settings,
 )
-from compliant_grasp.analysis.solver import run_trial
+from compliant_grasp.analysis.solver.trials import run_trial
 from compliant_grasp.analysis.store import ResultStore
 from compliant_grasp.models import (
     ContactState, EngineOptions, FingerDesign, FingerPath, GraspObject, ParameterError, Scenario,

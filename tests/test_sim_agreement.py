@@ -1,4 +1,4 @@
-"""The engine against the analytic solver on clear-cut trials (issue 4's cross-check).
+"""The engine against the analytic solver on clear-cut trials (the cross-check of the two backends).
 
 Each trial was chosen from the analytic solver's results as far from any outcome
 boundary: its analytic outcome is the same at xc - 0.05, xc - 0.03, xc, xc + 0.03
@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from compliant_grasp.analysis import solver
+from compliant_grasp.analysis.solver import trials as solver
 from compliant_grasp.models import EngineOptions, FingerDesign, GraspObject, Outcome, Scenario
 from compliant_grasp.sim.driver import run_trials
 

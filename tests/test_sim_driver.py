@@ -17,7 +17,7 @@ ENGINE = EngineOptions()
 def test_actuate_closes_link2_onto_the_object():
     """First contact on link 1 with 'actuate': the base stops, joint 2 turns inward until link 2 touches."""
     design, obj = FingerDesign(45, 45, 1.0), GraspObject(0.1, 0.3)
-    result = sim.run_trial(design, obj, Scenario(link1_policy="actuate"), ENGINE)
+    result = sim.run_trial(design, obj, Scenario(link1_policy="actuate"), options=ENGINE)
     right = result.right
     assert right.first_contact is ContactSite.LINK1
     assert right.ending is Ending.TWO_POINT
@@ -36,7 +36,7 @@ def test_push_policy_on_link1_reaches_the_deflection_limit():
     when link 1 is within 0.1 deg of it (0.3 l x 0.1 deg = 5e-4 l < eps).
     """
     design, obj = FingerDesign(45, 45, 1.0), GraspObject(0.1, 0.3)
-    right = sim.run_trial(design, obj, Scenario(), ENGINE).right
+    right = sim.run_trial(design, obj, Scenario(), options=ENGINE).right
     assert right.ending is Ending.DEFLECTION_LIMIT
     assert -ENGINE.limit_tol <= design.phi1 + right.theta1 < math.radians(0.1)
     assert abs(right.theta2) < math.radians(0.1)
@@ -45,22 +45,22 @@ def test_push_policy_on_link1_reaches_the_deflection_limit():
 def test_deliberately_unstable_setting_is_an_error_not_an_outcome():
     unstable = EngineOptions(integrator="euler", timestep=0.05, joint_inertia=1e-7, joint_damping=0.0,
                              solref=(0.1, 1.0))
-    result = sim.run_trial(FingerDesign(25, 45, 1.0), GraspObject(0.9, 0.4), Scenario(), unstable)
+    result = sim.run_trial(FingerDesign(25, 45, 1.0), GraspObject(0.9, 0.4), Scenario(), options=unstable)
     assert result.status is Status.ERROR
     assert result.outcome is None
     assert any(why in result.message for why in ("warning", "penetration", "non-finite", "max_joint_speed"))
 
 
 def test_geometry_prunes_pushes_that_cannot_touch():
-    result = sim.run_trial(FingerDesign(25, 45, 1.0), GraspObject(0.1, 2.5), Scenario(), ENGINE)
+    result = sim.run_trial(FingerDesign(25, 45, 1.0), GraspObject(0.1, 2.5), Scenario(), options=ENGINE)
     assert result.outcome is Outcome.NO_CONTACT
     assert len(result.right.path) == 0 and len(result.left.path) == 0
 
 
 def test_left_finger_is_the_mirrored_right_finger():
     design = FingerDesign(25, 45, 1.0)
-    a = sim.run_trial(design, GraspObject(0.5, 0.3), Scenario(), ENGINE)
-    b = sim.run_trial(design, GraspObject(0.5, -0.3), Scenario(), ENGINE)
+    a = sim.run_trial(design, GraspObject(0.5, 0.3), Scenario(), options=ENGINE)
+    b = sim.run_trial(design, GraspObject(0.5, -0.3), Scenario(), options=ENGINE)
     assert a.left.ending is b.right.ending and a.left.travel == b.right.travel
     for ca, cb in zip(a.left.contacts, b.right.contacts):
         assert ca.x == -cb.x and ca.y == cb.y and ca.beta_rad == cb.beta_rad

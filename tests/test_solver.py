@@ -8,7 +8,9 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from compliant_grasp.analysis import cli, solver
+from compliant_grasp.analysis import cli
+
+from compliant_grasp.analysis.solver import trials as solver
 from compliant_grasp.models import (
     EQUATOR, TWO_POINT, ClosureReading, ContactSite, Finger, FingerDesign, FingersOption, GraspObject,
     Link1Policy, Outcome, ParameterError, Scenario, Status, xc_scan,
@@ -98,7 +100,7 @@ HANDFUL = [(25, 45, 0.1), (10, 25, 1.0), (25, 40, 10.0), (45, 30, 1.0), (5, 70, 
 
 @pytest.mark.parametrize("phi1, phi2, k", HANDFUL)
 def test_halving_the_step_changes_nothing(phi1, phi2, k):
-    """Item 4 of the solver issue on a handful of designs: outcomes, and th at two-point within 0.01 deg."""
+    """Halving the solver steps on a handful of designs: outcomes, and th at two-point within 0.01 deg."""
     d = FingerDesign(phi1, phi2, k)
     coarse, fine = solver.DEFAULT_OPTIONS, solver.DEFAULT_OPTIONS.halved()
     for r in (0.5, 0.9):

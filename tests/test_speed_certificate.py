@@ -2,9 +2,9 @@
 
 import json
 
-from compliant_grasp.analysis.speed_certificate import certify_settings, store_name
+from compliant_grasp.analysis.studies.speed_certificate import certify_settings, store_name
 from compliant_grasp.analysis.store import ResultStore
-from compliant_grasp.analysis.workspace import load_scans, workspace
+from compliant_grasp.analysis.evaluation.workspace import load_scans, workspace
 from compliant_grasp.models import SweepGrid
 from compliant_grasp.sim.convergence import coarsest
 
@@ -66,7 +66,7 @@ def test_the_chosen_setting_is_the_coarsest_from_which_every_halving_converges()
 
 
 def test_the_report_names_the_chosen_speed_or_says_that_none_certified():
-    from compliant_grasp.analysis.report import _chosen
+    from compliant_grasp.analysis.report.sections import chosen as _chosen
 
     cert = {"chosen_speed": 0.05, "chosen_speed_off_degenerate_edge": 0.1,
             "pairs": [{"halved": "push_speed", "certified": False, "certified_off_degenerate_edge": False},

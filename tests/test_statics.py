@@ -10,7 +10,11 @@ import math
 import numpy as np
 import pytest
 
-from compliant_grasp.analysis import kernel, solver, statics
+from compliant_grasp.analysis.solver import kernel
+
+from compliant_grasp.analysis.solver import trials as solver
+
+from compliant_grasp.analysis.solver import statics
 from compliant_grasp.models import ContactState, FingerDesign, Link1Policy, Scenario
 
 CS = ContactState

@@ -15,7 +15,7 @@ from compliant_grasp.models import (
     ClosureReading, EngineOptions, FingerDesign, FingersOption, GraspObject, Link1Policy, Scenario, SweepGrid,
 )
 from compliant_grasp.analysis.store import ResultStore, pack_path, trial_key, unpack_path
-from compliant_grasp.analysis.sweep import run_sweep
+from compliant_grasp.analysis.runs import run_sweep
 
 from fake_backend import fake_runner, fake_trial
 
@@ -122,7 +122,7 @@ SCRIPT = textwrap.dedent("""
     sys.path.insert(0, {tests!r})
     from compliant_grasp.models import SweepGrid
     from compliant_grasp.analysis.store import ResultStore
-    from compliant_grasp.analysis.sweep import run_sweep
+    from compliant_grasp.analysis.runs import run_sweep
     from fake_backend import fake_runner
     grid = SweepGrid(phi_step_deg=45.0, k_ratios=(0.1, 1.0), radii=(0.5,), xc_step=0.05)
     with ResultStore(sys.argv[1]) as store:
@@ -189,7 +189,7 @@ def _slow_square(chunk):
 
 
 def test_guarded_map_survives_a_hanging_item():
-    from compliant_grasp.analysis.sweep import guarded_map
+    from compliant_grasp.analysis.runs import guarded_map
 
     chunks = [list(range(i, i + 4)) for i in range(0, 20, 4)]
     out = sorted(x for part in guarded_map(_slow_square, chunks, 2, 1.0, lambda item: -item, item_timeout_s=1.0)
@@ -202,17 +202,33 @@ def test_guarded_map_survives_a_hanging_item():
 
 
 def test_each_backend_version_hashes_existing_source_of_its_own():
-    """Rows and caches are keyed by the source they depend on: every listed path exists, and the
-    convergence study's cache also follows the study's own module (the engine rows do not)."""
-    from compliant_grasp.analysis import store as store_module
+    """Rows and caches are keyed by the source they depend on, which each backend names itself: every
+    listed path exists, the engine's excludes its bench and convergence study, the convergence cache
+    follows the study's module too, and an edit to any listed file changes the version."""
+    from compliant_grasp import sim
+    from compliant_grasp.analysis import solver
+    from compliant_grasp.analysis.store.versions import version_of
+    from compliant_grasp.models import package_version, source_version
+    from compliant_grasp.sim import convergence
 
-    root = Path(store_module.__file__).resolve().parent.parent
-    for parts in store_module._BACKEND_SOURCES.values():
-        assert all((root / part).exists() for part in parts)
-    assert "sim/convergence.py" not in store_module._BACKEND_SOURCES["engine"]
-    versions = {b: store_module.code_version(b) for b in ("engine", "analytic", "convergence")}
+    assert all(p.is_file() for p in sim.RESULT_SOURCES)
+    assert {p.name for p in sim.RESULT_SOURCES}.isdisjoint({"bench.py", "convergence.py"})
+    versions = {b: version_of(b) for b in ("engine", "analytic", "convergence")}
+    assert versions == {"engine": sim.code_version(), "analytic": solver.code_version(),
+                        "convergence": convergence.code_version()}
     assert len(set(versions.values())) == 3
-    assert all(v.startswith(store_module.package_version() + "+") for v in versions.values())
+    assert all(v.startswith(package_version() + "+") for v in versions.values())
+    assert version_of("a test backend") == source_version()
+
+
+def test_a_source_edit_changes_the_version(tmp_path):
+    f = tmp_path / "part.py"
+    f.write_text("X = 1\n")
+    from compliant_grasp.models import source_version
+
+    before = source_version([tmp_path])
+    f.write_text("X = 2\n")
+    assert source_version([tmp_path]) != before
 
 
 @pytest.mark.parametrize("chunk", [None, 2], ids=["whole scans", "streaming"])
@@ -221,7 +237,7 @@ def test_a_sweep_keeps_no_committed_trial_in_memory(tmp_path, chunk):
     import gc
     import weakref
 
-    from compliant_grasp.analysis.sweep import Runner
+    from compliant_grasp.analysis.runs import Runner
 
     made, alive_late = [], []
 

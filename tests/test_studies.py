@@ -5,7 +5,7 @@ import math
 import pytest
 
 from compliant_grasp.analysis.store import ResultStore
-from compliant_grasp.analysis.studies import MIN_REACH, friction_study, width_study
+from compliant_grasp.analysis.studies.friction_width import MIN_REACH, friction_study, width_study
 from compliant_grasp.models import FingerDesign, SweepGrid, rest_reach
 
 TINY = SweepGrid(phi_step_deg=45.0, k_ratios=(1.0,), radii=(0.5,), xc_step=0.05)

@@ -2,14 +2,15 @@
 
 import io
 
-from compliant_grasp.analysis import validate
+from compliant_grasp.analysis.jobs import report_videos
+from compliant_grasp.models import QUICK_GRID
 
 
 def test_a_failing_video_step_is_reported_from_the_child(tmp_path):
     broken = tmp_path / "results.sqlite"
     broken.write_text("not a database")
     stream = io.StringIO()
-    clips = validate.report_videos(broken, tmp_path / "report", validate.QUICK_GRID, stream)
+    clips = report_videos(broken, tmp_path / "report", QUICK_GRID, stream)
     assert clips["status"] == "failed"
     assert "not a database" in clips["message"]
     assert stream.getvalue().startswith("videos failed: ")

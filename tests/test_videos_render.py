@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from compliant_grasp.analysis.cli import main
+from compliant_grasp.analysis.cli.main import main
 from compliant_grasp.models import EngineOptions, Scenario, right_finger_points
 from compliant_grasp.videos import OPTIMUM, render_trial
 from compliant_grasp.videos.camera import to_pixels

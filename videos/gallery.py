@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from compliant_grasp import sim
+from compliant_grasp.analysis import solver
 from compliant_grasp.models import (
     EQUATOR, TWO_POINT, ClosureReading, FingerDesign, FingersOption, GraspObject, Outcome, Scenario, SweepGrid, xc_scan,
 )
@@ -99,9 +101,6 @@ def find_examples(outcome_of: Callable[[FingerDesign, GraspObject], Outcome | No
 
 def _outcomes(scenario, reading, fingers):
     """(analytic, engine) classifiers of one trial under a reading."""
-    from compliant_grasp import sim
-    from compliant_grasp.analysis import solver
-
     def analytic(design, obj):
         return solver.run_trial(design, obj, scenario, reading=reading, fingers=fingers).outcome
 

@@ -14,8 +14,12 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
+from compliant_grasp import sim
+from compliant_grasp.analysis import solver
+from compliant_grasp.models.mjcf import build_model, start_height
 from compliant_grasp.models import (
     TWO_POINT, ClosureReading, EngineOptions, Finger, FingerDesign, FingersOption, GraspObject, Outcome,
     ParameterError, Scenario, TrialResult,
@@ -113,10 +117,6 @@ class _Stage:
     """The two-finger engine model posed frame by frame from the single-finger tracks."""
 
     def __init__(self, design, obj, scenario, options):
-        import mujoco
-
-        from compliant_grasp.models.mjcf import build_model, start_height
-
         self.model = build_model(design, obj, scenario, options)
         self.data = mujoco.MjData(self.model)
         self.object_y = start_height(design, obj, options)
@@ -169,16 +169,12 @@ class _Stage:
 
 def _engine_run(design, obj, scenario, options, reading, fingers):
     """The engine trial and each finger's joint-state track from its recorded path."""
-    from compliant_grasp.sim import run_trial
-
-    result = run_trial(design, obj, scenario, options, reading=reading, fingers=fingers)
+    result = sim.run_trial(design, obj, scenario, reading=reading, fingers=fingers, options=options)
     return result, {f: EngineTrack.from_result(getattr(result, f.value), scenario.push_speed) for f in FINGERS}
 
 
 def _analytic_run(design, obj, scenario, reading, fingers):
-    from compliant_grasp.analysis.solver import run_trial
-
-    return run_trial(design, obj, scenario, reading=reading, fingers=fingers)
+    return solver.run_trial(design, obj, scenario, reading=reading, fingers=fingers)
 
 
 def render_trial(design: FingerDesign, obj: GraspObject, path, scenario: Scenario | None = None, *,

@@ -1,22 +1,16 @@
-"""The ``compliant-grasp`` command: parse, call one library function, print.
+"""The ``compliant-grasp`` command line: every subcommand, its arguments and their valid ranges.
 
-Angles are given in degrees and lengths in link lengths. Bad arguments exit
-with status 2 and a one-line message on stderr; library errors
-(:class:`ParameterError`) are reported the same way.
+Angles are given in degrees and lengths in link lengths. A bad argument exits
+with status 2 and one line on stderr naming the argument and its valid range.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
-from pathlib import Path
 
-from compliant_grasp.models import (
-    ClosureReading, CompliantGraspError, FingerDesign, FingersOption, GraspObject, Link1Policy,
-    NotBuiltError, ParameterError, Scenario, SweepGrid,
-)
+from compliant_grasp.models import ClosureReading, FingersOption, JamRule, Link1Policy, ParameterError
 
 BACKENDS = ("analytic", "engine")
 
@@ -45,10 +39,20 @@ def _typed(kind, check, what):
 
 
 finite = _typed(float, math.isfinite, "a finite number")
+
+
 angle_deg = _typed(float, lambda v: math.isfinite(v) and 0.0 <= v <= 90.0, "0 <= angle <= 90 deg")
+
+
 positive = _typed(float, lambda v: math.isfinite(v) and v > 0.0, "a finite number > 0")
+
+
 nonnegative = _typed(float, lambda v: math.isfinite(v) and v >= 0.0, "a finite number >= 0")
+
+
 pixels = _typed(int, lambda v: 16 <= v <= 4096, "an integer 16 <= px <= 4096")
+
+
 frames_per_s = _typed(float, lambda v: 1.0 <= v <= 120.0, "1 <= fps <= 120")
 
 
@@ -78,6 +82,13 @@ def _add_design(p, *, xc=True, required=True):
     if xc:
         p.add_argument("--xc", type=finite, required=required, help="object centre distance from the centreline [l]")
     p.add_argument("--mu", type=nonnegative, default=2.0, help="friction coefficient (default 2)")
+    _add_jam_rule(p)
+
+
+def _add_jam_rule(p):
+    p.add_argument("--jam-rule", type=_choice_of(JamRule, "jam_rule"), default=JamRule.SNAP,
+                   help="where equilibrium is lost: snap (default: the finger jumps and the push goes on) | stop "
+                        "(the push ends jammed)")
 
 
 def _add_readings(p):
@@ -109,6 +120,7 @@ def _add_sweep_grid(p):
     p.add_argument("--xc-step", type=positive, default=0.01, help="xc scan step [l] (default 0.01)")
     p.add_argument("--link1-policy", choices=("push", "actuate", "both"), default="push",
                    help="push (default) | actuate | both (actuate runs only the trials with a link-1 first contact)")
+    _add_jam_rule(p)
 
 
 def _add_executor(p):
@@ -125,7 +137,7 @@ def _add_executor(p):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="compliant-grasp", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="compliant-grasp", description="compliant-grasp: the compliant grasper's analytic solver against MuJoCo")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("model", help="write the MJCF model of one trial")
@@ -195,8 +207,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", default="results/optimum.json", help="JSON output (the report reads it)")
 
     p = sub.add_parser("sensitivity", help="engine-setting sensitivity on a validation subset, against the analytic solver")
-    p.add_argument("--subset", choices=("small", "issue"), default="small",
-                   help="small (default: 6 designs x k1/k2 0.1,1 x r/l 0.5,0.9, windowed scans) | issue "
+    p.add_argument("--subset", choices=("small", "wide"), default="small",
+                   help="small (default: 6 designs x k1/k2 0.1,1 x r/l 0.5,0.9, windowed scans) | wide "
                         "(40 designs x 2 k x 3 r, full scans: a cluster's job)")
     p.add_argument("--design", choices=("oat", "factorial"), default="oat",
                    help="oat (default: one factor at a time, 13 settings) | factorial (1728 settings)")
@@ -243,296 +255,3 @@ def build_parser() -> argparse.ArgumentParser:
                    help="with --grid-step: folder of the per-setting stores (reruns resume)")
     p.add_argument("--json", action="store_true")
     return parser
-
-
-def _params(args):
-    design = FingerDesign(args.phi1, args.phi2, args.k_ratio)
-    scenario = Scenario(mu=args.mu, link1_policy=getattr(args, "link1_policy", Link1Policy.PUSH))
-    return design, scenario
-
-
-def _print(obj, as_json):
-    if as_json:
-        print(json.dumps(obj, indent=None, default=str))
-    else:
-        for key, value in obj.items():
-            print(f"{key}: {value}")
-
-
-def cmd_model(args):
-    from compliant_grasp.models.mjcf import write_model
-
-    design, scenario = _params(args)
-    paths = write_model(design, GraspObject(args.r, args.xc), scenario, path=args.output)
-    for path in paths:
-        print(path)
-
-
-def _backend(name):
-    """The backend module: both expose run_trial(...) and xc_max(...) with the same signature."""
-    import importlib
-
-    module = "compliant_grasp.analysis.solver" if name == "analytic" else "compliant_grasp.sim"
-    try:
-        backend = importlib.import_module(module)
-    except ModuleNotFoundError as e:
-        raise NotBuiltError(f"the {name} backend is not built yet ({e})") from None
-    for fn in ("run_trial", "xc_max"):
-        if not hasattr(backend, fn):
-            raise NotBuiltError(f"the {name} backend has no {fn} yet")
-    return backend
-
-
-def cmd_trial(args):
-    design, scenario = _params(args)
-    result = _backend(args.backend).run_trial(
-        design, GraspObject(args.r, args.xc), scenario, reading=args.closure, fingers=args.fingers)
-    _print(result.to_json(), args.json)
-    return 0 if result.status.value == "ok" else 1
-
-
-def cmd_xcmax(args):
-    design, scenario = _params(args)
-    scan = _backend(args.backend).xc_max(design, args.r, scenario, reading=args.closure, fingers=args.fingers)
-    out = {
-        "backend": args.backend,
-        "xc_max": scan.xc_max,
-        "outcome_beyond": scan.outcome_beyond.value if scan.outcome_beyond is not None else None,
-        "closure": args.closure.name, "link1_policy": scenario.link1_policy.value, "fingers": args.fingers.value,
-        "trials": len(scan.xcs),
-    }
-    _print(out, args.json)
-
-
-def cmd_render(args):
-    """Render one trial, or the gallery; the GL backend is chosen inside, before MuJoCo's renderer binds it."""
-    from compliant_grasp.videos import render_gallery, render_trial
-
-    kw = dict(fps=args.fps, width=args.width, height=args.height, seconds=args.seconds, gl=args.gl,
-              ghost=not args.no_ghost)
-    if args.gallery:
-        scenario = Scenario(mu=args.mu, link1_policy=args.link1_policy)
-        gallery = render_gallery(args.output, scenario, reading=args.closure, fingers=args.fingers, **kw)
-        for entry in gallery.entries:
-            print(entry.line())
-        print(f"contact sheet: {gallery.sheet}")
-        if gallery.missing:
-            print(f"no example found for: {', '.join(c.value for c in gallery.missing)}")
-        return 0
-    missing = [f"--{n.replace('_', '-')}" for n in ("phi1", "phi2", "r", "xc") if getattr(args, n) is None]
-    if missing:
-        raise ParameterError(f"{', '.join(missing)} required unless --gallery is given")
-    design, scenario = _params(args)
-    out = render_trial(design, GraspObject(args.r, args.xc), args.output, scenario, reading=args.closure,
-                       fingers=args.fingers, **kw)
-    print(f"{out.path}: {out.frames} frames {out.width}x{out.height} at {out.fps:g} fps in {out.seconds:.1f} s; "
-          f"engine {out.engine_outcome.value if out.engine_outcome else 'error'}, "
-          f"analytic {out.analytic_outcome.value if out.analytic_outcome else '-'}")
-    return 0
-
-
-def _not_built(args):
-    raise NotBuiltError(f"'{args.command}' is part of the command-line contract but is not built yet")
-
-
-def cmd_sweep(args):
-    from compliant_grasp.analysis.executors import make_executor
-    from compliant_grasp.analysis.validate import run_sweeps
-    from compliant_grasp.models import SweepGrid
-
-    grid = SweepGrid(args.phi_step, args.k_ratio, args.r, args.mu, args.xc_step)
-    backends = BACKENDS if args.backend == "both" else (args.backend,)
-    policies = ("push", "actuate") if args.link1_policy == "both" else (args.link1_policy,)
-    with make_executor(args.executor, args.ray_address, args.ray_cpus, args.ray_task_trials,
-                       args.ray_task_cpus) as executor:
-        summaries = run_sweeps(grid, backends, policies, args.store, executor=executor)
-        sys.stderr.write(executor.line() + "\n")
-    return 1 if any(s.errors for s in summaries) else 0
-
-
-def cmd_report(args):
-    from compliant_grasp.analysis.validate import PAPER_GRID, QUICK_GRID, report_videos, write_report
-    from compliant_grasp.models import SweepGrid
-
-    base = QUICK_GRID if args.quick else PAPER_GRID
-    grid = base if args.phi_step is None else SweepGrid(args.phi_step, base.k_ratios, base.radii, base.mu, base.xc_step)
-    videos = report_videos(args.store, args.output, grid, sys.stderr) if args.videos else None
-    print(write_report(args.store, args.output, summaries=(), videos=videos, grid=grid))
-
-
-def cmd_validate(args):
-    from compliant_grasp.analysis.validate import validate
-
-    print(validate(args.store, args.output, quick=args.quick))
-
-
-def cmd_export(args):
-    from compliant_grasp.analysis.store import ResultStore
-
-    with ResultStore(args.store) as store:
-        if args.output == "-":
-            n = store.export_csv(sys.stdout, args.backend)
-        else:
-            with open(args.output, "w", newline="") as f:
-                n = store.export_csv(f, args.backend)
-    sys.stderr.write(f"{n} rows exported\n")
-
-
-def _bench_engine(args):
-    from compliant_grasp.sim.bench import bench
-
-    _print(bench(repeats=args.repeats), args.json)
-
-
-def _bench_analytic(args):
-    from compliant_grasp.analysis.bench import bench
-
-    _print(bench(workers=args.workers, certify=args.certify), args.json)
-
-
-def cmd_bench(args):
-    """Dispatch on --what; each backend's bench prints its own figures."""
-    handlers = {"engine": _bench_engine, "analytic": _bench_analytic}
-    if args.what not in handlers:
-        raise NotBuiltError(f"bench --what {args.what} is not built yet")
-    return handlers[args.what](args)
-
-
-def cmd_convergence(args):
-    if args.grid_step is not None:
-        return _speed_certificate(args)
-    from compliant_grasp.sim.convergence import plot, study
-
-    result = study(levels=args.levels)
-    if args.output:
-        plot(result, args.output)
-    if args.json:
-        print(json.dumps(result))
-        return
-    for key, seq in result["levels"].items():
-        print(f"halving {key}:")
-        for lv in seq:
-            cells = "  ".join(f"{o}({a:+.2f},{b:+.2f})" for o, a, b in lv["rows"])
-            print(f"  {lv['name']:>10}: {cells}")
-        for v in result["verdict"][key]:
-            print(f"  {v['from']} -> {v['to']}: outcomes equal {v['outcomes_equal']}, "
-                  f"max angle change {v['max_angle_change_deg']:.3f} deg, converged {v['converged']}")
-    chosen, defaults = result["chosen"], result["defaults"]
-    print(f"chosen: push_speed {chosen['push_speed']:g} l/s, timestep {chosen['timestep']:g} s "
-          f"(halved at {chosen['timestep_at_push_speed']:g} l/s) "
-          f"(the defaults: {defaults['push_speed']:g} l/s, {defaults['timestep']:g} s)")
-
-
-def _speed_certificate(args):
-    from compliant_grasp.analysis.speed_certificate import certify_settings
-
-    if len(args.speeds) < 2:
-        raise ParameterError(f"--speeds={args.speeds!r} is out of range; valid: two or more speeds > 0 [l/s]")
-    timesteps = list(args.timesteps) if args.timesteps else None
-    if timesteps and any(not 0.0 < dt <= 0.1 for dt in timesteps):
-        raise ParameterError(f"--timesteps={args.timesteps!r} is out of range; valid: time steps 0 < dt <= 0.1 s")
-    result = certify_settings(SweepGrid(phi_step_deg=args.grid_step), list(args.speeds), args.store_dir, timesteps)
-    (Path(args.store_dir) / "certificate.json").write_text(json.dumps(result, indent=1))  # the report shows it
-    if args.json:
-        print(json.dumps(result))
-        return
-    for p in result["pairs"]:
-        (v0, dt0), (v1, dt1) = p["from"], p["to"]
-        print(f"{p['halved']} ({v0:g} l/s, {dt0:g} s) -> ({v1:g} l/s, {dt1:g} s) on {p['cells']} cells: "
-              f"(xc)max changed in {p['changed']}, "
-              f"by more than one xc step in {p['changed_beyond_one_step']} (largest {p['max_change']:.2f} l): "
-              f"{'certified' if p['certified'] else 'not certified'}; off the degenerate edges "
-              f"{p['changed_beyond_one_step_off_degenerate_edge']} of {p['cells_off_degenerate_edge']} cells beyond one "
-              f"step: {'certified' if p['certified_off_degenerate_edge'] else 'not certified'}")
-    print(f"chosen push speed: {result['chosen_speed']:g} l/s; off the degenerate edges: "
-          f"{result['chosen_speed_off_degenerate_edge']:g} l/s")
-
-
-def cmd_optimum(args):
-    from compliant_grasp.analysis.optimum import DEFAULT_READINGS, OptimumSettings, optimum_study, write_studies
-
-    scenario = Scenario(mu=args.mu, link1_policy=args.link1_policy)
-    settings = OptimumSettings(grid_step_deg=args.grid_step, margin_deg=args.margin_deg)
-    # the engine confirms the first reading's optima only: a few hundred engine trials per reading
-    studies = [optimum_study(args.k_ratio, args.r, scenario, reading, args.fingers, settings,
-                             not args.no_engine and i == 0)
-               for i, reading in enumerate(args.closure or DEFAULT_READINGS)]
-    write_studies(studies, args.output)
-    for st in studies:
-        for p in st.panels:
-            eng = (p.engine or {}).get("continuous", {}).get("xc_max")
-            print(f"{st.reading} k1/k2={p.k_ratio:g} r/l={p.r:g}: optimum ({p.continuous[0]:.1f}, "
-                  f"{p.continuous[1]:.1f}) deg, (xc)max {p.continuous[2]:.3f} (engine {eng}); "
-                  f"paper (25, 45): {p.paper[0]:.2f}; sweet spot {p.sweet.designs} designs")
-    print(args.output)
-
-
-def cmd_sensitivity(args):
-    from compliant_grasp.analysis.sensitivity import SUBSETS, sensitivity
-    from compliant_grasp.analysis.store import ResultStore
-    from compliant_grasp.analysis.studies import write_json
-
-    with ResultStore(args.store) as store:
-        study = sensitivity(store, SUBSETS[args.subset], args.design, args.closure, args.fingers, args.setting,
-                            args.threads)
-    write_json(study, args.output)
-    for r in study.ranked():
-        print(f"{r.name}: agreement {r.agreement}, (xc)max error median {r.xc_error_median} worst {r.xc_error_worst}, "
-              f"creep {r.creep_median}, overshoot {r.overshoot_deg_worst} deg, {r.steps_per_trial} substeps/trial")
-    print(f"recommended: {study.recommended} ({study.why}); {study.wall_s:.0f} s")
-    print(args.output)
-
-
-def cmd_study(args):
-    from compliant_grasp.analysis.store import ResultStore
-    from compliant_grasp.analysis.studies import friction_study, width_study, write_json
-    from compliant_grasp.models import SweepGrid
-
-    grid = SweepGrid(phi_step_deg=args.phi_step)
-    with ResultStore(args.store) as store:
-        if args.which == "friction":
-            study = friction_study(store, grid, args.mu, args.closure, args.fingers)
-        else:
-            study = width_study(store, grid, args.closure, args.fingers)
-    out = args.output or f"results/{args.which}.json"
-    write_json(study, out)
-    print(out)
-
-
-COMMANDS = {
-    "sensitivity": cmd_sensitivity,
-    "study": cmd_study,
-    "optimum": cmd_optimum,
-    "bench": cmd_bench,
-    "convergence": cmd_convergence,
-    "sweep": cmd_sweep,
-    "report": cmd_report,
-    "validate": cmd_validate,
-    "export": cmd_export,
-    "model": cmd_model,
-    "trial": cmd_trial,
-    "xcmax": cmd_xcmax,
-    "render": cmd_render,
-}
-
-
-def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
-    try:
-        if None not in (getattr(args, "phi1", None), getattr(args, "phi2", None)):
-            _params(args)  # validate the design before any work, for every command
-        rc = COMMANDS.get(args.command, _not_built)(args)
-    except NotBuiltError as e:
-        sys.stderr.write(f"compliant-grasp {args.command}: not built yet: {e}\n")
-        return 3
-    except ParameterError as e:
-        sys.stderr.write(f"compliant-grasp {args.command}: error: {e}\n")
-        return 2
-    except CompliantGraspError as e:
-        sys.stderr.write(f"compliant-grasp {args.command}: error: {e}\n")
-        return 1
-    return rc or 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -19,7 +19,7 @@ import numpy as np
 
 from compliant_grasp.models import FingerDesign, right_finger_points
 
-from .workspace import Workspace
+from compliant_grasp.analysis.evaluation import PAPER_XC_MAX, Workspace
 
 CONTOUR_STEP = 0.05
 
@@ -269,7 +269,6 @@ def threshold_figure(curves: list, folder: Path, name: str, what_ran: str) -> Fi
     if not curves:
         return None
     plt = _plt()
-    from .reading_study import PAPER_XC_MAX
 
     ks = sorted({c.k_ratio for c in curves})
     fig, axes = plt.subplots(1, len(ks), figsize=(4.2 * len(ks), 3.6), squeeze=False, sharey=True)
@@ -293,3 +292,22 @@ def threshold_figure(curves: list, folder: Path, name: str, what_ran: str) -> Fi
                "link1_policy=push, fingers=independent; dotted lines: the paper's values (about 0.45 for (25, 45), "
                f"0.40 for the two Figure 5 examples). Ran: {what_ran}.")
     return _save(fig, folder, name, caption)
+
+
+def convergence_figure(result: dict, path) -> None:
+    """The engine's convergence study (``sim.convergence.study``): th1, th2 at the end of each trial against each halving level."""
+    plt = _plt()
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for ax, (key, seq) in zip(axes, result["levels"].items()):
+        names = [lv["name"] for lv in seq]
+        for k, trial in enumerate(result["trials"]):
+            label = "{}/{}/{} r={} xc={}".format(*trial)
+            ax.plot(names, [lv["rows"][k][1] for lv in seq], "o-", label=f"th1 {label}")
+            ax.plot(names, [lv["rows"][k][2] for lv in seq], "x--")
+        ax.set_title(f"halving {key}")
+        ax.set_ylabel("deflection at the end [deg]")
+    axes[0].legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

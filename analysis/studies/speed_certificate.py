@@ -20,10 +20,10 @@ from pathlib import Path
 from compliant_grasp.models import EngineOptions, Scenario, Status, SweepGrid
 from compliant_grasp.sim.convergence import coarsest
 
-from .compare import non_degenerate
-from .store import ResultStore
-from .sweep import engine_runner, run_sweep
-from .workspace import load_scans, workspace
+from compliant_grasp.analysis.evaluation.compare import non_degenerate
+from compliant_grasp.analysis.store import ResultStore
+from compliant_grasp.analysis.runs import engine_runner, run_sweep
+from compliant_grasp.analysis.evaluation.workspace import load_scans, workspace
 
 
 def store_name(push_speed: float, timestep: float) -> str:

@@ -33,9 +33,9 @@ from compliant_grasp.models import (
     TWO_POINT, ClosureReading, FingerDesign, FingersOption, Scenario, SweepGrid, rest_reach,
 )
 
-from .store import ResultStore
-from .sweep import analytic_runner, run_sweep
-from .workspace import Workspace, load_scans, workspace
+from compliant_grasp.analysis.store import ResultStore
+from compliant_grasp.analysis.runs import analytic_runner, run_sweep
+from compliant_grasp.analysis.evaluation.workspace import Workspace, load_scans, workspace
 
 FRICTIONS = (0.2, 0.5, 1.0, 2.0)
 REFERENCE_MU = 2.0

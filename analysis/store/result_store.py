@@ -14,7 +14,7 @@ repeats a few dozen texts hundreds of thousands of times); the view
 
 The unique ``key`` is a hash over every parameter, the backend's options and
 the row's version, the package version plus a hash of the source the backend
-depends on (:func:`code_version`): a changed parameter, option or backend code
+depends on (:func:`.versions.version_of`): a changed parameter, option or backend code
 never reuses a row, and a rerun (``INSERT OR IGNORE``) never duplicates one.
 WAL mode keeps committed rows safe when a writer is killed mid-sweep.
 
@@ -28,7 +28,6 @@ end deflections are full-precision columns), zlib-compressed.
 from __future__ import annotations
 
 import csv
-import functools
 import hashlib
 import json
 import math
@@ -38,19 +37,20 @@ import zlib
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from datetime import datetime, timezone
-from importlib.metadata import version as _dist_version
 from pathlib import Path
 
 import numpy as np
 
 from compliant_grasp.models import (
     ClosureReading, ContactPoint, ContactSite, ContactState, Ending, Finger, FingerDesign, FingerPath,
-    FingerResult, FingersOption, GraspObject, Scenario, Status, TrialResult,
+    FingerResult, FingersOption, GraspObject, Scenario, Status, TrialResult, package_version,
 )
+
+from .versions import version_of
 
 DEFAULT_PATH = "results/results.sqlite"
 DEFAULT_PATH_POINTS = 12
-SCHEMA = 3
+SCHEMA = 4
 
 _STATES = list(ContactState)
 _STATE_CODE = {s: i for i, s in enumerate(_STATES)}
@@ -60,41 +60,13 @@ _FINGER_COLUMNS = ("ending", "first_contact", "yc0", "travel", "th1", "th2", "st
 _FINGER_TYPES = {"path": "BLOB", "message": "INTEGER", "ending": "TEXT", "first_contact": "TEXT", "status": "TEXT",
                  "contacts": "TEXT"}
 _PARAM_COLUMNS = ("phi1_deg", "phi2_deg", "k_ratio", "k2", "link_length", "r", "xc",
-                  "mu", "push_speed", "travel_limit", "link1_policy")
+                  "mu", "push_speed", "travel_limit", "link1_policy", "jam_rule")
+_TEXT_PARAMS = ("link1_policy", "jam_rule")
 
 
 _ALL_COLUMNS = ("id", "key", "backend", *_PARAM_COLUMNS, "options", "version", "outcome", "finger", "status",
                 "message", "first_contact", "theta1", "theta2",
                 *(f"{side}_{c}" for side in ("right", "left") for c in _FINGER_COLUMNS), "created")
-
-
-def package_version() -> str:
-    """The installed compliant-grasp version."""
-    return _dist_version("compliant-grasp")
-
-
-# the source a backend's results depend on (package folders, or files of one): a row's
-# version carries a hash of it, so rows from older code are never reused (the engine's
-# bench and convergence study only call the driver, so editing them keeps the rows)
-_ENGINE_SOURCES = ("models", "sim/contacts.py", "sim/detect.py", "sim/driver.py", "sim/model.py")
-_BACKEND_SOURCES = {
-    "engine": _ENGINE_SOURCES,
-    # the cached convergence study (analysis.validate): the engine's source and the study's own
-    "convergence": _ENGINE_SOURCES + ("sim/convergence.py",),
-    "analytic": ("models", "analysis/kernel.py", "analysis/solver.py", "analysis/statics.py"),
-}
-
-
-@functools.lru_cache(maxsize=None)
-def code_version(backend: str) -> str:
-    """The package version plus a hash of the source the backend's results depend on (models/ for others)."""
-    root = Path(__file__).resolve().parent.parent
-    digest = hashlib.sha256()
-    for part in _BACKEND_SOURCES.get(backend, ("models",)):
-        here = root / part
-        for f in sorted(here.glob("*.py")) if here.is_dir() else [here]:
-            digest.update(f.name.encode() + b"\0" + f.read_bytes())
-    return f"{package_version()}+{digest.hexdigest()[:12]}"
 
 
 def _canonical(obj) -> str:
@@ -203,7 +175,7 @@ def finger_from_values(finger: Finger, values: Sequence, with_path: bool = True)
 
 
 def _schema_sql() -> str:
-    params = ",\n".join(f"  {c} {'TEXT' if c == 'link1_policy' else 'REAL'} NOT NULL" for c in _PARAM_COLUMNS)
+    params = ",\n".join(f"  {c} {'TEXT' if c in _TEXT_PARAMS else 'REAL'} NOT NULL" for c in _PARAM_COLUMNS)
     fingers = ",\n".join(
         f"  {side}_{c} {_FINGER_TYPES.get(c, 'REAL')}" for side in ("right", "left") for c in _FINGER_COLUMNS)
     readable = ", ".join(
@@ -267,7 +239,7 @@ class ResultStore:
         self._db.execute("PRAGMA journal_mode=WAL")
         self._db.execute("PRAGMA synchronous=NORMAL")
         self._db.executescript(_schema_sql())
-        self.version = package_version()
+        self.version = package_version()  # of the package that wrote the rows
         self._keys: dict[tuple, str] = {}
         self._messages = {text: i for i, text in self._db.execute("SELECT id, text FROM texts")}
         self._new_messages: dict[str, int] = {}
@@ -291,7 +263,7 @@ class ResultStore:
 
     def version_of(self, backend: str) -> str:
         """The version stored with a backend's rows: the package version and its code's hash."""
-        return code_version(backend)
+        return version_of(backend)
 
     def key(self, backend: str, design, obj, scenario, options: dict | None = None) -> str:
         """The trial's key, computed once per trial and store (a sweep asks for it several times)."""
@@ -327,7 +299,7 @@ class ResultStore:
             rows.append([
                 self.key(t.backend, d, o, s, options), t.backend,
                 d.phi1_deg, d.phi2_deg, d.k_ratio, d.k2, d.link_length, o.r, o.xc,
-                s.mu, s.push_speed, s.travel_limit, s.link1_policy.value, message_id(opts), self.version_of(t.backend),
+                s.mu, s.push_speed, s.travel_limit, s.link1_policy.value, s.jam_rule.value, message_id(opts), self.version_of(t.backend),
                 outcome.value if outcome is not None else None, finger.value, t.status.value, message_id(t.message),
                 deciding.first_contact.value, _num(deciding.theta1), _num(deciding.theta2),
                 *_finger_values(t.right, self.path_points, message_id),
@@ -358,13 +330,14 @@ class ResultStore:
         scenarios: dict[tuple, Scenario] = {}
         for row in self._db.execute(sql, args):
             key, backend = row[0], row[1]
-            p1, p2, k, k2, ll, r, xc, mu, speed, travel, policy = row[2:13]
-            options, version = texts[row[13]], row[14]
-            fv = list(row[15:])
+            p1, p2, k, k2, ll, r, xc, mu, speed, travel, policy, jam_rule = row[2:14]
+            options, version = texts[row[14]], row[15]
+            fv = list(row[16:])
             fv[im], fv[nf + im] = texts[fv[im]], texts[fv[nf + im]]
             design = designs.get(row[2:7]) or designs.setdefault(row[2:7], FingerDesign(p1, p2, k, k2, ll))
-            scenario = scenarios.get(row[9:13]) or scenarios.setdefault(
-                row[9:13], Scenario(mu=mu, push_speed=speed, travel_limit=travel, link1_policy=policy))
+            scenario = scenarios.get(row[9:14]) or scenarios.setdefault(
+                row[9:14], Scenario(mu=mu, push_speed=speed, travel_limit=travel, link1_policy=policy,
+                                    jam_rule=jam_rule))
             out.append(StoredTrial(
                 key, backend, design, GraspObject(r, xc), scenario, options, version,
                 finger_from_values(Finger.RIGHT, fv[:nf], with_path),

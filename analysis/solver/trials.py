@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
+from pathlib import Path
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -23,8 +24,10 @@ import numpy as np
 from compliant_grasp.models import (
     TWO_POINT, ClosureReading, ContactPoint, ContactSite, ContactState, Ending, Finger, FingerDesign,
     FingerPath, FingerResult, FingersOption, GraspObject, Link1Policy, Outcome, ParameterError, Scenario, Status,
-    TrialResult, XcMax, xc_max_from, xc_scan,
+    TrialResult, XcMax, source_version, xc_max_from, xc_scan,
 )
+
+from compliant_grasp.models.backend import Spec
 
 from . import kernel
 
@@ -56,7 +59,7 @@ MESSAGES = {
 
 @dataclass(frozen=True)
 class SolverOptions:
-    """Step-size control of the push (SPEC item 4 of the solver issue).
+    """Step-size control of the push.
 
     Every state is solved exactly at each step, so the step only decides how
     finely events are looked for; each event found is then located by bisection
@@ -84,6 +87,11 @@ class SolverOptions:
 
     def as_dict(self) -> dict:
         return asdict(self)
+
+
+def code_version() -> str:
+    """The version stored with every analytic row: the package version and a hash of this package's source."""
+    return source_version([Path(__file__).resolve().parent])
 
 
 DEFAULT_OPTIONS = SolverOptions()
@@ -170,10 +178,10 @@ def run_trial(design: FingerDesign, obj: GraspObject, scenario: Scenario, readin
                        FingersOption.parse(fingers))
 
 
-def run_trials(specs: Iterable[tuple[FingerDesign, GraspObject, Scenario]],
-               options: SolverOptions | None = None) -> list[TrialResult]:
-    """Many trials under the default reading (the sweep's batch entry point); reclassify with outcome_under."""
-    return [run_trial(d, o, s, options=options) for d, o, s in specs]
+def run_trials(specs: Iterable[Spec], options: SolverOptions | None = None) -> Iterator[list[TrialResult]]:
+    """Many trials under the default reading, each yielded as soon as it is solved (reclassify with outcome_under)."""
+    for d, o, s in specs:
+        yield [run_trial(d, o, s, options=options)]
 
 
 def xc_max(design: FingerDesign, r: float, scenario: Scenario, reading: ClosureReading = TWO_POINT,

@@ -25,16 +25,17 @@ import time
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
 
-from compliant_grasp.models import FingerResult, NotBuiltError, ParameterError, TrialResult
+from compliant_grasp.analysis.store import DEFAULT_PATH_POINTS, pack_path, unpack_path
+from compliant_grasp.models import FingerResult, MissingDependencyError, ParameterError, Spec, TrialResult
 
-from .store import DEFAULT_PATH_POINTS, pack_path, unpack_path
-from .sweep import Runner, Spec
+from .pool import Unfinished
+from .runners import Runner
 
 EXECUTORS = ("local", "ray")
 TASK_TRIALS = 512  # trials per Ray task: about 0.1 s of analytic work, a few s of engine work
 
 
-def _slim(trial: TrialResult, path_points: int) -> TrialResult:
+def _slim(trial: TrialResult | Unfinished, path_points: int) -> TrialResult | Unfinished:
     """The trial with its paths reduced to what the store keeps (pack then unpack: the stored blob is unchanged).
 
     Decimating a path already at most path_points long keeps every point, and
@@ -45,6 +46,8 @@ def _slim(trial: TrialResult, path_points: int) -> TrialResult:
     def slim(f: FingerResult) -> FingerResult:
         return replace(f, path=unpack_path(pack_path(f.path, path_points))) if len(f.path) else f
 
+    if isinstance(trial, Unfinished):
+        return trial
     return replace(trial, right=slim(trial.right), left=slim(trial.left))
 
 
@@ -116,7 +119,7 @@ class RayExecutor:
         try:
             import ray
         except ImportError:
-            raise NotBuiltError("the ray executor needs Ray: pip install -e \".[cluster]\"") from None
+            raise MissingDependencyError("the ray executor needs Ray: pip install -e \".[cluster]\"") from None
         self._started = not ray.is_initialized()
         if self._started:
             kw = dict(include_dashboard=False, log_to_driver=False, configure_logging=False)

@@ -38,11 +38,12 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from compliant_grasp.models import (
-    TWO_POINT, ClosureReading, FingerDesign, FingersOption, GraspObject, NotBuiltError, Outcome, ParameterError,
+    TWO_POINT, ClosureReading, FingerDesign, FingersOption, GraspObject, Outcome, ParameterError,
     Scenario,
 )
 
-from .solver import run_trial, xc_max
+from compliant_grasp import sim
+from compliant_grasp.analysis.solver import run_trial, xc_max
 
 PAPER_OPTIMUM = (25.0, 45.0)
 SWEET_FRACTION = 0.9  # the sweet spot: (xc)max >= 90 % of the panel maximum
@@ -299,17 +300,13 @@ def panel_optimum(k_ratio: float, r: float, scenario: Scenario | None = None, re
 def engine_confirmation(opt: PanelOptimum, scenario: Scenario, reading: ClosureReading, fingers: FingersOption,
                         engine_options=None) -> dict:
     """The engine's (xc)max (the paper's scan) at the continuous optimum (to 0.1 deg), the grid optimum and the paper's."""
-    try:
-        from compliant_grasp import sim
-    except ModuleNotFoundError as e:
-        raise NotBuiltError(f"the engine backend is not built yet ({e})") from None
     grid_design = min(opt.grid_best[1], key=lambda d: math.hypot(d[0] - opt.continuous[0], d[1] - opt.continuous[1]))
     cont = (round(opt.continuous[0], 1), round(opt.continuous[1], 1))
     if not valid_design(*cont):
         cont = (opt.continuous[0], 90.0 - opt.continuous[0])
     out = {}
     for name, (p1, p2) in (("continuous", cont), ("grid", grid_design), ("paper", PAPER_OPTIMUM)):
-        scan = sim.xc_max(FingerDesign(p1, p2, opt.k_ratio), opt.r, scenario, engine_options, reading, fingers)
+        scan = sim.xc_max(FingerDesign(p1, p2, opt.k_ratio), opt.r, scenario, reading, fingers, options=engine_options)
         analytic = xc_max(FingerDesign(p1, p2, opt.k_ratio), opt.r, scenario, reading, fingers)
         out[name] = {"phi1_deg": p1, "phi2_deg": p2, "xc_max": scan.xc_max,
                      "outcome_beyond": scan.outcome_beyond.value if scan.outcome_beyond else None,
@@ -352,12 +349,8 @@ def optimum_study(k_ratios: Sequence[float] = (0.1, 1.0, 10.0), radii: Sequence[
             p = panel_optimum(k, r, scenario, reading, fingers, settings)
             if engine and p.found:
                 te = time.monotonic()
-                try:
-                    p = PanelOptimum(**{**p.__dict__, "engine": engine_confirmation(p, scenario, reading, fingers,
-                                                                                    engine_options)})
-                except NotBuiltError as e:
-                    notes.append(str(e))
-                    engine = False
+                p = PanelOptimum(**{**p.__dict__, "engine": engine_confirmation(p, scenario, reading, fingers,
+                                                                                engine_options)})
                 engine_s += time.monotonic() - te
             stream.write(f"optimum k1/k2={k:g} r/l={r:g}: grid {p.grid_best[0]:.2f}, continuous "
                          f"({p.continuous[0]:.1f}, {p.continuous[1]:.1f}) -> {p.continuous[2]:.4f}; paper (25, 45) "

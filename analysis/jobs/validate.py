@@ -17,24 +17,15 @@ from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
-from compliant_grasp.models import NotBuiltError, Scenario, SweepGrid
-
-from .store import ResultStore, code_version
-from .sweep import SweepSummary, analytic_runner, engine_runner, run_sweep
+from compliant_grasp.analysis.evaluation import NAMED_DESIGNS
+from compliant_grasp.analysis.report import build_report, gallery_examples
+from compliant_grasp.analysis.runs import SweepSummary, analytic_runner, engine_runner, run_sweep
+from compliant_grasp.analysis.store import ResultStore
+from compliant_grasp.models import PAPER_GRID, QUICK_GRID, JamRule, Scenario, SweepGrid, grid_label
+from compliant_grasp.sim import convergence as engine_convergence
+from compliant_grasp.videos import render_gallery
 
 BACKENDS = ("analytic", "engine")
-PAPER_GRID = SweepGrid()
-QUICK_GRID = SweepGrid(phi_step_deg=15.0, xc_step=0.05)
-
-
-def grid_label(grid: SweepGrid) -> str:
-    """How a grid is named in every output: the paper's grid, or a quick one, with its steps."""
-    if grid == PAPER_GRID:
-        return "the paper's full grid (phi step 5 deg, xc step 0.01)"
-    quick = "QUICK coarse grid" if grid == QUICK_GRID else "sub-grid"
-    return (f"{quick} (phi step {grid.phi_step_deg:g} deg, xc step {grid.xc_step:g}, "
-            f"k1/k2 {', '.join(f'{k:g}' for k in grid.k_ratios)}, r/l {', '.join(f'{r:g}' for r in grid.radii)}, "
-            f"mu {grid.mu:g}) - not the paper's grid")
 
 
 def _runner(backend: str):
@@ -42,30 +33,26 @@ def _runner(backend: str):
 
 
 def run_sweeps(grid: SweepGrid, backends: Sequence[str], policies: Sequence[str], store_path,
-               stream=None, executor=None) -> list[SweepSummary]:
+               stream=None, executor=None, jam_rule: JamRule = JamRule.SNAP) -> list[SweepSummary]:
     """Run the grid for each backend and link-1 policy (push first); print and return the summaries.
 
-    A backend that is not built is reported and skipped (its summary is absent).
+    jam_rule: the scenario's jam rule (the engine's finger behaves physically under either; the rule is in
+        every row's key).
     executor: an entered executor of :mod:`.executors` whose ``wrap`` spreads
         each runner's solving (None: solve in this process).
     """
     stream = stream if stream is not None else sys.stderr
     out = []
     with ResultStore(store_path) as store:
-        runners = {}
-        for b in backends:
-            try:
-                runners[b] = _runner(b) if executor is None else executor.wrap(_runner(b))
-            except NotBuiltError as e:
-                stream.write(f"skipping the {b} backend: {e}\n")
+        runners = {b: _runner(b) if executor is None else executor.wrap(_runner(b)) for b in backends}
         for policy in sorted(policies, key=lambda p: p != "push"):
             for b, runner in runners.items():
                 jobs = [(runner, None, "")]
-                if runner.chunk is not None and policy == "push":
+                if runner.streaming and policy == "push":
                     whole = replace(runner, chunk=None)
                     jobs.append((whole, named_cells(grid), "named designs at r/l 0.9, whole scans"))
                 for run, only, note in jobs:
-                    s = run_sweep(grid, run, store, Scenario(link1_policy=policy), stream=stream, only=only,
+                    s = run_sweep(grid, run, store, Scenario(link1_policy=policy, jam_rule=jam_rule), stream=stream, only=only,
                                   note=note)
                     stream.write(s.line() + "\n")
                     for m in s.error_messages[:5]:
@@ -77,8 +64,6 @@ def run_sweeps(grid: SweepGrid, backends: Sequence[str], policies: Sequence[str]
 def named_cells(grid: SweepGrid, r: float = 0.9) -> list[tuple[float, float, float, float]]:
     """The paper's named designs at r/l = 0.9, every stiffness ratio: their scans run whole on every
     backend, for the reading study's threshold curves."""
-    from .reading_study import NAMED_DESIGNS
-
     return [(p1, p2, k, r) for k in grid.k_ratios for p1, p2 in NAMED_DESIGNS]
 
 
@@ -90,11 +75,9 @@ def write_report(store_path, out_dir, quick: bool = False, summaries: Sequence[S
         sub-grid that both backends ran in full gives a complete side-by-side
         comparison, and is labelled as a sub-grid everywhere.
     """
-    from .report import build_report
-
     grid = grid or (QUICK_GRID if quick else PAPER_GRID)
     with ResultStore(store_path) as store:
-        return build_report(store, grid, out_dir, grid_label(grid), summaries=summaries, videos=videos)
+        return build_report(store, grid, out_dir, summaries=summaries, videos=videos)
 
 
 def report_videos(store_path, out_dir, grid: SweepGrid, stream) -> dict:
@@ -122,12 +105,6 @@ def report_videos(store_path, out_dir, grid: SweepGrid, stream) -> dict:
 
 def render_videos(store_path, out_dir, grid: SweepGrid) -> dict:
     """Render the sample videos of the store's grid into out_dir/videos; a dict saying what was made, or why not."""
-    try:
-        from compliant_grasp.videos import render_gallery
-    except ImportError as e:
-        return {"status": "missing", "message": f"compliant_grasp.videos has no render_gallery ({e})"}
-    from .report import gallery_examples
-
     folder = Path(out_dir) / "videos"
     t0 = time.monotonic()
     try:
@@ -148,18 +125,13 @@ def convergence(store_path, stream) -> dict | None:
     """The engine's convergence study, cached as convergence.json next to the store for the engine and study code
     that ran it."""
     path = Path(store_path).with_name("convergence.json")
-    version = code_version("convergence")
+    version = engine_convergence.code_version()
     if path.exists():
         cached = json.loads(path.read_text())
         if cached.get("code_version") == version:
             return cached
-    try:
-        from compliant_grasp.sim import convergence as conv
-    except ImportError as e:
-        stream.write(f"no convergence study: {e}\n")
-        return None
     t0 = time.monotonic()
-    result = conv.study()
+    result = engine_convergence.study()
     result["wall_s"] = time.monotonic() - t0
     result["code_version"] = version
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -21,8 +21,8 @@ from compliant_grasp.models import (
     ClosureReading, ContactSite, Ending, FingersOption, Link1Policy, Outcome, SweepGrid, xc_max_from, xc_scan,
 )
 
-from .store import ResultStore, StoredTrial, options_text
-from .sweep import actuate_reusable
+from compliant_grasp.analysis.store import ResultStore, StoredTrial, options_text
+from compliant_grasp.models import actuate_reusable
 
 Cell = tuple[float, float, float, float]  # (phi1_deg, phi2_deg, k_ratio, r)
 

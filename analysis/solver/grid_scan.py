@@ -20,7 +20,7 @@ from compliant_grasp.models import (
     TWO_POINT, ClosureReading, FingerDesign, FingersOption, Scenario, SweepGrid, TrialResult, XcMax,
 )
 
-from .solver import DEFAULT_OPTIONS, SolverOptions, scan_trials
+from .trials import DEFAULT_OPTIONS, SolverOptions, scan_trials
 
 DEFAULT_READINGS = ((TWO_POINT, FingersOption.INDEPENDENT),)
 
@@ -112,7 +112,7 @@ def run_grid(grid: SweepGrid = SweepGrid(), **kwargs) -> tuple[list[CellScan], G
 
 @dataclass(frozen=True)
 class StepCertificate:
-    """Item 4 of the solver issue: does halving the step change anything on a grid?
+    """The step-size certificate: does halving the solver's steps change anything on a grid?
 
     outcome_changes: (design, r, xc, finger, ending at options, ending halved)
         for every finger push whose ending differs, on the xc values both scans solved.

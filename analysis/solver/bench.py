@@ -12,8 +12,8 @@ import time
 
 from compliant_grasp.models import FingerDesign, Scenario, SweepGrid
 
-from .analytic_sweep import certify_step, run_grid
-from .solver import DEFAULT_OPTIONS, SolverOptions, push_right
+from .grid_scan import certify_step, run_grid
+from .trials import DEFAULT_OPTIONS, SolverOptions, push_right
 
 
 def bench(grid: SweepGrid = SweepGrid(), workers: int | None = None, options: SolverOptions = DEFAULT_OPTIONS,

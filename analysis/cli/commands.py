@@ -1,0 +1,133 @@
+"""The solving and reporting subcommands: each parses nothing, calls one library function and prints."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from compliant_grasp import sim
+from compliant_grasp.analysis import solver
+from compliant_grasp.analysis.jobs import report_videos, run_sweeps, validate, write_report
+from compliant_grasp.analysis.runs import make_executor
+from compliant_grasp.analysis.store import ResultStore
+from compliant_grasp.models import (
+    PAPER_GRID, QUICK_GRID, FingerDesign, GraspObject, JamRule, Link1Policy, ParameterError, Scenario, Status,
+    SweepGrid,
+)
+from compliant_grasp.models.mjcf import write_model
+from compliant_grasp.videos import render_gallery, render_trial
+
+from .parser import BACKENDS
+
+def _params(args):
+    design = FingerDesign(args.phi1, args.phi2, args.k_ratio)
+    scenario = Scenario(mu=args.mu, link1_policy=getattr(args, "link1_policy", Link1Policy.PUSH),
+                        jam_rule=getattr(args, "jam_rule", JamRule.SNAP))
+    return design, scenario
+
+
+def _print(obj, as_json):
+    if as_json:
+        print(json.dumps(obj, indent=None, default=str))
+    else:
+        for key, value in obj.items():
+            print(f"{key}: {value}")
+
+
+def cmd_model(args):
+
+    design, scenario = _params(args)
+    paths = write_model(design, GraspObject(args.r, args.xc), scenario, path=args.output)
+    for path in paths:
+        print(path)
+
+
+_BACKENDS = {solver.BACKEND: solver, sim.BACKEND: sim}  # both implement models.Backend
+
+
+def _backend(name: str):
+    """The backend module of a name (``--backend``): both take the same arguments."""
+    return _BACKENDS[name]
+
+
+def cmd_trial(args):
+    design, scenario = _params(args)
+    result = _backend(args.backend).run_trial(
+        design, GraspObject(args.r, args.xc), scenario, reading=args.closure, fingers=args.fingers)
+    _print(result.to_json(), args.json)
+    return 0 if result.status is Status.OK else 1
+
+
+def cmd_xcmax(args):
+    design, scenario = _params(args)
+    scan = _backend(args.backend).xc_max(design, args.r, scenario, reading=args.closure, fingers=args.fingers)
+    out = {
+        "backend": args.backend,
+        "xc_max": scan.xc_max,
+        "outcome_beyond": scan.outcome_beyond.value if scan.outcome_beyond is not None else None,
+        "closure": args.closure.name, "link1_policy": scenario.link1_policy.value, "fingers": args.fingers.value,
+        "trials": len(scan.xcs),
+    }
+    _print(out, args.json)
+
+
+def cmd_render(args):
+    """Render one trial, or the gallery; the GL backend is chosen inside, before MuJoCo's renderer binds it."""
+
+    kw = dict(fps=args.fps, width=args.width, height=args.height, seconds=args.seconds, gl=args.gl,
+              ghost=not args.no_ghost)
+    if args.gallery:
+        scenario = Scenario(mu=args.mu, link1_policy=args.link1_policy)
+        gallery = render_gallery(args.output, scenario, reading=args.closure, fingers=args.fingers, **kw)
+        for entry in gallery.entries:
+            print(entry.line())
+        print(f"contact sheet: {gallery.sheet}")
+        if gallery.missing:
+            print(f"no example found for: {', '.join(c.value for c in gallery.missing)}")
+        return 0
+    missing = [f"--{n.replace('_', '-')}" for n in ("phi1", "phi2", "r", "xc") if getattr(args, n) is None]
+    if missing:
+        raise ParameterError(f"{', '.join(missing)} required unless --gallery is given")
+    design, scenario = _params(args)
+    out = render_trial(design, GraspObject(args.r, args.xc), args.output, scenario, reading=args.closure,
+                       fingers=args.fingers, **kw)
+    print(f"{out.path}: {out.frames} frames {out.width}x{out.height} at {out.fps:g} fps in {out.seconds:.1f} s; "
+          f"engine {out.engine_outcome.value if out.engine_outcome else 'error'}, "
+          f"analytic {out.analytic_outcome.value if out.analytic_outcome else '-'}")
+    return 0
+
+
+def cmd_sweep(args):
+
+    grid = SweepGrid(args.phi_step, args.k_ratio, args.r, args.mu, args.xc_step)
+    backends = BACKENDS if args.backend == "both" else (args.backend,)
+    policies = ("push", "actuate") if args.link1_policy == "both" else (args.link1_policy,)
+    with make_executor(args.executor, args.ray_address, args.ray_cpus, args.ray_task_trials,
+                       args.ray_task_cpus) as executor:
+        summaries = run_sweeps(grid, backends, policies, args.store, executor=executor, jam_rule=args.jam_rule)
+        sys.stderr.write(executor.line() + "\n")
+    return 1 if any(s.errors for s in summaries) else 0
+
+
+def cmd_report(args):
+
+    base = QUICK_GRID if args.quick else PAPER_GRID
+    grid = base if args.phi_step is None else SweepGrid(args.phi_step, base.k_ratios, base.radii, base.mu, base.xc_step)
+    videos = report_videos(args.store, args.output, grid, sys.stderr) if args.videos else None
+    print(write_report(args.store, args.output, summaries=(), videos=videos, grid=grid))
+
+
+def cmd_validate(args):
+
+    print(validate(args.store, args.output, quick=args.quick))
+
+
+def cmd_export(args):
+
+    with ResultStore(args.store) as store:
+        if args.output == "-":
+            n = store.export_csv(sys.stdout, args.backend)
+        else:
+            with open(args.output, "w", newline="") as f:
+                n = store.export_csv(f, args.backend)
+    sys.stderr.write(f"{n} rows exported\n")

@@ -1,0 +1,45 @@
+"""The ``compliant-grasp`` command: parse, call one library function, print.
+
+Bad arguments and library errors (:class:`ParameterError`) exit with status 2
+and one line on stderr; any other error of this package exits 1 with one line.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from compliant_grasp.models import CompliantGraspError, ParameterError
+
+from . import commands, study_commands
+from .parser import build_parser
+
+COMMANDS = {
+    "sensitivity": study_commands.cmd_sensitivity,
+    "study": study_commands.cmd_study,
+    "optimum": study_commands.cmd_optimum,
+    "bench": study_commands.cmd_bench,
+    "convergence": study_commands.cmd_convergence,
+    "sweep": commands.cmd_sweep,
+    "report": commands.cmd_report,
+    "validate": commands.cmd_validate,
+    "export": commands.cmd_export,
+    "model": commands.cmd_model,
+    "trial": commands.cmd_trial,
+    "xcmax": commands.cmd_xcmax,
+    "render": commands.cmd_render,
+}
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if None not in (getattr(args, "phi1", None), getattr(args, "phi2", None)):
+            commands._params(args)  # validate the design before any work, for every command
+        rc = COMMANDS[args.command](args)
+    except ParameterError as e:
+        sys.stderr.write(f"compliant-grasp {args.command}: error: {e}\n")
+        return 2
+    except CompliantGraspError as e:
+        sys.stderr.write(f"compliant-grasp {args.command}: error: {e}\n")
+        return 1
+    return rc or 0

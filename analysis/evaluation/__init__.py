@@ -1,0 +1,23 @@
+"""What the stored trials say: workspaces, the comparison of the two backends, the paper's claims, the readings.
+
+Public surface: :func:`load_scans` and :func:`workspace` (``(xc)max`` of every
+design under any reading, from the store, without solving),
+:func:`confusion` and :func:`xc_max_agreement` (engine against analytic),
+:func:`evaluate` (the paper's claims on a workspace) and
+:func:`reading_study` / :func:`threshold_curves` (how the results depend on
+the named readings).
+"""
+
+from .claims import ClaimResult, evaluate
+from .compare import LABELS, Confusion, Disagreement, XcMaxAgreement, confusion, non_degenerate, xc_max_agreement
+from .reading_study import (
+    NAMED_DESIGNS, PAPER_XC_MAX, READINGS, StudyRow, ThresholdCurve, reading_study, threshold_curves,
+)
+from .workspace import CellWorkspace, Scans, Workspace, dominant_options, load_scans, workspace
+
+__all__ = [
+    "CellWorkspace", "ClaimResult", "Confusion", "Disagreement", "LABELS", "NAMED_DESIGNS", "PAPER_XC_MAX",
+    "READINGS", "Scans", "StudyRow", "ThresholdCurve", "Workspace", "XcMaxAgreement", "confusion",
+    "dominant_options", "evaluate", "load_scans", "non_degenerate", "reading_study", "threshold_curves",
+    "workspace", "xc_max_agreement",
+]

@@ -1,0 +1,108 @@
+"""The validation report: ``index.html`` (figures next to it) and ``summary.json``, from the store.
+
+It opens with the verdict (does the engine reproduce the analytic mechanics,
+and which of the paper's claims hold on each side), then the agreement
+statistics, the figures, the engine options and convergence evidence, the
+reading study and the claims table. :func:`build_report` collects
+(:mod:`.collect`), draws (:mod:`.figures`), and writes the JSON summary and
+the page (:mod:`.html_page`).
+"""
+
+from __future__ import annotations
+
+import json
+from datetime import datetime, timezone
+from pathlib import Path
+
+from compliant_grasp.analysis.store import ResultStore
+from compliant_grasp.models import FingerDesign, SweepGrid
+
+from . import figures
+from .beyond import beyond_sections
+from .collect import OPTIMUM, ReportData, collect
+from .html_page import render_page
+
+
+def draw_figures(d: ReportData, out: Path) -> list:
+    """Figures 4, 5, the difference map, the path overlays and Figure 6 (FigureFile list, None left out)."""
+    figs = []
+    top = max((w.value for ws in d.default.values() for w in ws.cells.values() if w.complete), default=1.0)
+    for b, ws in d.default.items():
+        figs.append(figures.figure4(ws, out, f"figure4_{b}", d.label, vmax=top))
+    if len(d.default) == 2:
+        figs.append(figures.difference_map(d.default["analytic"], d.default["engine"], out, "figure4_difference",
+                                           d.label))
+    for b, ws in d.default.items():
+        figs.append(figures.figure5(ws, out, f"figure5_{b}", d.label))
+    if d.cases:
+        how = ("analytic overlay paths rerun at full resolution, engine paths as stored (decimated to 12 steps)"
+               if d.overlays_rerun else "overlay paths as stored (decimated to 12 steps per finger)")
+        figs.append(figures.path_overlays(d.cases, out, "path_overlays", f"{d.label}; {how}"))
+    opt = d.default["analytic"].cells.get(OPTIMUM) if "analytic" in d.default else None
+    design = FingerDesign(OPTIMUM[0], OPTIMUM[1], OPTIMUM[2])
+    if opt is not None and opt.xc_max is not None:
+        t = d.push["analytic"].trial(OPTIMUM, opt.xc_max)
+        f = t.right if t is not None else None
+        figs.append(figures.figure6(design, OPTIMUM[3], opt.xc_max, (f.theta1, f.theta2) if f is not None else None,
+                                    out, "figure6", d.label, f.travel if f is not None else None,
+                                    f.first_contact_yc if f is not None else None))
+    else:
+        figs.append(figures.figure6(design, OPTIMUM[3], 0.4, None, out, "figure6", d.label))
+    return [f for f in figs if f is not None]
+
+
+def summary_json(d: ReportData, store: ResultStore, figs: list, summaries, videos, beyond_summary: dict,
+                 generated: str) -> dict:
+    """``summary.json``: the verdict and every figure of the report, machine-readable."""
+    return {
+        "generated": generated,
+        "version": store.version, "grid": d.label, "quick": d.quick,
+        "store": {"path": store.path, "size_bytes": store.size_bytes(),
+                  "trials": {b: len(r) for b, r in d.rows.items()}},
+        "verdict": {"headline": d.head, "explanation": d.explanation},
+        "default_reading": {"closure": d.reading.name, "link1_policy": "push", "fingers": d.fingers.value},
+        "confusion": d.conf.to_json() if d.conf else None,
+        "xc_max_agreement": d.agreement.to_json() if d.agreement else None,
+        "confusion_non_degenerate": d.conf_nd.to_json() if d.conf_nd else None,
+        "xc_max_agreement_non_degenerate": d.agreement_nd.to_json() if d.agreement_nd else None,
+        "claims": {b: [c.to_json() for c in cs] for b, cs in d.claims.items()},
+        "reading_study": [r.to_json() | ({"xc_max_share_within_0.02": d.study_agreement[k].share_002}
+                                         if (k := (r.policy, r.reading.name, r.fingers)) in d.study_agreement else {})
+                          for r in d.study],
+        "threshold_curves": [c.to_json() for c in d.curves],
+        "sweeps": [s.to_json() for s in summaries],
+        "engine_options": d.engine_options,
+        "convergence": d.convergence,
+        "videos": videos,
+        "figures": [f.to_json() for f in figs],
+        "beyond_the_paper": beyond_summary,
+    }
+
+
+def build_report(store: ResultStore, grid: SweepGrid, out_dir, summaries=(), videos=None,
+                 rerun_overlays: bool = True) -> Path:
+    """Write index.html, summary.json and the figures into out_dir; returns index.html's path.
+
+    rerun_overlays: rerun the overlay trials on the analytic solver for full-resolution paths
+        (otherwise, and always for the engine, the stored decimated paths are drawn).
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    d = collect(store, grid, rerun_overlays)
+    figs = draw_figures(d, out)
+    threshold_fig = figures.threshold_figure(d.curves, out, "threshold_curves", d.label)
+    conv_fig = None
+    if d.convergence:
+        figures.convergence_figure(d.convergence, out / "convergence.png")
+        conv_fig = "convergence.png"
+    # the beyond-the-paper studies are run by their own commands and saved next to the store
+    beyond_html, beyond_summary, beyond_figs = beyond_sections(store.path, out)
+    generated = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    all_figs = figs + ([threshold_fig] if threshold_fig else []) + beyond_figs
+    summary = summary_json(d, store, all_figs, summaries, videos, beyond_summary, generated)
+    (out / "summary.json").write_text(json.dumps(summary, indent=1, default=str))
+    page = render_page(d, figs, threshold_fig, conv_fig, beyond_html, summaries, videos, store.version, store.path,
+                       store.size_bytes(), generated)
+    index = out / "index.html"
+    index.write_text(page)
+    return index

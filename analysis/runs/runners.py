@@ -1,0 +1,96 @@
+"""The two backends as a sweep runs them: how trials are batched, and when a scan may stop."""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+
+from compliant_grasp import sim
+from compliant_grasp.analysis import solver
+from compliant_grasp.models import (
+    TWO_POINT, ClosureReading, EngineOptions, FingersOption, Spec, TrialResult,
+)
+
+from .pool import Unfinished, guarded_map
+
+IN_FLIGHT = 3000  # trials in flight in a streaming sweep: the engine's 2048 slots stay full
+
+
+@dataclass
+class Runner:
+    """A backend as the sweep sees it.
+
+    name: the backend name stored with each row ('analytic' or 'engine').
+    options: the backend's options (part of every row's key), or None.
+    run: maps a list of trials to an iterator of lists of finished results
+        (each list is committed at once; yield as soon as results finish); an
+        :class:`Unfinished` in a list is a trial the backend gave up on.
+    chunk: xc values per cell in flight (0: as many as keep about IN_FLIGHT trials in
+        flight, see :func:`lookahead`), or None for whole scans at once.
+    stop: with a chunk, the (reading, fingers) whose first success ends a scan.
+    """
+
+    name: str
+    options: dict | None
+    run: Callable[[list[Spec]], Iterator[list[TrialResult | Unfinished]]]
+    chunk: int | None = None
+    stop: tuple[ClosureReading, FingersOption] = (TWO_POINT, FingersOption.INDEPENDENT)
+
+    @property
+    def streaming(self) -> bool:
+        """Whether scans stream (a few xc values per cell in flight, stopping at the first success)."""
+        return self.chunk is not None
+
+
+def lookahead(runner: Runner, scans: int) -> int:
+    """xc values per cell in flight: the runner's chunk, or enough for about IN_FLIGHT trials over the
+    scans still running (so the batch stays full as scans finish)."""
+    return runner.chunk or max(2, math.ceil(IN_FLIGHT / max(scans, 1)))
+
+
+def _solve_chunk(specs: list[Spec]) -> list[TrialResult]:
+    return [t for group in solver.run_trials(specs) for t in group]
+
+
+def _cell(spec: Spec) -> tuple:
+    design, obj, _ = spec
+    return design.phi1_deg, design.phi2_deg, design.k_ratio, obj.r
+
+
+def analytic_runner(workers: int | None = None, step: int = 128, timeout_s: float = 30.0) -> Runner:
+    """The analytic solver, whole scans at once, chunks of step trials on worker processes (one per CPU).
+
+    A trial the solver does not finish within 5 s alone (see :func:`guarded_map`) is reported as
+    :class:`Unfinished` (an error, never stored), and so are the rest of its scan's trials, so that a
+    rerun retries them.
+    """
+    n = workers or os.cpu_count() or 1
+
+    def run(specs: list[Spec]) -> Iterator[list[TrialResult | Unfinished]]:
+        hung: set[tuple] = set()
+
+        def timed_out(spec: Spec) -> Unfinished:
+            if _cell(spec) in hung:
+                return Unfinished(spec, "skipped: another trial of this xc scan did not finish")
+            hung.add(_cell(spec))
+            return Unfinished(spec, "the analytic solver did not finish this trial within 5 s")
+
+        chunks = [specs[i:i + step] for i in range(0, len(specs), step)]
+        yield from guarded_map(_solve_chunk, chunks, n, timeout_s, timed_out, skip=lambda spec: _cell(spec) in hung)
+
+    return Runner(solver.BACKEND, solver.SOLVER_OPTIONS, run, None)
+
+
+def engine_runner(engine_options: EngineOptions | None = None, chunk: int | None = None,
+                  stop: tuple[ClosureReading, FingersOption] = (TWO_POINT, FingersOption.INDEPENDENT)) -> Runner:
+    """The MuJoCo driver's streaming sweep: chunk xc values per cell in flight (None: enough to keep
+    the batch full, see :func:`lookahead`), each scan ending at its first success under stop (the
+    paper's scan, under the default reading)."""
+    opts = engine_options or sim.DEFAULT_OPTIONS
+
+    def run(specs) -> Iterator[list[TrialResult]]:
+        yield from sim.run_trials(specs, opts)
+
+    return Runner(sim.BACKEND, opts.as_dict(), run, chunk or 0, stop)

@@ -1,0 +1,218 @@
+"""Sweep orchestration: run a design grid on a backend, skipping what the store holds.
+
+A *cell* is one xc scan: a design (phi1, phi2, k1/k2), an object radius and a
+scenario. Its xc values come from :func:`models.xc_scan` (outside in, pruned by
+geometry). A backend runner either takes whole scans at once (the analytic
+solver: every xc of every cell is solved, so every reading can be applied
+later), or streams (the engine): each cell keeps a few xc values in flight on
+one queue that the backend reads while it runs, the next xc of a cell joining
+as one of its trials fails, and the cell stops at its first success under the
+runner's ``stop`` reading, as the paper's scan does (the trials still in flight
+then finish and are stored too). Every weaker reading succeeds there too, so
+the stored trials give the ``(xc)max`` of the stop reading and of every weaker
+one, and the outcome just outside it; stricter readings need whole scans (``stop=None``), which
+:func:`run_sweep` can run for chosen cells only.
+
+With ``link1_policy=actuate`` only trials whose first contact is on link 1 push
+differently (SPEC section 2, item 3); a stored ``push`` trial of the same
+backend and options without a link-1 first contact *is* the ``actuate`` trial,
+and is used instead of solving again (:func:`actuate_reusable`).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+from compliant_grasp.analysis.store import ResultStore, StoredTrial
+from compliant_grasp.models import (
+    ClosureReading, FingerDesign, FingersOption, GraspObject, Link1Policy, Outcome, Scenario, Status, SweepGrid,
+    TrialQueue, TrialResult, actuate_reusable, xc_scan,
+)
+
+from .pool import Unfinished
+from .progress import Progress
+from .runners import Runner, lookahead
+
+
+def succeeds(trial: StoredTrial | TrialResult, stop: tuple[ClosureReading, FingersOption]) -> bool:
+    """Success under a (reading, fingers) pair; judging success never needs the path."""
+    t = trial.trial() if isinstance(trial, StoredTrial) else trial
+    return t.outcome_under(*stop)[0] is Outcome.SUCCESS
+
+
+@dataclass
+class SweepSummary:
+    """What one sweep (backend, link-1 policy) did."""
+
+    backend: str
+    link1_policy: str
+    cells: int
+    trials_run: int = 0
+    skipped_stored: int = 0
+    reused_push: int = 0
+    errors: int = 0
+    wall_s: float = 0.0
+    error_messages: list[str] = field(default_factory=list)
+    note: str = ""
+
+    def line(self) -> str:
+        note = f", {self.note}" if self.note else ""
+        return (f"{self.backend} ({self.link1_policy}{note}): {self.cells} scans, {self.trials_run} trials run, "
+                f"{self.skipped_stored} skipped as stored, {self.reused_push} reused from push, "
+                f"{self.errors} errors, wall time {self.wall_s:.1f} s")
+
+    def to_json(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k != "error_messages"} | {
+            "first_errors": self.error_messages[:5]}
+
+
+def cells(grid: SweepGrid) -> list[tuple[FingerDesign, float]]:
+    """The grid's scans: every design at every radius."""
+    return [(d, r) for r in grid.radii for d in grid.designs()]
+
+
+@dataclass
+class _Scan:
+    """One cell's xc scan as the sweep walks it, outside in.
+
+    xcs: the xc values to visit [l]; pos: how many of them were visited;
+    flying: trials of this scan queued and not yet finished; finished: it
+    found its first success (a streaming scan stops there); closed: it no
+    longer counts towards the lookahead.
+    """
+
+    design: FingerDesign
+    r: float
+    xcs: list[float]
+    pos: int = 0
+    flying: int = 0
+    finished: bool = False
+    closed: bool = False
+
+    def exhausted(self) -> bool:
+        return self.finished or (self.pos >= len(self.xcs) and self.flying == 0)
+
+
+class _Sweep:
+    """The state of one :func:`run_sweep`: what the store held, each scan's progress, the queue."""
+
+    def __init__(self, grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Scenario, only, xcs,
+                 progress_stream, every_s: float, note: str):
+        self.runner, self.store, self.scenario = runner, store, scenario
+        self.policy = scenario.link1_policy
+        self.push_scenario = scenario.replace(link1_policy=Link1Policy.PUSH)
+        wanted = None if only is None else set(only)
+        self.scans = [_Scan(d, r, [float(x) for x in (xc_scan(d, r, grid.xc_step) if xcs is None else xcs(d, r))])
+                      for d, r in cells(grid) if wanted is None or (d.phi1_deg, d.phi2_deg, d.k_ratio, r) in wanted]
+        self.summary = SweepSummary(runner.name, self.policy.value, len(self.scans), note=note)
+        # what the store held when the sweep began (without paths); trials run now are not kept in memory
+        self.stored: dict[str, StoredTrial] = {s.key: s for s in store.trials(runner.name)}
+        self.progress = Progress(f"{runner.name} ({self.policy.value})", sum(len(s.xcs) for s in self.scans),
+                                 progress_stream, every_s)
+        self.queue = TrialQueue()
+        self.owner: dict[str, int] = {}  # streaming only: the scan each queued trial belongs to
+        self.running = len(self.scans)  # scans not closed, for the lookahead
+
+    def key(self, design: FingerDesign, obj: GraspObject, scenario: Scenario) -> str:
+        return self.store.key(self.runner.name, design, obj, scenario, self.runner.options)
+
+    def known(self, design: FingerDesign, obj: GraspObject) -> tuple[StoredTrial | None, bool]:
+        """The stored trial (or the reusable push trial, flagged True), or None."""
+        hit = self.stored.get(self.key(design, obj, self.scenario))
+        if hit is not None or self.policy is Link1Policy.PUSH:
+            return hit, False
+        push = self.stored.get(self.key(design, obj, self.push_scenario))
+        if push is not None and actuate_reusable(push):
+            return push, True
+        return None, False
+
+    def fill(self, i: int) -> None:
+        """Queue scan i's next xc values (up to its share in flight), skipping what the store holds."""
+        scan, streaming = self.scans[i], self.runner.streaming
+        ahead = lookahead(self.runner, self.running) if streaming else None
+        while not scan.finished and scan.pos < len(scan.xcs) and (ahead is None or scan.flying < ahead):
+            obj = GraspObject(scan.r, scan.xcs[scan.pos])
+            scan.pos += 1
+            hit, reused = self.known(scan.design, obj)
+            if hit is None:
+                self.queue.put((scan.design, obj, self.scenario))
+                if streaming:
+                    self.owner[self.key(scan.design, obj, self.scenario)] = i
+                scan.flying += 1
+                continue
+            if reused:
+                self.summary.reused_push += 1
+            else:
+                self.summary.skipped_stored += 1
+            self.progress.advance(1)
+            if streaming and succeeds(hit, self.runner.stop):
+                scan.finished = True
+        if not scan.closed and scan.exhausted():
+            scan.closed = True
+            self.running -= 1
+
+    def finished(self, t: TrialResult) -> None:
+        """A streaming trial has ended: its scan may stop, or queue its next xc."""
+        i = self.owner.pop(self.key(t.design, t.obj, t.scenario), None)
+        if i is not None:
+            scan = self.scans[i]
+            scan.flying -= 1
+            scan.finished = scan.finished or succeeds(t, self.runner.stop)
+            self.fill(i)
+
+    def results(self) -> Iterator[list[TrialResult | Unfinished]]:
+        """The runner's result groups until the queue stays empty (a lazy backend drains it in one run)."""
+        while len(self.queue):
+            yield from self.runner.run(self.queue if self.runner.streaming else list(self.queue))
+
+
+def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Scenario | None = None,
+              stream=None, every_s: float = 10.0, commit_s: float = 0.2, only=None, xcs=None,
+              note: str = "") -> SweepSummary:
+    """Run every trial of the grid the store lacks; commit finished results at least every commit_s seconds.
+
+    A kill loses at most the trials in flight and those finished in the last
+    commit_s seconds (one transaction per commit keeps a 300k-trial sweep from
+    spending its time in commits).
+
+    grid: the designs, radii and xc step; its mu overrides the scenario's.
+    scenario: push speed, travel limit, link-1 policy and jam rule (default: the paper's).
+    stream: where progress goes (default stderr).
+    only: (phi1, phi2, k_ratio, r) cells to run, or None for every cell of the grid.
+    note: what this sweep is, for its summary line (e.g. which cells).
+    xcs: a function (design, r) -> the xc values to scan (descending, a subset of
+        ``xc_scan``'s), or None for the whole scan (the sensitivity study's window).
+    """
+    t0 = time.monotonic()
+    sweep = _Sweep(grid, runner, store, (scenario or Scenario()).replace(mu=grid.mu), only, xcs, stream, every_s,
+                   note)
+    summary = sweep.summary
+    for i in range(len(sweep.scans)):
+        sweep.fill(i)
+    pending: list[TrialResult] = []
+    last = time.monotonic()
+    for results in sweep.results():
+        for t in results:
+            summary.trials_run += 1
+            if isinstance(t, Unfinished):
+                summary.errors += 1
+                design, obj, _ = t.item
+                summary.error_messages.append(f"{design} {obj}: {t.message}")
+                continue
+            pending.append(t)
+            if t.status is Status.ERROR:
+                summary.errors += 1
+                summary.error_messages.append(f"{t.design} {t.obj}: {t.message}")
+            if runner.streaming:
+                sweep.finished(t)
+        if time.monotonic() - last >= commit_s:
+            store.put(pending, runner.options)
+            sweep.progress.advance(len(pending))
+            pending, last = [], time.monotonic()
+    store.put(pending, runner.options)
+    sweep.progress.advance(len(pending))
+    sweep.progress.finish()
+    summary.wall_s = time.monotonic() - t0
+    return summary
