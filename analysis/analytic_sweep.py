@@ -1,4 +1,4 @@
-"""The analytic solver over a whole design grid (SPEC section 5), fast: cells in parallel processes.
+"""The analytic solver over a whole design grid (problem.md section 5), fast: cells in parallel processes.
 
 A *cell* is one design and one object radius; its scan runs xc from outside in
 (pruned by geometry, :func:`models.xc_scan`) until every requested reading has

@@ -1,4 +1,4 @@
-"""The paper's claims (SPEC section 6), each evaluated automatically on a workspace.
+"""The paper's claims (problem.md section 6), each evaluated automatically on a workspace.
 
 Every claim is turned into a stated numerical test (``ClaimResult.test``) on
 one backend's workspace under one reading, and returns the numbers it used and
@@ -55,7 +55,7 @@ def _values(ws: Workspace, k: float, r: float) -> dict[tuple[float, float], floa
 
 def _has(ws: Workspace, ks=K_RATIOS, rs=RADII) -> bool:
     """Whether every needed panel exists and the scans of all its designs are complete, except
-    possibly degenerate ones (phi1 = 0 or phi2 = 0, SPEC section 2 item 5), which are then left out."""
+    possibly degenerate ones (phi1 = 0 or phi2 = 0, problem.md section 2 item 5), which are then left out."""
     panels = [ws.panel(k, r) for k in ks for r in rs]
     return all(p and all(w.complete for (p1, p2), w in p.items() if p1 > 0 and p2 > 0) for p in panels)
 
@@ -258,5 +258,5 @@ CLAIMS: tuple[Callable[[Workspace], ClaimResult], ...] = (
 
 
 def evaluate(ws: Workspace) -> list[ClaimResult]:
-    """Every SPEC section 6 claim on one workspace."""
+    """Every problem.md section 6 claim on one workspace."""
     return [c(ws) for c in CLAIMS]

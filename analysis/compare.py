@@ -20,7 +20,7 @@ Cell = tuple  # (phi1_deg, phi2_deg, k_ratio, r)
 
 
 def non_degenerate(cell: Cell) -> bool:
-    """Not on the degenerate edges phi1 = 0 or phi2 = 0 (SPEC section 2, item 5: tiny perturbations
+    """Not on the degenerate edges phi1 = 0 or phi2 = 0 (problem.md section 2, item 5: tiny perturbations
     change their outcome), which the report keeps but also leaves out of a second agreement figure."""
     return cell[0] > 0.0 and cell[1] > 0.0
 

@@ -1,4 +1,4 @@
-"""The compiled quasi-static push of one right finger (SPEC sections 2 and 4).
+"""The compiled quasi-static push of one right finger (problem.md sections 2 and 4).
 
 Everything here is scalar code compiled by numba (``cache=True``); the plain
 reading of the same equations, in full residual form, is :mod:`.statics`, and
@@ -284,7 +284,7 @@ def reach(kind, sol, y0, y1, slope, p, ref, out, work, dth_max):
 def slip_rate(kind, sol, y, p, ref, work):
     """d(slip coordinate)/dy of a sliding state [l per l of travel]: the finger's material point over the object.
 
-    Tip: r db/dy along t; link 2: r da2/dy - ds2/dy along the link (SPEC 2: the
+    Tip: r db/dy along t; link 2: r da2/dy - ds2/dy along the link (problem.md section 2: the
     sliding of the link's material point over the object). The unknown's rate
     comes from the implicit function theorem, dq/dy = -R_y / R_q.
     """

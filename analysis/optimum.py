@@ -61,7 +61,7 @@ class OptimumSettings:
     xatol_deg: Nelder-Mead's design tolerance [deg], > 0.
     maxfev: Nelder-Mead's largest number of objective evaluations, >= 1.
     margin_deg: the search keeps phi1 and phi2 >= margin_deg [deg], >= 0: away from the
-        degenerate edges phi1 = 0 and phi2 = 0 (SPEC section 2, item 5), where tiny
+        degenerate edges phi1 = 0 and phi2 = 0 (problem.md section 2, item 5), where tiny
         perturbations change the outcome.
     """
 
@@ -93,7 +93,7 @@ class OptimumSettings:
 
 
 def valid_design(phi1: float, phi2: float, margin: float = 0.0) -> bool:
-    """Whether (phi1, phi2) [deg] is a valid design (both >= 0, sum <= 90, SPEC section 1), both >= margin [deg]."""
+    """Whether (phi1, phi2) [deg] is a valid design (both >= 0, sum <= 90, problem.md section 1), both >= margin [deg]."""
     return phi1 >= margin - 1e-12 and phi2 >= margin - 1e-12 and phi1 + phi2 <= 90.0 + 1e-12
 
 
@@ -367,7 +367,7 @@ def optimum_study(k_ratios: Sequence[float] = (0.1, 1.0, 10.0), radii: Sequence[
                         tuple(panels), time.monotonic() - t0, engine_s, notes)
 
 
-# The SPEC's default reading, and beta_min = 60 deg of the reading study's family (the literal equator
+# problem.md's default reading, and beta_min = 60 deg of the reading study's family (the literal equator
 # reading gives no analytic success on the paper's grid, so it has no optimum to find).
 DEFAULT_READINGS = (TWO_POINT, ClosureReading(60.0))
 

@@ -1,8 +1,8 @@
-"""The reading study of SPEC section 3: how the paper's results depend on the named readings.
+"""The reading study of problem.md section 3: how the paper's results depend on the named readings.
 
 For each backend, closure reading, link-1 policy and fingers option: the nine
 panels' maxima of (xc)max, where the optimum lies, and the claim verdicts of
-SPEC section 6; and the threshold curve, (xc)max of the paper's named designs at
+problem.md section 6; and the threshold curve, (xc)max of the paper's named designs at
 r/l = 0.9 against beta_min from 0 to 90 deg. Everything is reclassified from
 stored trials; only ``actuate`` has its own (stored) sweep.
 """

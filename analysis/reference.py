@@ -1,6 +1,6 @@
 """A plain, slow reference push: the full equations of :mod:`.statics`, solved by scipy, fixed steps.
 
-It follows the same contact-state rules as the compiled kernel (SPEC section 2)
+It follows the same contact-state rules as the compiled kernel (problem.md section 2)
 but shares none of its reductions: every state is the full residual system in
 (th1, th2) plus its contact parameter and force, solved by
 ``scipy.optimize.fsolve`` from the previous step, on a uniform travel grid,

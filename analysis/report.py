@@ -231,7 +231,7 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, grid_label: str, 
     claims = {b: evaluate(ws) for b, ws in default.items()}
     head, explanation = _verdict(agreement, conf, claims) if conf else _verdict(None, None, claims)
     if agreement_nd is not None and agreement_nd.designs:
-        explanation += (f" Leaving out the degenerate designs (phi1 = 0 or phi2 = 0, SPEC section 2 item 5): "
+        explanation += (f" Leaving out the degenerate designs (phi1 = 0 or phi2 = 0, problem.md section 2 item 5): "
                         f"(xc)max within 0.02 for {100 * agreement_nd.share_002:.1f} % of {agreement_nd.designs} "
                         f"designs (within 0.01: {100 * agreement_nd.share_001:.1f} %), outcomes agree on "
                         f"{100 * conf_nd.agreement:.1f} % of {conf_nd.total} trials.")
@@ -369,7 +369,7 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, grid_label: str, 
                      "and th2 (crosses) at the end of each convergence trial against each halving level of the push "
                      "speed (left) and the time step (right), as plotted by the engine driver.</figcaption></figure>")
 
-    parts.append("<h2 id='reading-study'>Reading study (SPEC section 3)</h2>")
+    parts.append("<h2 id='reading-study'>Reading study (problem.md section 3)</h2>")
     parts.append("<p>Each row reclassifies the stored pushes under one closure reading and fingers option (the "
                  "actuate policy is its own sweep). Maxima of (xc)max per panel (k1/k2, r/l), with the designs "
                  "(phi1, phi2) where they lie, and the verdicts on the paper's claims. Rows whose scans are "
@@ -378,7 +378,7 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, grid_label: str, 
     parts.append(_study_html(study, study_agreement))
     parts.append(_figure_html(threshold_fig))
 
-    parts.append("<h2 id='claims'>The paper's claims (SPEC section 6)</h2>")
+    parts.append("<h2 id='claims'>The paper's claims (problem.md section 6)</h2>")
     parts.append("<p>Default reading (closure=two_point, link1_policy=push, fingers=independent). The optimum region "
                  "is the set of designs within 0.02 of a panel's maximum (xc)max.</p>")
     claim_rows = []

@@ -179,7 +179,7 @@ def run_trials(specs: Iterable[tuple[FingerDesign, GraspObject, Scenario]],
 def xc_max(design: FingerDesign, r: float, scenario: Scenario, reading: ClosureReading = TWO_POINT,
            fingers: FingersOption = FingersOption.INDEPENDENT, options: SolverOptions | None = None,
            step: float = 0.01) -> XcMax:
-    """(xc)max per SPEC section 5: scan xc from outside in (pruned by geometry) to the first success."""
+    """(xc)max per problem.md section 5: scan xc from outside in (pruned by geometry) to the first success."""
     reading = ClosureReading.parse(reading)
     fingers = FingersOption.parse(fingers)
     xcs, outcomes = [], []

@@ -7,7 +7,7 @@ by more than one xc step. The push speed is halved first, at the first time
 step; then the time step, at the chosen speed (the coarsest from which every
 further halving is certified, the rule of the six-trial study). Each verdict
 is given twice: over every cell, and off the degenerate edges (phi1 = 0 or
-phi2 = 0, SPEC section 2 item 5), where the straight finger's knee
+phi2 = 0, problem.md section 2 item 5), where the straight finger's knee
 bifurcation flips its branch with any perturbation, the push speed among
 them. Each setting's trials go to a store of their own, so the main store
 never mixes settings.

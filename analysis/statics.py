@@ -1,4 +1,4 @@
-"""The quasi-static equations of one finger in full, plain form (SPEC sections 1 and 2).
+"""The quasi-static equations of one finger in full, plain form (problem.md sections 1 and 2).
 
 The compiled kernel (:mod:`.kernel`) reduces each contact state to one unknown;
 this module writes the same physics without reductions, as residuals of the

@@ -16,7 +16,7 @@ Designs with ``reach < MIN_REACH`` (phi1 near 90 deg: a grasper with no width)
 are left out (NaN). The study reports where the optimum lies under this
 measure against the link-length one.
 
-Both use one closure reading and fingers option (default: the SPEC's default,
+Both use one closure reading and fingers option (default: problem.md's default,
 ``two_point`` and ``independent``), named in every output.
 """
 

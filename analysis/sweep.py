@@ -14,7 +14,7 @@ one, and the outcome just outside it; stricter readings need whole scans (``stop
 :func:`run_sweep` can run for chosen cells only.
 
 With ``link1_policy=actuate`` only trials whose first contact is on link 1 push
-differently (SPEC section 2, item 3); a stored ``push`` trial of the same
+differently (problem.md section 2, item 3); a stored ``push`` trial of the same
 backend and options without a link-1 first contact *is* the ``actuate`` trial,
 and is used instead of solving again (:func:`actuate_reusable`).
 """

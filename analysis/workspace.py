@@ -134,7 +134,7 @@ class CellWorkspace:
 
     @property
     def value(self) -> float:
-        """xc_max with None drawn as 0 (SPEC section 5: 0 when no grid value succeeds)."""
+        """xc_max with None drawn as 0 (problem.md section 5: 0 when no grid value succeeds)."""
         return 0.0 if self.xc_max is None else self.xc_max
 
 

@@ -1,4 +1,4 @@
-"""First contact of the approaching object with the rest-pose finger (SPEC section 2, item 1).
+"""First contact of the approaching object with the rest-pose finger (problem.md section 2, item 1).
 
 The object's centre moves down the line x = xc (in the grasper frame); it
 first touches the rest finger where the centre meets the top of the finger's
@@ -21,7 +21,7 @@ def first_contact(design: FingerDesign, r: float, xc: float) -> tuple[float, Con
         is the right finger at -xc).
     Returns (yc, site), or (nan, NONE) when the line x = xc misses the finger
     or the first contact would lie at or below the face (yc <= r: the object
-    reaches the face first, SPEC section 4 no_contact).
+    reaches the face first, problem.md section 4 no_contact).
     """
     ll = design.link_length
     a1, a2 = design.phi1, design.phi1 + design.phi2

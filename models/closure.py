@@ -1,4 +1,4 @@
-"""The one form-closure test of SPEC section 3, shared by both backends by construction."""
+"""The one form-closure test of problem.md section 3, shared by both backends by construction."""
 
 from __future__ import annotations
 

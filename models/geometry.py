@@ -1,4 +1,4 @@
-"""Finger kinematics and contact angles (SPEC section 1), in link lengths and radians.
+"""Finger kinematics and contact angles (problem.md section 1), in link lengths and radians.
 
 Everything is written for the right finger; the left finger is its mirror image
 in the y axis, so a left-finger quantity is the right-finger one with x negated.

@@ -1,4 +1,4 @@
-"""The paper's sweep (SPEC section 5): the design grid and the xc scan, pruned by geometry."""
+"""The paper's sweep (problem.md section 5): the design grid and the xc scan, pruned by geometry."""
 
 from __future__ import annotations
 
@@ -74,7 +74,7 @@ def xc_scan(design: FingerDesign, r: float, step: float = 0.01) -> np.ndarray:
 
 @dataclass(frozen=True)
 class XcMax:
-    """The workspace of one design and object radius (SPEC section 5).
+    """The workspace of one design and object radius (problem.md section 5).
 
     xc_max: largest grid xc with success [l], or None when no grid value succeeds.
     outcome_beyond: the outcome at the next grid value outside xc_max (at the

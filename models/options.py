@@ -1,4 +1,4 @@
-"""The named readings of the paper's ambiguities (SPEC sections 2 to 4).
+"""The named readings of the paper's ambiguities (problem.md sections 2 to 4).
 
 Each reading is an explicit option, never a buried constant: the link-1 policy
 changes the push itself, the closure reading and the fingers option only
@@ -15,7 +15,7 @@ from .errors import ParameterError
 
 
 class Link1Policy(str, enum.Enum):
-    """What happens after a first contact on link 1 (SPEC section 2, item 3)."""
+    """What happens after a first contact on link 1 (problem.md section 2, item 3)."""
 
     PUSH = "push"  # the push continues as for any other contact
     ACTUATE = "actuate"  # the robot stops and joint 2 closes inward until link 2 touches
@@ -26,7 +26,7 @@ class Link1Policy(str, enum.Enum):
 
 
 class JamRule(str, enum.Enum):
-    """What a push does where its quasi-static equilibrium branch ends (SPEC section 2, item 4)."""
+    """What a push does where its quasi-static equilibrium branch ends (problem.md section 2, item 4)."""
 
     SNAP = "snap"  # the finger jumps along the vanishing-viscosity flow and the push goes on
     STOP = "stop"  # the push ends ``jammed`` where equilibrium is lost
@@ -37,7 +37,7 @@ class JamRule(str, enum.Enum):
 
 
 class FingersOption(str, enum.Enum):
-    """How the pushes of the two fingers combine (SPEC section 4)."""
+    """How the pushes of the two fingers combine (problem.md section 4)."""
 
     INDEPENDENT = "independent"  # each finger's push runs to its own end
     COMMON_STOP = "common_stop"  # the robot stops when the first finger's push ends
@@ -59,7 +59,7 @@ def _parse_enum(cls, text, field):
 
 @dataclass(frozen=True)
 class ClosureReading:
-    """The form-closure test in use (SPEC section 3).
+    """The form-closure test in use (problem.md section 3).
 
     A two-point contact passes when ``max(beta) > beta_min`` and
     ``min(beta) < 90 deg``; ``beta_min=None`` is the paper's shorthand

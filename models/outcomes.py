@@ -1,4 +1,4 @@
-"""The outcome, contact-site and status vocabularies shared by both backends (SPEC section 4)."""
+"""The outcome, contact-site and status vocabularies shared by both backends (problem.md section 4)."""
 
 import enum
 
@@ -24,7 +24,7 @@ class ContactSite(str, enum.Enum):
 
 
 class ContactState(str, enum.Enum):
-    """The contact state of a recorded path step (SPEC section 2)."""
+    """The contact state of a recorded path step (problem.md section 2)."""
 
     FREE = "free"  # before first contact or after release
     TIP_STICK = "tip_stick"

@@ -89,7 +89,7 @@ class FingerDesign(_Params):
 
     @property
     def degenerate(self) -> str | None:
-        """'phi1=0' (starts at the deflection limit) or 'phi2=0' (straight finger), else None (SPEC 2.5)."""
+        """'phi1=0' (starts at the deflection limit) or 'phi2=0' (straight finger), else None (problem.md section 2.5)."""
         if self.phi1_deg == 0.0:
             return "phi1=0"
         if self.phi2_deg == 0.0:
@@ -126,8 +126,8 @@ class Scenario(_Params):
         push_speed: engine base speed [l/s], > 0.
         travel_limit: the largest travel after first contact considered [l], > 0;
             the object reaches the face long before the default.
-        link1_policy: 'push' or 'actuate' (SPEC section 2, item 3).
-        jam_rule: 'snap' or 'stop': what happens where equilibrium is lost (SPEC section 2, item 4).
+        link1_policy: 'push' or 'actuate' (problem.md section 2, item 3).
+        jam_rule: 'snap' or 'stop': what happens where equilibrium is lost (problem.md section 2, item 4).
     """
 
     mu: float = 2.0
@@ -161,7 +161,7 @@ SOLVERS = ("newton", "cg", "pgs")
 
 @dataclass(frozen=True)
 class EngineOptions(_Params):
-    """MuJoCo settings of the engine model (SPEC section 7).
+    """MuJoCo settings of the engine model (problem.md section 7).
 
     Attributes:
         timestep: simulation time step [s], > 0.

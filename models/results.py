@@ -34,7 +34,7 @@ class ContactPoint:
     """One contact at the end of a push, in the grasper frame at that step (base at the origin) [l].
 
     beta_rad is measured around the object's centre from -y, positive towards
-    this finger's side (SPEC section 3).
+    this finger's side (problem.md section 3).
     """
 
     site: ContactSite
@@ -107,7 +107,7 @@ class FingerPath:
 
 @dataclass(frozen=True)
 class SnapEvent:
-    """One jump of a finger whose equilibrium branch ended (SPEC section 2, item 4, ``jam_rule=snap``).
+    """One jump of a finger whose equilibrium branch ended (problem.md section 2, item 4, ``jam_rule=snap``).
 
     travel: robot travel since this finger's first contact at the jump [l] (frozen during it).
     th1_before, th2_before: deflections where equilibrium was lost [rad].
@@ -154,7 +154,7 @@ class FingerResult:
     snaps: tuple[SnapEvent, ...] = ()
 
     def outcome(self, reading: ClosureReading) -> Outcome | None:
-        """The SPEC section 4 outcome under a closure reading (None for an engine error)."""
+        """The problem.md section 4 outcome under a closure reading (None for an engine error)."""
         if self.status is Status.ERROR:
             return None
         if self.ending is Ending.TWO_POINT:
@@ -187,7 +187,7 @@ def _judged_at_stop(f: FingerResult, stop_yc: float, reading: ClosureReading) ->
 
 def combine_fingers(right: FingerResult, left: FingerResult, reading: ClosureReading,
                     fingers: FingersOption) -> tuple[Outcome | None, Finger]:
-    """The trial outcome from both fingers, and the finger it is credited to (SPEC section 4).
+    """The trial outcome from both fingers, and the finger it is credited to (problem.md section 4).
 
     Success if either finger succeeds (the right one first on a tie). Otherwise
     the failure of the finger that touched the object first (the larger

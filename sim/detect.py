@@ -89,7 +89,7 @@ def _warned(counters):
 
 @numba.njit(cache=True)
 def _passed_outside(t1, t2, tip, beta1, beta2, a1, a2):
-    """The object has passed the finger on the outside (SPEC section 2: released).
+    """The object has passed the finger on the outside (problem.md section 2: released).
 
     A side contact on a link's outer side (a capsule has one; the line model
     cannot touch there), or a tip contact more than 90 deg round the object
@@ -229,7 +229,7 @@ def _one_contact_at_the_knee(j, a1, a2, dist1, dist2, tip_tol, flags, vec, val):
     - A contact at the knee itself (within tip_tol of it, on either link): a
       circle through the knee cannot touch either link's line anywhere else
       without crossing it, so the other contact is not a second one.
-    SPEC section 2 needs "a second contact on the other link" for two-point
+    problem.md section 2 needs "a second contact on the other link" for two-point
     contact. The capsules still report two contacts in both cases while the
     object rolls over the knee (both end caps, or one link's end cap with the
     other's side inside the touch band). The contact kept is the nearer one

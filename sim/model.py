@@ -1,6 +1,6 @@
 """Compiled single-finger models for the driver, and the sensor layout it reads.
 
-The left finger at xc is the right finger at -xc (SPEC section 4: the object
+The left finger at xc is the right finger at -xc (problem.md section 4: the object
 is fixed and the base motion prescribed, so the fingers never interact), so
 every engine simulation holds the right finger only, and one compiled model
 per (design, r, scenario, engine) serves every xc: the object is a mocap body

@@ -1,4 +1,4 @@
-"""The claims of SPEC section 6 on synthetic workspaces whose verdicts are known by construction."""
+"""The claims of problem.md section 6 on synthetic workspaces whose verdicts are known by construction."""
 
 
 import pytest

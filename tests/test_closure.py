@@ -1,4 +1,4 @@
-"""The one closure test (SPEC section 3) and its named readings."""
+"""The one closure test (problem.md section 3) and its named readings."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""Finger kinematics and contact angles against SPEC section 1."""
+"""Finger kinematics and contact angles against problem.md section 1."""
 
 import math
 

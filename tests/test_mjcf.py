@@ -1,4 +1,4 @@
-"""The generated MJCF matches SPEC sections 1 and 7."""
+"""The generated MJCF matches problem.md sections 1 and 7."""
 
 import math
 import subprocess
@@ -24,7 +24,7 @@ def _site(model, data, name):
 
 @pytest.mark.parametrize("design", DESIGNS, ids=lambda d: f"{d.phi1_deg:g}-{d.phi2_deg:g}-{d.k_ratio:g}")
 def test_rest_geometry_matches_formulas(design):
-    """Joint 2 and tip of both fingers at rest equal SPEC section 1's formulas (left = mirror) to 1e-9."""
+    """Joint 2 and tip of both fingers at rest equal problem.md section 1's formulas (left = mirror) to 1e-9."""
     model = build_model(design, GraspObject(0.5, 0.3), Scenario())
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)

@@ -223,7 +223,7 @@ def test_link1_contact_matches_closed_form():
 
 
 def test_straight_finger_tip_contact_bends_the_knee_outward():
-    """phi2 = 0: the tip's inverse kinematics is singular at rest; SPEC 2.5 takes the knee-outward branch."""
+    """phi2 = 0: the tip's inverse kinematics is singular at rest; problem.md section 2.5 takes the knee-outward branch."""
     d = FingerDesign(45, 0, 1.0)
     f = solver.push_right(d, 0.3, 1.6, Scenario())
     assert f.first_contact.value == "tip"

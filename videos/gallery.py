@@ -1,7 +1,7 @@
 """A gallery: one video per outcome class from the paper's grid, the paper's optimum, and a contact sheet.
 
 Examples are found with the analytic solver (fast) on the paper's grid
-(SPEC section 5), confirmed with the engine where it agrees within a few
+(problem.md section 5), confirmed with the engine where it agrees within a few
 tries, then rendered; each entry records both backends' outcomes, so an
 example whose engine outcome differs says so.
 """
@@ -24,7 +24,7 @@ from .writer import check_folder
 
 CLASSES = (Outcome.SUCCESS, Outcome.INCOMPLETE_CLOSURE, Outcome.DEFLECTION_LIMIT, Outcome.RELEASED,
            Outcome.JAMMED, Outcome.NO_CONTACT)
-OPTIMUM = (FingerDesign(25.0, 45.0, 0.1), GraspObject(0.9, 0.4))  # the paper's near-optimum design (SPEC 6), a long push
+OPTIMUM = (FingerDesign(25.0, 45.0, 0.1), GraspObject(0.9, 0.4))  # the paper's near-optimum design (problem.md section 6), a long push
 # searched first: the paper's named designs, then a coarse pass over the grid
 NAMED = ((25.0, 45.0), (10.0, 25.0), (25.0, 40.0))
 
