@@ -16,12 +16,32 @@ installed (``pip install -e ".[cluster]"``).
 
 Ray is an optional dependency (the ``[cluster]`` extra); it is imported only
 when a Ray executor is entered.
+
+A task solves in a helper process that the Ray worker spawns once and reuses,
+never in the Ray worker itself: the analytic runner forks a worker pool, and a
+fork of a Ray worker (many threads, Ray's signal handlers) can deadlock on a
+lock another thread held at the fork, after which the pool's terminate waits on
+it forever. A spawned helper is a fresh single-threaded interpreter, so the
+backend's own pool forks from it safely.
+
+Entered on the main thread, the executor waits at most ``start_timeout_s`` for
+Ray to come up (or to connect) and otherwise raises :class:`RayStartError` with
+one line, which the CLI reports as an error (exit 2): a sweep never waits
+forever for its instance.
+A local instance is started with ``address="local"``, so neither ``RAY_ADDRESS``
+nor the last ``ray start``'s address file in Ray's temporary directory can send
+it to a dead cluster; ``temp_dir`` gives it a session directory of its own.
 """
 
 from __future__ import annotations
 
+import multiprocessing as mp
+import signal
 import sys
+import threading
 import time
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
 
@@ -32,6 +52,16 @@ from .sweep import Runner, Spec
 
 EXECUTORS = ("local", "ray")
 TASK_TRIALS = 512  # trials per Ray task: about 0.1 s of analytic work, a few s of engine work
+# Seconds a Ray instance may take to come up or accept the connection; a local one takes about 9 s here.
+START_TIMEOUT_S = 120.0
+
+
+class RayStartError(ParameterError):
+    """Ray did not come up (or refused the connection) within the executor's start timeout.
+
+    A ParameterError, so the CLI reports it in one line and exits 2, like the
+    address or CPU count that the user can change to fix it.
+    """
 
 
 def _slim(trial: TrialResult, path_points: int) -> TrialResult:
@@ -51,6 +81,75 @@ def _slim(trial: TrialResult, path_points: int) -> TrialResult:
 def _solve(run, specs: list[Spec], path_points: int) -> list[TrialResult]:
     """One task: every trial of specs through the backend's run function, paths slimmed."""
     return [_slim(t, path_points) for group in run(specs) for t in group]
+
+
+def _solve_pickled(blob: bytes) -> list[TrialResult]:
+    """:func:`_solve` on ``(run, specs, path_points)`` cloudpickled (run is a closure, beyond plain pickle)."""
+    from ray import cloudpickle
+
+    return _solve(*cloudpickle.loads(blob))
+
+
+# The Ray worker's helper process, spawned by the worker's first task and reused by the ones after it.
+_helper: ProcessPoolExecutor | None = None
+
+
+def _solve_in_helper(run, specs: list[Spec], path_points: int) -> list[TrialResult]:
+    """The Ray task: :func:`_solve` in this worker's spawned helper process (see the module docstring).
+
+    A helper that died (BrokenProcessPool) is replaced once for the task; a
+    second failure propagates, so the driver's ``ray.get`` raises it.
+    """
+    global _helper
+    from ray import cloudpickle
+
+    blob = cloudpickle.dumps((run, specs, path_points))
+    for attempt in (0, 1):
+        if _helper is None:
+            _helper = ProcessPoolExecutor(1, mp_context=mp.get_context("spawn"))
+        try:
+            return _helper.submit(_solve_pickled, blob).result()
+        except BrokenProcessPool:
+            _helper.shutdown(wait=False, cancel_futures=True)
+            _helper = None
+            if attempt:
+                raise
+
+
+def _init_within(ray, timeout_s: float, **kwargs) -> None:
+    """``ray.init(**kwargs)``, given at most timeout_s [s] when called on the main thread.
+
+    ray.init must run on the thread that uses Ray (a connection made on another
+    thread hangs the calls after it), so the bound is a SIGALRM timer whose
+    handler raises RayStartError inside the waiting ray.init; the previous
+    handler and timer are restored afterwards. On another thread no timer can
+    be set and ray.init is called unbounded. Errors ray.init raises become a
+    RayStartError with their first line. A half-started local instance is
+    ended by Ray's reaper when this process exits.
+    """
+    where = f"the Ray cluster at {kwargs['address']}" if kwargs.get("address") not in (None, "local") \
+        else "the local Ray instance"
+
+    def expired(signum, frame):
+        raise RayStartError(f"{where} did not come up within start_timeout_s={timeout_s:g} s; leftover Ray "
+                            f"processes or a stale session directory (temp_dir={kwargs.get('_temp_dir')}) "
+                            f"are the usual causes")
+
+    bounded = threading.current_thread() is threading.main_thread()
+    if bounded:
+        previous = signal.signal(signal.SIGALRM, expired)
+        signal.setitimer(signal.ITIMER_REAL, timeout_s)
+    try:
+        ray.init(**kwargs)
+    except RayStartError:
+        raise
+    except Exception as e:
+        first = (str(e).strip().splitlines() or [type(e).__name__])[0]
+        raise RayStartError(f"{where} did not come up: {first}") from None
+    finally:
+        if bounded:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, previous)
 
 
 @dataclass
@@ -93,18 +192,30 @@ class RayExecutor:
         of its worker's machine; reserve that many on a cluster to avoid
         oversubscription), > 0.
     path_points: path points the store keeps (see :func:`_slim`).
+    temp_dir: Ray's root temporary directory for a local instance (absolute,
+        short: Ray's socket paths inside it have a length limit; None: Ray's
+        default). Ignored with address.
+    start_timeout_s: the most seconds entering waits for Ray [s], > 0 (None:
+        ``START_TIMEOUT_S``).
     """
 
     name = "ray"
 
     def __init__(self, address: str | None = None, num_cpus: int | None = None, task_trials: int = TASK_TRIALS,
-                 task_cpus: float = 1.0, path_points: int = DEFAULT_PATH_POINTS, stream=None):
+                 task_cpus: float = 1.0, path_points: int = DEFAULT_PATH_POINTS, stream=None,
+                 temp_dir: str | None = None, start_timeout_s: float | None = None):
         if not (isinstance(task_trials, int) and task_trials >= 1):
             raise ParameterError(f"task_trials={task_trials!r} is out of range; valid: an integer >= 1")
         if not task_cpus > 0:
             raise ParameterError(f"task_cpus={task_cpus!r} is out of range; valid: > 0")
         if num_cpus is not None and not (isinstance(num_cpus, int) and num_cpus >= 1):
             raise ParameterError(f"num_cpus={num_cpus!r} is out of range; valid: an integer >= 1")
+        start_timeout_s = START_TIMEOUT_S if start_timeout_s is None else start_timeout_s
+        if not start_timeout_s > 0:
+            raise ParameterError(f"start_timeout_s={start_timeout_s!r} is out of range; valid: > 0 [s]")
+        if temp_dir is not None and not str(temp_dir).startswith("/"):
+            raise ParameterError(f"temp_dir={temp_dir!r} is out of range; valid: an absolute path")
+        self.temp_dir, self.start_timeout_s = temp_dir, start_timeout_s
         self.address, self.num_cpus = address, num_cpus
         self.task_trials, self.task_cpus, self.path_points = task_trials, task_cpus, path_points
         self.stream = stream if stream is not None else sys.stderr
@@ -121,11 +232,12 @@ class RayExecutor:
         if self._started:
             kw = dict(include_dashboard=False, log_to_driver=False, configure_logging=False)
             if self.address:
-                ray.init(address=self.address, **kw)
+                _init_within(ray, self.start_timeout_s, address=self.address, **kw)
             else:
-                ray.init(num_cpus=self.num_cpus, **kw)
+                _init_within(ray, self.start_timeout_s, address="local", num_cpus=self.num_cpus,
+                             _temp_dir=self.temp_dir, **kw)
         self._ray = ray
-        self._remote = ray.remote(num_cpus=self.task_cpus)(_solve)
+        self._remote = ray.remote(num_cpus=self.task_cpus)(_solve_in_helper)
         cpus = ray.cluster_resources().get("CPU", 0)
         where = f"cluster at {self.address}" if self.address else "a local Ray instance"
         self.stream.write(f"executor ray: {where}, {cpus:g} CPUs, {self.task_trials} trials per task\n")
@@ -169,10 +281,12 @@ class RayExecutor:
 
 
 def make_executor(name: str = "local", address: str | None = None, num_cpus: int | None = None,
-                  task_trials: int = TASK_TRIALS, task_cpus: float = 1.0, stream=None):
+                  task_trials: int = TASK_TRIALS, task_cpus: float = 1.0, stream=None, temp_dir: str | None = None,
+                  start_timeout_s: float | None = None):
     """The executor named ``local`` or ``ray`` (see :class:`RayExecutor` for the rest)."""
     if name == "local":
         return LocalExecutor()
     if name == "ray":
-        return RayExecutor(address, num_cpus, task_trials, task_cpus, stream=stream)
+        return RayExecutor(address, num_cpus, task_trials, task_cpus, stream=stream, temp_dir=temp_dir,
+                           start_timeout_s=start_timeout_s)
     raise ParameterError(f"executor={name!r} is not known; valid: {', '.join(EXECUTORS)}")
