@@ -40,9 +40,9 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
-from collections.abc import Iterator
 from dataclasses import dataclass, replace
 
 from compliant_grasp.models import FingerResult, NotBuiltError, ParameterError, TrialResult
@@ -52,7 +52,8 @@ from .sweep import Runner, Spec
 
 EXECUTORS = ("local", "ray")
 TASK_TRIALS = 512  # trials per Ray task: about 0.1 s of analytic work, a few s of engine work
-# Seconds a Ray instance may take to come up or accept the connection; a local one takes about 9 s here.
+# Seconds a Ray instance may take to come up or accept the connection [s]: a local instance needs
+# seconds, and the bound leaves a loaded machine many times that.
 START_TIMEOUT_S = 120.0
 
 
@@ -121,24 +122,28 @@ def _init_within(ray, timeout_s: float, **kwargs) -> None:
 
     ray.init must run on the thread that uses Ray (a connection made on another
     thread hangs the calls after it), so the bound is a SIGALRM timer whose
-    handler raises RayStartError inside the waiting ray.init; the previous
+    handler raises RayStartError inside the waiting ray.init, and again every
+    second after (a retry loop inside Ray may catch the first); the previous
     handler and timer are restored afterwards. On another thread no timer can
     be set and ray.init is called unbounded. Errors ray.init raises become a
     RayStartError with their first line. A half-started local instance is
     ended by Ray's reaper when this process exits.
     """
-    where = f"the Ray cluster at {kwargs['address']}" if kwargs.get("address") not in (None, "local") \
-        else "the local Ray instance"
+    if kwargs.get("address") not in (None, "local"):
+        where = f"the Ray cluster at {kwargs['address']}"
+        hint = "is the address right and the cluster running?"
+    else:
+        where = "the local Ray instance"
+        hint = (f"leftover Ray processes or a stale session directory (temp_dir={kwargs.get('_temp_dir')}) "
+                f"are the usual causes")
 
     def expired(signum, frame):
-        raise RayStartError(f"{where} did not come up within start_timeout_s={timeout_s:g} s; leftover Ray "
-                            f"processes or a stale session directory (temp_dir={kwargs.get('_temp_dir')}) "
-                            f"are the usual causes")
+        raise RayStartError(f"{where} did not come up within start_timeout_s={timeout_s:g} s; {hint}")
 
     bounded = threading.current_thread() is threading.main_thread()
     if bounded:
         previous = signal.signal(signal.SIGALRM, expired)
-        signal.setitimer(signal.ITIMER_REAL, timeout_s)
+        signal.setitimer(signal.ITIMER_REAL, timeout_s, 1.0)
     try:
         ray.init(**kwargs)
     except RayStartError:
