@@ -9,6 +9,7 @@ failure.
 import importlib.util
 import json
 import os
+import shutil
 import signal
 import sqlite3
 import subprocess
@@ -161,15 +162,19 @@ def test_ray_sweep_equals_local_sweep(tmp_path):
     child = subprocess.Popen([sys.executable, "-c", code, str(Path(__file__).parent), str(remote), temp_dir,
                               str(stats_path)], env=env, start_new_session=True,
                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    finished = False
     try:
         try:
             out, _ = child.communicate(timeout=RAY_LIMIT_S)
         except subprocess.TimeoutExpired:
-            pytest.fail(f"the Ray sweep did not finish within {RAY_LIMIT_S:g} s")
+            pytest.fail(f"the Ray sweep did not finish within {RAY_LIMIT_S:g} s (Ray's logs: {temp_dir})")
         t_ray = time.monotonic() - t0
         assert child.returncode == 0, f"the Ray sweep failed (exit {child.returncode}):\n{out[-3000:]}"
+        finished = True
     finally:
         left = _end_instance(child, temp_dir)
+        if finished:  # a failed run keeps Ray's logs for diagnosis
+            shutil.rmtree(temp_dir, ignore_errors=True)
     stats = json.loads(stats_path.read_text())
     rows = _table(local)
     print(f"ray: {stats['tasks']} tasks, {stats['trials']} trials, {t_ray:.1f} s (local {t_local:.1f} s)")
