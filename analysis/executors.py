@@ -36,6 +36,7 @@ it to a dead cluster; ``temp_dir`` gives it a session directory of its own.
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import signal
 import sys
 import threading
@@ -93,6 +94,27 @@ def _solve_pickled(blob: bytes) -> list[TrialResult]:
 
 # The Ray worker's helper process, spawned by the worker's first task and reused by the ones after it.
 _helper: ProcessPoolExecutor | None = None
+ORPHAN_POLL_S = 1.0  # how often a helper checks that its Ray worker still lives [s]
+
+
+def _exit_with(parent_pid: int) -> None:
+    """Helper initializer: end this process once its Ray worker (parent_pid) is gone.
+
+    The helper's end of its task queue never sees end-of-file (it holds the
+    queue's write end as well), so a helper whose worker was killed would wait
+    on it forever; a daemon thread polls the parent instead.
+    """
+    def watch():
+        while os.getppid() == parent_pid:
+            time.sleep(ORPHAN_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-ray-worker", daemon=True).start()
+
+
+def _spawn_helper() -> ProcessPoolExecutor:
+    """A one-process pool, spawned (a fresh interpreter, not a fork), that ends when this process is gone."""
+    return ProcessPoolExecutor(1, mp_context=mp.get_context("spawn"), initializer=_exit_with, initargs=(os.getpid(),))
 
 
 def _solve_in_helper(run, specs: list[Spec], path_points: int) -> list[TrialResult]:
@@ -107,7 +129,7 @@ def _solve_in_helper(run, specs: list[Spec], path_points: int) -> list[TrialResu
     blob = cloudpickle.dumps((run, specs, path_points))
     for attempt in (0, 1):
         if _helper is None:
-            _helper = ProcessPoolExecutor(1, mp_context=mp.get_context("spawn"))
+            _helper = _spawn_helper()
         try:
             return _helper.submit(_solve_pickled, blob).result()
         except BrokenProcessPool:

@@ -185,6 +185,37 @@ def test_ray_sweep_equals_local_sweep(tmp_path):
     assert not left, f"processes of the shut-down Ray instance still running 15 s later: {sorted(left)}"
 
 
+def _alive(pid: int) -> bool:
+    """Whether pid runs (a zombie waiting to be reaped has ended)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except (OSError, IndexError):
+        return False
+
+
+def test_a_helper_ends_when_its_ray_worker_is_killed():
+    # The child stands in for a Ray worker: it spawns its helper, learns the helper's pid, then is killed.
+    code = ("import os, time; from compliant_grasp.analysis.executors import _spawn_helper; "
+            "print(_spawn_helper().submit(os.getpid).result(), flush=True); time.sleep(120)")
+    child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        helper = int(child.stdout.readline())
+        assert helper != child.pid and _alive(helper)
+        os.kill(child.pid, signal.SIGKILL)
+        child.wait()
+        deadline = time.monotonic() + 10 * executors.ORPHAN_POLL_S + 5.0
+        while _alive(helper) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        alive = _alive(helper)
+        if alive:
+            os.kill(helper, signal.SIGKILL)
+        assert not alive, "the helper outlived its killed worker"
+    finally:
+        if child.poll() is None:
+            os.killpg(child.pid, signal.SIGKILL)
+            child.wait()
+
+
 def _slow_ray(init):
     """A stand-in ``ray`` module whose init is the given function (nothing initialised yet)."""
     return types.SimpleNamespace(is_initialized=lambda: False, init=init)
