@@ -39,6 +39,8 @@ import math
 import numpy as np
 from numba import njit
 
+from . import jump
+
 # Contact states: the order of models.outcomes.ContactState.
 FREE, TIP_STICK, TIP_SLIDE, LINK2_ROLL, LINK2_SLIDE, LINK1_ROLL, LINK1_SLIDE, ACTUATE, TWO_POINT = range(9)
 # Endings: the order of models.results.Ending, then an internal error.
@@ -49,7 +51,7 @@ SITE_LINK1, SITE_LINK2, SITE_TIP, SITE_NONE = range(4)
 # Why a push ended (index into solver.MESSAGES).
 (MSG_NONE, MSG_TWO_POINT, MSG_A1_ZERO, MSG_A1_PI, MSG_FACE, MSG_FACE_AT_CONTACT, MSG_FN_ZERO, MSG_PASSED,
  MSG_NO_CONTINUATION, MSG_CHATTER, MSG_NO_CONTACT, MSG_FACE_FIRST, MSG_STEP_LIMIT, MSG_ACTUATED,
- MSG_REVERSAL) = range(15)
+ MSG_REVERSAL, MSG_SNAP_BLOCKED, MSG_SNAP_ENDLESS, MSG_SNAP_CYCLE, MSG_SNAP_CLEAR) = range(19)
 
 # Events, in priority order when two cross within one bisection interval.
 (EV_NONE, EV_A1_ZERO, EV_A1_PI, EV_SECOND, EV_FN, EV_PASSED, EV_TIP_TO_LINK2, EV_LINK2_TO_TIP, EV_LINK2_KNEE,
@@ -465,16 +467,20 @@ def _enter(kind, sol, y, p, ref, work):
 
 
 @njit(cache=True)
-def push(phi1, phi2, kr, r, xc, mu, actuate, h_max, dth_max,
-         ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, info):
+def push(phi1, phi2, kr, r, xc, mu, actuate, snap, h_max, dth_max,
+         ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, snaps, info):
     """One right finger's push; fills the path arrays and returns the number of recorded steps.
 
     phi1, phi2 [rad], kr = k1/k2, r and xc [l], mu [-], actuate: link-1 policy
-    'actuate' when True; h_max: largest travel increment [l]; dth_max: largest
-    change of th1 or th2 in one step [rad]. Path arrays of shape (nmax,);
-    contacts (2, 4): site, x, y, beta [rad] of the final contacts; info (8,):
-    ending, first-contact site, yc0, number of contacts, message, travel,
-    number of state switches, steps tried.
+    'actuate' when True; snap: jam rule 'snap' when True (a loss of equilibrium
+    jumps, :func:`_jump`), else 'stop' (it ends the push jammed); h_max: largest
+    travel increment [l]; dth_max: largest change of th1 or th2 in one step
+    [rad]. Path arrays of shape (nmax,); a jump records its configurations
+    before and after as two steps at the same travel. contacts (2, 4): site, x,
+    y, beta [rad] of the final contacts; snaps (smax, 6): travel [l], th1, th2
+    before, th1, th2 after [rad], landed state of each jump; info (9,): ending,
+    first-contact site, yc0, number of contacts, message, travel, number of
+    state switches, steps tried, number of jumps.
     """
     nmax = ys.shape[0]
     p = np.empty(7)
@@ -491,6 +497,11 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, h_max, dth_max,
     trial = np.zeros(NSOL)
     mid = np.zeros(NSOL)
     work = np.zeros(NSOL)
+    jout = np.zeros(jump.NJ)
+    trace = np.zeros((0, 3))
+    nsnap = 0
+    last_snap = -1.0
+    snap_chatter = 0
     info[:] = 0.0
     contacts[:, :] = 0.0
     site, yc0, param = first_contact(phi1, phi2, r, xc)
@@ -633,54 +644,118 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, h_max, dth_max,
             info[0] = END_RELEASED
             info[4] = MSG_FN_ZERO if ev == EV_FN else MSG_PASSED
             break
+        loss = MSG_NONE
         if ev == EV_NO_SOLUTION:
-            info[0] = END_JAMMED
-            info[4] = MSG_NO_CONTINUATION
-            break
-        if ev == EV_CONE:
-            # leave the cone on the side the force is heading: the one sliding direction through this point
-            solve(kind, sol[Q], hi, p, ref, mid, work)
-            new = TIP_SLIDE if kind == TIP_STICK else LINK2_SLIDE
-            ref[R_SIGMA] = 1.0 if mid[FT] >= 0.0 else -1.0
-        elif ev == EV_SLIP:
-            new = TIP_STICK if kind == TIP_SLIDE else LINK2_ROLL
-        elif ev == EV_TIP_TO_LINK2:
-            # the same contact point and force: a sliding contact goes on sliding the same way
-            new = LINK2_SLIDE if kind == TIP_SLIDE else LINK2_ROLL
-        elif ev == EV_LINK2_TO_TIP:
-            new = TIP_SLIDE if kind == LINK2_SLIDE else TIP_STICK
-        elif ev == EV_LINK1_KNEE:
-            new = LINK2_ROLL
-        else:  # EV_LINK2_KNEE: a straight finger's contact passes the knee onto link 1
-            new = LINK1_SLIDE
-        if y - last_switch < CHATTER_TRAVEL:
-            chatter += 1
+            loss = MSG_NO_CONTINUATION
         else:
-            chatter = 0
-        last_switch = y
-        switches += 1
-        if chatter >= CHATTER:
+            if ev == EV_CONE:
+                # leave the cone on the side the force is heading: the one sliding direction through this point
+                solve(kind, sol[Q], hi, p, ref, mid, work)
+                new = TIP_SLIDE if kind == TIP_STICK else LINK2_SLIDE
+                ref[R_SIGMA] = 1.0 if mid[FT] >= 0.0 else -1.0
+            elif ev == EV_SLIP:
+                new = TIP_STICK if kind == TIP_SLIDE else LINK2_ROLL
+            elif ev == EV_TIP_TO_LINK2:
+                # the same contact point and force: a sliding contact goes on sliding the same way
+                new = LINK2_SLIDE if kind == TIP_SLIDE else LINK2_ROLL
+            elif ev == EV_LINK2_TO_TIP:
+                new = TIP_SLIDE if kind == LINK2_SLIDE else TIP_STICK
+            elif ev == EV_LINK1_KNEE:
+                new = LINK2_ROLL
+            else:  # EV_LINK2_KNEE: a straight finger's contact passes the knee onto link 1
+                new = LINK1_SLIDE
+            if y - last_switch < CHATTER_TRAVEL:
+                chatter += 1
+            else:
+                chatter = 0
+            last_switch = y
+            switches += 1
+            if chatter >= CHATTER:
+                loss = MSG_CHATTER
+            else:
+                q0 = _enter(new, sol, y, p, ref, work)
+                if not solve(new, q0, y, p, ref, trial, work):
+                    loss = MSG_NO_CONTINUATION
+                elif ev == EV_SLIP:
+                    # decide the graze: the stick must be inside the cone a little further on
+                    if not reach(new, trial, y, y + REVERSAL_PROBE, 0.0, p, ref, mid, work, dth_max) or \
+                            p[P_MU] * mid[FN] - abs(mid[FT]) < 0.0:
+                        loss = MSG_REVERSAL
+                    else:
+                        ref[R_GRACE] = y + REVERSAL_PROBE
+        if loss == MSG_NONE:
+            kind = new
+            sol[:] = trial
+            n = _record(n, y, kind, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
+            h = 1e-8
+            continue
+        if not snap:
             info[0] = END_JAMMED
-            info[4] = MSG_CHATTER
+            info[4] = loss
             break
-        q0 = _enter(new, sol, y, p, ref, work)
-        if not solve(new, q0, y, p, ref, trial, work):
+        # jam_rule 'snap': the equilibrium branch has ended, the finger jumps at this travel
+        if nsnap >= snaps.shape[0]:
             info[0] = END_JAMMED
-            info[4] = MSG_NO_CONTINUATION
+            info[4] = MSG_SNAP_CYCLE
             break
-        if ev == EV_SLIP:
-            # decide the graze: the stick must be inside the cone a little further on
-            if not reach(new, trial, y, y + REVERSAL_PROBE, 0.0, p, ref, mid, work, dth_max) or \
-                    p[P_MU] * mid[FN] - abs(mid[FT]) < 0.0:
-                info[0] = END_JAMMED
-                info[4] = MSG_REVERSAL
+        if y - last_snap < CHATTER_TRAVEL:
+            snap_chatter += 1
+        else:
+            snap_chatter = 0
+        last_snap = y
+        if snap_chatter >= CHATTER:
+            info[0] = END_JAMMED
+            info[4] = MSG_SNAP_CYCLE
+            break
+        ending, message, landed, kind_on, y_on = _jump(kind, sol, y, p, ref, trial, work, jout, trace)
+        if ending == END_JAMMED:
+            info[0] = END_JAMMED
+            info[4] = message
+            break
+        snaps[nsnap, 0] = y
+        snaps[nsnap, 1] = sol[TH1]
+        snaps[nsnap, 2] = sol[TH2]
+        snaps[nsnap, 3] = trial[TH1]
+        snaps[nsnap, 4] = trial[TH2]
+        snaps[nsnap, 5] = landed
+        nsnap += 1
+        if landed == FREE:
+            # at rest clear of the object: the rest pose at this travel, then the next touch (if any)
+            mid[:] = 0.0
+            mid[PX] = math.nan
+            mid[PY] = math.nan
+            n = _record(n, y, FREE, mid, ys, th1s, th2s, states, pxs, pys, fns, fts)
+            kind = FREE
+            sol[:] = mid
+            if ending >= 0:
+                info[0] = ending
+                info[4] = message
                 break
-            ref[R_GRACE] = y + REVERSAL_PROBE
-        kind = new
+            y = y_on
+            kind = kind_on
+            sol[:] = trial
+            n = _record(n, y, kind, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
+            y_prev = -1.0
+            h = 1e-8
+            continue
+        if ending == END_TWO_POINT:
+            sol[:] = trial
+            _two_point(landed, sol, y, p, contacts, info)
+            n = _record(n, y, TWO_POINT, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
+            snaps[nsnap - 1, 5] = TWO_POINT
+            info[0] = END_TWO_POINT
+            info[4] = MSG_TWO_POINT
+            break
+        kind = landed
         sol[:] = trial
         n = _record(n, y, kind, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
+        if ending >= 0:
+            info[0] = ending
+            info[4] = message
+            break
+        y_prev = -1.0
         h = 1e-8
-    if info[0] != END_TWO_POINT and info[0] != END_ERROR:
+    if info[0] != END_TWO_POINT and info[0] != END_ERROR and kind != FREE:
         contacts[0, 0] = SITE_LINK1 if kind == LINK1_SLIDE else (SITE_LINK2 if kind == LINK2_ROLL or kind == LINK2_SLIDE else SITE_TIP)
         contacts[0, 1] = sol[PX]
         contacts[0, 2] = sol[PY]
@@ -689,7 +764,122 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, h_max, dth_max,
     info[5] = y
     info[6] = switches
     info[7] = tried
+    info[8] = nsnap
     return n
+
+
+@njit(cache=True)
+def _pose(seg, th1, th2, fn, ft, y, p, out):
+    """Fill out with the configuration (th1, th2) [rad] and its contact on segment seg (0: none, NaN point)."""
+    out[:] = 0.0
+    a1 = p[P_PHI1] + th1
+    a2 = a1 + p[P_PHI2] + th2
+    out[Q] = a1
+    out[TH1] = th1
+    out[TH2] = th2
+    out[A1] = a1
+    out[A2] = a2
+    out[FN] = fn
+    out[FT] = ft
+    if seg == 0:
+        out[PX] = math.nan
+        out[PY] = math.nan
+        return
+    jx = math.cos(a1)
+    jy = math.sin(a1)
+    if seg == 1:
+        _, _, qx, qy = seg_closest(0.0, 0.0, jx, jy, p[P_XC], p[P_YC0] - y)
+    else:
+        _, _, qx, qy = seg_closest(jx, jy, jx + math.cos(a2), jy + math.sin(a2), p[P_XC], p[P_YC0] - y)
+    out[PX] = qx
+    out[PY] = qy
+
+
+@njit(cache=True)
+def _jump(kind, sol, y, p, ref, trial, work, jout, trace):
+    """The jump at travel y from the lost equilibrium sol of state kind (SPEC section 2, item 4, 'snap').
+
+    Runs the frozen-travel flow of :func:`.jump.flow` and fills trial with the
+    configuration where the finger comes to rest, solved in the state it landed
+    in. Returns (ending, message, landed, kind_on, y_on): ending -1 where the
+    push goes on, in state kind_on from travel y_on (after landing: the landed
+    state at y; after springing back to the rest pose: the state of the next
+    touch of the approaching object, trial then holding it); otherwise the
+    ending and message that end the push there (END_JAMMED: the jump cannot
+    leave, trial unset).
+    """
+    cy = p[P_YC0] - y
+    seg0 = 1 if kind == LINK1_SLIDE else 2
+    code = jump.flow(p[P_PHI1], p[P_PHI2], p[P_KR], p[P_R], p[P_MU], p[P_XC], cy, sol[TH1], sol[TH2], seg0,
+                     trace, jout)
+    if code == jump.JUMP_BLOCKED:
+        return END_JAMMED, MSG_SNAP_BLOCKED, kind, kind, y
+    if code == jump.JUMP_ENDLESS:
+        return END_JAMMED, MSG_SNAP_ENDLESS, kind, kind, y
+    seg = int(jout[jump.J_SEG])
+    _pose(seg, jout[jump.J_TH1], jout[jump.J_TH2], jout[jump.J_FN], jout[jump.J_FT], y, p, trial)
+    on_tip = seg == 2 and jout[jump.J_T] >= 1.0 - 1e-12
+    if code == jump.JUMP_REST_FREE:
+        site, yc, param = jump.next_touch(p[P_PHI1], p[P_PHI2], p[P_R], p[P_XC], cy)
+        if site == SITE_NONE:
+            return END_RELEASED, MSG_SNAP_CLEAR, FREE, FREE, y
+        y_on = p[P_YC0] - yc
+        if yc - p[P_R] <= GEOM_TOL:
+            return END_DEFLECTION_LIMIT, MSG_FACE, FREE, FREE, y
+        kind_on = _touch(site, param, y_on, p, ref, trial)
+        if not evaluate(kind_on, trial[Q], y_on, p, ref, trial):
+            return END_JAMMED, MSG_NO_CONTINUATION, FREE, FREE, y
+        return -1, MSG_NONE, FREE, kind_on, y_on
+    if seg == 1:
+        sliding = LINK1_SLIDE
+    elif on_tip:
+        sliding = TIP_SLIDE
+    else:
+        sliding = LINK2_SLIDE
+    if code == jump.JUMP_TWO_POINT:
+        return END_TWO_POINT, MSG_TWO_POINT, sliding, sliding, y
+    if code == jump.JUMP_A1_ZERO:
+        return END_DEFLECTION_LIMIT, MSG_A1_ZERO, sliding, sliding, y
+    if code == jump.JUMP_A1_PI:
+        return END_DEFLECTION_LIMIT, MSG_A1_PI, sliding, sliding, y
+    # at rest in contact: the sticking state of that site (link 1's contact is its one state)
+    landed = LINK1_SLIDE if seg == 1 else (TIP_STICK if on_tip else LINK2_ROLL)
+    q0 = _enter(landed, trial, y, p, ref, work)
+    if not solve(landed, q0, y, p, ref, trial, work):
+        return END_JAMMED, MSG_NO_CONTINUATION, landed, landed, y
+    if landed == kind and abs(trial[TH1] - sol[TH1]) + abs(trial[TH2] - sol[TH2]) < 1e-9:
+        return END_JAMMED, MSG_SNAP_BLOCKED, kind, kind, y
+    return -1, MSG_NONE, landed, landed, y
+
+
+@njit(cache=True)
+def _touch(site, param, y, p, ref, sol):
+    """The state and references of a touch of the rest finger at site (parameter param) at travel y."""
+    phi1 = p[P_PHI1]
+    a2r = phi1 + p[P_PHI2]
+    jx = math.cos(phi1)
+    jy = math.sin(phi1)
+    ref[R_BRANCH] = 1.0
+    if site == SITE_LINK1:
+        kind = LINK1_SLIDE
+        px, py = param * jx, param * jy
+    elif site == SITE_LINK2:
+        kind = LINK2_ROLL
+        px, py = jx + param * math.cos(a2r), jy + param * math.sin(a2r)
+        ref[R_S0] = param
+        ref[R_A0] = a2r
+    else:
+        kind = TIP_STICK
+        px, py = jx + math.cos(a2r), jy + math.sin(a2r)
+        ref[R_D0X] = px - p[P_XC]
+        ref[R_D0Y] = py - (p[P_YC0] - y)
+    sol[:] = 0.0
+    sol[Q] = phi1
+    sol[A1] = phi1
+    sol[A2] = a2r
+    sol[PX] = px
+    sol[PY] = py
+    return kind
 
 
 @njit(cache=True)

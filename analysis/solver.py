@@ -22,14 +22,15 @@ import numpy as np
 
 from compliant_grasp.models import (
     TWO_POINT, ClosureReading, ContactPoint, ContactSite, ContactState, Ending, Finger, FingerDesign,
-    FingerPath, FingerResult, FingersOption, GraspObject, Link1Policy, Outcome, ParameterError, Scenario, Status,
-    TrialResult, XcMax, xc_max_from, xc_scan,
+    FingerPath, FingerResult, FingersOption, GraspObject, JamRule, Link1Policy, Outcome, ParameterError, Scenario,
+    SnapEvent, Status, TrialResult, XcMax, xc_max_from, xc_scan,
 )
 
 from . import kernel
 
 BACKEND = "analytic"
 NMAX = 20000  # recorded steps per push; a push needs a few hundred
+SNAP_MAX = 64  # recorded jumps per push; more ends the push jammed (kernel.MSG_SNAP_CYCLE)
 
 _STATES = tuple(ContactState)
 _SITES = (ContactSite.LINK1, ContactSite.LINK2, ContactSite.TIP, ContactSite.NONE)
@@ -51,6 +52,11 @@ MESSAGES = {
     kernel.MSG_STEP_LIMIT: f"the push needed more than {NMAX} steps or {20 * NMAX} tries",
     kernel.MSG_REVERSAL: "jammed: where the slip reverses, the contact can neither stick nor slide on",
     kernel.MSG_ACTUATED: "two-point contact by actuating joint 2 (link-1 policy 'actuate')",
+    kernel.MSG_SNAP_BLOCKED: "jammed: the jump cannot leave: every admissible motion enters the object or violates "
+                             "the friction cone",
+    kernel.MSG_SNAP_ENDLESS: "jammed: the jump does not come to rest",
+    kernel.MSG_SNAP_CYCLE: "jammed: the finger snaps again and again without the push advancing",
+    kernel.MSG_SNAP_CLEAR: "released: the finger snapped back to its rest pose clear of the object",
 }
 
 
@@ -103,7 +109,8 @@ class _Buffers:
         self.fn = np.empty(nmax)
         self.ft = np.empty(nmax)
         self.contacts = np.empty((2, 4))
-        self.info = np.empty(8)
+        self.snaps = np.empty((SNAP_MAX, 6))
+        self.info = np.empty(9)
 
 
 _BUFFERS = None
@@ -125,8 +132,9 @@ def push_right(design: FingerDesign, r: float, xc: float, scenario: Scenario,
     """
     b = _buffers()
     n = kernel.push(design.phi1, design.phi2, design.k_ratio, float(r), float(xc), scenario.mu,
-                    scenario.link1_policy is Link1Policy.ACTUATE, options.h_max, math.radians(options.dth_max_deg),
-                    b.ys, b.th1, b.th2, b.states, b.px, b.py, b.fn, b.ft, b.contacts, b.info)
+                    scenario.link1_policy is Link1Policy.ACTUATE, scenario.jam_rule is JamRule.SNAP,
+                    options.h_max, math.radians(options.dth_max_deg),
+                    b.ys, b.th1, b.th2, b.states, b.px, b.py, b.fn, b.ft, b.contacts, b.snaps, b.info)
     info = b.info
     code = int(info[0])
     if n == 0 and code == kernel.END_NO_CONTACT:
@@ -149,8 +157,14 @@ def push_right(design: FingerDesign, r: float, xc: float, scenario: Scenario,
         finger=finger, ending=_ENDINGS[code], first_contact=_SITES[int(info[1])],
         first_contact_yc=float(info[2]), travel=float(info[5]),
         theta1=float(b.th1[n - 1]) if n else 0.0, theta2=float(b.th2[n - 1]) if n else 0.0,
-        contacts=contacts, path=path, message=message,
+        contacts=contacts, path=path, message=message, snaps=_snaps(b.snaps[: int(info[8])]),
     )
+
+
+def _snaps(rows: np.ndarray) -> tuple[SnapEvent, ...]:
+    """The kernel's jump records, shape (m, 6): travel, th1, th2 before, th1, th2 after, landed state."""
+    return tuple(SnapEvent(float(row[0]), float(row[1]), float(row[2]), float(row[3]), float(row[4]),
+                           _STATES[int(row[5])]) for row in rows)
 
 
 @functools.cache
