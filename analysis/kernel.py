@@ -51,7 +51,8 @@ SITE_LINK1, SITE_LINK2, SITE_TIP, SITE_NONE = range(4)
 # Why a push ended (index into solver.MESSAGES).
 (MSG_NONE, MSG_TWO_POINT, MSG_A1_ZERO, MSG_A1_PI, MSG_FACE, MSG_FACE_AT_CONTACT, MSG_FN_ZERO, MSG_PASSED,
  MSG_NO_CONTINUATION, MSG_CHATTER, MSG_NO_CONTACT, MSG_FACE_FIRST, MSG_STEP_LIMIT, MSG_ACTUATED,
- MSG_REVERSAL, MSG_SNAP_BLOCKED, MSG_SNAP_ENDLESS, MSG_SNAP_CYCLE, MSG_SNAP_CLEAR) = range(19)
+ MSG_REVERSAL, MSG_SNAP_BLOCKED, MSG_SNAP_ENDLESS, MSG_SNAP_CYCLE, MSG_SNAP_CLEAR, MSG_SNAP_AT_REST,
+ MSG_SNAP_LIMIT, MSG_SNAP_STRAIGHT, MSG_SNAP_KNEE) = range(23)
 
 # Events, in priority order when two cross within one bisection interval.
 (EV_NONE, EV_A1_ZERO, EV_A1_PI, EV_SECOND, EV_FN, EV_PASSED, EV_TIP_TO_LINK2, EV_LINK2_TO_TIP, EV_LINK2_KNEE,
@@ -77,6 +78,12 @@ CHATTER_TRAVEL = 1e-6  # [l]: a stick-slip cycle at a self-locking point advance
 # At a slip reversal, sticking and sliding have the same velocity, so the sticking force only grazes
 # the cone boundary: whether it enters the cone is decided at this travel beyond, above the noise.
 REVERSAL_PROBE = 1e-5  # [l]
+# A jump that cannot leave is told apart by where it is: the tip and link-2 states keep one knee branch
+# (R_BRANCH, the knee bent outward), so their path ends where the knee straightens, the last located
+# step within this of straight [rad]; a link-2 contact this close to the knee [l] needs f_n = -k2 th2 / s2,
+# which grows without bound as the contact runs into the knee.
+KNEE_STRAIGHT = 0.0035
+KNEE_S = 1e-3
 
 
 @njit(cache=True)
@@ -696,7 +703,7 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, snap, h_max, dth_max,
         # jam_rule 'snap': the equilibrium branch has ended, the finger jumps at this travel
         if nsnap >= snaps.shape[0]:
             info[0] = END_JAMMED
-            info[4] = MSG_SNAP_CYCLE
+            info[4] = MSG_SNAP_LIMIT
             break
         if y - last_snap < CHATTER_TRAVEL:
             snap_chatter += 1
@@ -809,10 +816,17 @@ def _jump(kind, sol, y, p, ref, trial, work, jout, trace):
     leave, trial unset).
     """
     cy = p[P_YC0] - y
+    if abs(sol[TH1]) + abs(sol[TH2]) < 1e-12:
+        # at the rest pose the springs hold no energy: there is nothing to relax
+        return END_JAMMED, MSG_SNAP_AT_REST, kind, kind, y
     seg0 = 1 if kind == LINK1_SLIDE else 2
     code = jump.flow(p[P_PHI1], p[P_PHI2], p[P_KR], p[P_R], p[P_MU], p[P_XC], cy, sol[TH1], sol[TH2], seg0,
                      trace, jout)
     if code == jump.JUMP_BLOCKED:
+        if abs(sol[A2] - sol[A1]) < KNEE_STRAIGHT:
+            return END_JAMMED, MSG_SNAP_STRAIGHT, kind, kind, y
+        if (kind == LINK2_ROLL or kind == LINK2_SLIDE) and sol[AUX] < KNEE_S:
+            return END_JAMMED, MSG_SNAP_KNEE, kind, kind, y
         return END_JAMMED, MSG_SNAP_BLOCKED, kind, kind, y
     if code == jump.JUMP_ENDLESS:
         return END_JAMMED, MSG_SNAP_ENDLESS, kind, kind, y

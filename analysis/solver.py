@@ -57,6 +57,13 @@ MESSAGES = {
     kernel.MSG_SNAP_ENDLESS: "jammed: the jump does not come to rest",
     kernel.MSG_SNAP_CYCLE: "jammed: the finger snaps again and again without the push advancing",
     kernel.MSG_SNAP_CLEAR: "released: the finger snapped back to its rest pose clear of the object",
+    kernel.MSG_SNAP_AT_REST: "jammed: no quasi-static state continues the path from the rest pose, and a finger at "
+                             "rest has nothing to snap with",
+    kernel.MSG_SNAP_LIMIT: f"jammed: the push needed more than {SNAP_MAX} jumps",
+    kernel.MSG_SNAP_STRAIGHT: "jammed: the finger rests where its knee is straight, and the contact states' "
+                              "outward knee branch ends there",
+    kernel.MSG_SNAP_KNEE: "jammed: the contact runs into the knee, where the force needed to advance grows "
+                          "without bound",
 }
 
 

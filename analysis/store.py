@@ -4,7 +4,8 @@ A row holds the trial's full parameters (design, object, scenario, backend
 options), the backend and package version, the outcome under the default
 reading (``two_point``, ``independent``) and both fingers' reading-free records
 (:class:`~compliant_grasp.models.FingerResult`: ending, first contact, contacts
-with their beta angles, travel, end deflections, and the path compressed), so
+with their beta angles, travel, end deflections, the path compressed, and the
+snap events as JSON text, full precision), so
 that every closure reading and fingers option can be applied later without
 solving again.
 
@@ -45,7 +46,7 @@ import numpy as np
 
 from compliant_grasp.models import (
     ClosureReading, ContactPoint, ContactSite, ContactState, Ending, Finger, FingerDesign, FingerPath,
-    FingerResult, FingersOption, GraspObject, Scenario, Status, TrialResult,
+    FingerResult, FingersOption, GraspObject, Scenario, SnapEvent, Status, TrialResult,
 )
 
 DEFAULT_PATH = "results/results.sqlite"
@@ -56,9 +57,10 @@ _STATES = list(ContactState)
 _STATE_CODE = {s: i for i, s in enumerate(_STATES)}
 _PATH_FIELDS = ("y", "th1", "th2", "px", "py", "fn", "ft")
 
-_FINGER_COLUMNS = ("ending", "first_contact", "yc0", "travel", "th1", "th2", "status", "message", "contacts", "path")
+_FINGER_COLUMNS = ("ending", "first_contact", "yc0", "travel", "th1", "th2", "status", "message", "contacts", "path",
+                   "snaps")
 _FINGER_TYPES = {"path": "BLOB", "message": "INTEGER", "ending": "TEXT", "first_contact": "TEXT", "status": "TEXT",
-                 "contacts": "TEXT"}
+                 "contacts": "TEXT", "snaps": "TEXT"}
 _PARAM_COLUMNS = ("phi1_deg", "phi2_deg", "k_ratio", "k2", "link_length", "r", "xc",
                   "mu", "push_speed", "travel_limit", "link1_policy")
 
@@ -81,7 +83,7 @@ _BACKEND_SOURCES = {
     "engine": _ENGINE_SOURCES,
     # the cached convergence study (analysis.validate): the engine's source and the study's own
     "convergence": _ENGINE_SOURCES + ("sim/convergence.py",),
-    "analytic": ("models", "analysis/kernel.py", "analysis/solver.py", "analysis/statics.py"),
+    "analytic": ("models", "analysis/jump.py", "analysis/kernel.py", "analysis/solver.py", "analysis/statics.py"),
 }
 
 
@@ -171,6 +173,21 @@ def parse_contacts(text: str) -> tuple[ContactPoint, ...]:
     return tuple(ContactPoint(_SITE[s], x, y, b) for s, x, y, b in json.loads(text))
 
 
+def _snaps_text(snaps: Sequence[SnapEvent]) -> str | None:
+    """Snap events as stored: [[travel, th1, th2 before, th1, th2 after (radians), landed state], ...]; NULL if none."""
+    if not snaps:
+        return None
+    return json.dumps([[e.travel, e.th1_before, e.th2_before, e.th1_after, e.th2_after, e.landed.value]
+                       for e in snaps])
+
+
+def parse_snaps(text: str | None) -> tuple[SnapEvent, ...]:
+    """The inverse of :func:`_snaps_text`."""
+    if not text:
+        return ()
+    return tuple(SnapEvent(y, b1, b2, a1, a2, ContactState(s)) for y, b1, b2, a1, a2, s in json.loads(text))
+
+
 def _num(value: float) -> float | None:
     """NaN as NULL: SQLite has no NaN."""
     return None if value is None or not math.isfinite(value) else float(value)
@@ -183,7 +200,7 @@ def _nan(value) -> float:
 def _finger_values(f: FingerResult, max_points: int, message_id) -> list:
     return [f.ending.value, f.first_contact.value, _num(f.first_contact_yc), _num(f.travel), _num(f.theta1),
             _num(f.theta2), f.status.value, message_id(f.message), _contacts_text(f.contacts),
-            pack_path(f.path, max_points) if len(f.path) else None]
+            pack_path(f.path, max_points) if len(f.path) else None, _snaps_text(f.snaps)]
 
 
 _SITE = {s.value: s for s in ContactSite}
@@ -194,11 +211,12 @@ _EMPTY_PATH = FingerPath.empty()
 
 def finger_from_values(finger: Finger, values: Sequence, with_path: bool = True) -> FingerResult:
     """A FingerResult from its stored columns (in ``_FINGER_COLUMNS`` order)."""
-    ending, first, yc0, travel, th1, th2, status, message, contacts, path = values
+    ending, first, yc0, travel, th1, th2, status, message, contacts, path, snaps = values
     return FingerResult(
         finger=finger, ending=_ENDING[ending], first_contact=_SITE[first], first_contact_yc=_nan(yc0),
         travel=_nan(travel), theta1=_nan(th1), theta2=_nan(th2), contacts=parse_contacts(contacts),
         path=unpack_path(path) if with_path and path else _EMPTY_PATH, status=_STATUS[status], message=message or "",
+        snaps=parse_snaps(snaps),
     )
 
 
@@ -267,10 +285,22 @@ class ResultStore:
         self._db.execute("PRAGMA journal_mode=WAL")
         self._db.execute("PRAGMA synchronous=NORMAL")
         self._db.executescript(_schema_sql())
+        self._add_snaps_columns()
         self.version = package_version()
         self._keys: dict[tuple, str] = {}
         self._messages = {text: i for i, text in self._db.execute("SELECT id, text FROM texts")}
         self._new_messages: dict[str, int] = {}
+
+    def _add_snaps_columns(self) -> None:
+        """Give a store made before the snaps columns existed those columns (NULL: no snaps) and the view."""
+        have = {row[1] for row in self._db.execute("PRAGMA table_info(trials)")}
+        missing = [f"{side}_snaps" for side in ("right", "left") if f"{side}_snaps" not in have]
+        if missing:
+            with self._db:
+                for c in missing:
+                    self._db.execute(f"ALTER TABLE trials ADD COLUMN {c} TEXT")
+                self._db.execute("DROP VIEW IF EXISTS trials_readable")
+            self._db.executescript(_schema_sql())
 
     def _message_id(self, text: str) -> int:
         """The id of a message or options text, interned on first use (written with the next commit)."""
