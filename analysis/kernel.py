@@ -850,6 +850,13 @@ def _jump(kind, sol, y, p, ref, trial, work, jout, trace):
         sliding = TIP_SLIDE
     else:
         sliding = LINK2_SLIDE
+    if seg == 2 and not on_tip:
+        # the kernel's link-2 states hold the object on link 2's inner side (counter-clockwise from the
+        # link); on the outer side the tip has passed around the object during the jump
+        ux = math.cos(trial[A2])
+        uy = math.sin(trial[A2])
+        if ux * (cy - math.sin(trial[A1])) - uy * (p[P_XC] - math.cos(trial[A1])) < 0.0:
+            return END_RELEASED, MSG_PASSED, sliding, sliding, y
     if code == jump.JUMP_TWO_POINT:
         return END_TWO_POINT, MSG_TWO_POINT, sliding, sliding, y
     if code == jump.JUMP_A1_ZERO:
@@ -858,8 +865,11 @@ def _jump(kind, sol, y, p, ref, trial, work, jout, trace):
         return END_DEFLECTION_LIMIT, MSG_A1_PI, sliding, sliding, y
     # at rest in contact: the sticking state of that site (link 1's contact is its one state)
     landed = LINK1_SLIDE if seg == 1 else (TIP_STICK if on_tip else LINK2_ROLL)
+    th1 = trial[TH1]
+    th2 = trial[TH2]
     q0 = _enter(landed, trial, y, p, ref, work)
-    if not solve(landed, q0, y, p, ref, trial, work):
+    # the landed state, solved at this travel, must be the configuration the flow came to rest in
+    if not solve(landed, q0, y, p, ref, trial, work) or abs(trial[TH1] - th1) + abs(trial[TH2] - th2) > 1e-6:
         return END_JAMMED, MSG_NO_CONTINUATION, landed, landed, y
     if landed == kind and abs(trial[TH1] - sol[TH1]) + abs(trial[TH2] - sol[TH2]) < 1e-9:
         return END_JAMMED, MSG_SNAP_BLOCKED, kind, kind, y

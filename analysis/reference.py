@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import fsolve
 
-from compliant_grasp.models import ContactState, FingerDesign, Link1Policy, Scenario
+from compliant_grasp.models import ContactState, FingerDesign, JamRule, Link1Policy, Scenario
 
 from . import kernel
 from .statics import contact_frame, joints, torque_residual
@@ -163,6 +163,8 @@ def reference_push(design: FingerDesign, r: float, xc: float, scenario: Scenario
         return ReferencePush("no_contact", 0.0, 0.0, 0.0, ())
     if scenario.link1_policy is Link1Policy.ACTUATE and site == kernel.SITE_LINK1:
         raise NotImplementedError("the reference covers the push policy only")
+    if scenario.jam_rule is not JamRule.STOP:
+        raise NotImplementedError("the reference covers jam_rule 'stop' only (a loss of equilibrium ends it jammed)")
     f = _Finger(design, r, xc, yc0, scenario.mu)
     f.grace = -1.0
     if site == kernel.SITE_TIP:

@@ -24,8 +24,9 @@ SAMPLE = [
 @pytest.mark.parametrize("phi1, phi2, k, r, xc", SAMPLE)
 def test_kernel_matches_reference(phi1, phi2, k, r, xc):
     d = FingerDesign(phi1, phi2, k)
-    ref = reference.reference_push(d, r, xc, Scenario())
-    fast = solver.push_right(d, r, xc, Scenario())
+    # the reference reads a loss of equilibrium as jam_rule 'stop'; the jump is tested in test_jump.py
+    ref = reference.reference_push(d, r, xc, Scenario(jam_rule="stop"))
+    fast = solver.push_right(d, r, xc, Scenario(jam_rule="stop"))
     assert fast.ending.value == ref.ending
     assert list(dict.fromkeys(s for s in fast.path.state if s.value != "two_point")) == list(dict.fromkeys(ref.states))
     assert fast.travel == pytest.approx(ref.travel, abs=1e-6)

@@ -10,8 +10,8 @@ from hypothesis import strategies as st
 
 from compliant_grasp.analysis import cli, solver
 from compliant_grasp.models import (
-    EQUATOR, TWO_POINT, ClosureReading, ContactSite, Finger, FingerDesign, FingersOption, GraspObject,
-    Link1Policy, Outcome, ParameterError, Scenario, Status, xc_scan,
+    EQUATOR, TWO_POINT, ClosureReading, ContactSite, ContactState, Finger, FingerDesign, FingersOption, GraspObject,
+    JamRule, Link1Policy, Outcome, ParameterError, Scenario, Status, xc_scan,
 )
 
 
@@ -129,7 +129,8 @@ def trials(draw):
     xc = draw(st.floats(-2.0, 3.5))
     mu = draw(st.floats(0.0, 3.0))
     policy = draw(st.sampled_from(list(Link1Policy)))
-    return FingerDesign(phi1, phi2, k), GraspObject(r, xc), Scenario(mu=mu, link1_policy=policy)
+    jam_rule = draw(st.sampled_from(list(JamRule)))
+    return FingerDesign(phi1, phi2, k), GraspObject(r, xc), Scenario(mu=mu, link1_policy=policy, jam_rule=jam_rule)
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -143,8 +144,18 @@ def test_random_trials_end_in_one_outcome_without_nan(spec):
             assert f.message  # a clear error, never a silent one
             continue
         assert f.outcome(TWO_POINT) in set(Outcome)
-        for name in ("y", "th1", "th2", "px", "py", "fn", "ft"):
+        for name in ("y", "th1", "th2", "fn", "ft"):
             assert np.all(np.isfinite(getattr(f.path, name))), name
+        touching = np.array([s is not ContactState.FREE for s in f.path.state], dtype=bool)
+        for name in ("px", "py"):  # the contact point, NaN only where a jump left the finger free
+            assert np.all(np.isfinite(getattr(f.path, name)[touching])), name
+        if scenario.jam_rule is JamRule.STOP:
+            assert f.snaps == ()
+        for e in f.snaps:
+            assert 0.0 <= e.travel <= f.travel
+            assert all(math.isfinite(v) for v in (e.th1_before, e.th2_before, e.th1_after, e.th2_after))
+            assert e.landed in set(ContactState)
+        assert [e.travel for e in f.snaps] == sorted(e.travel for e in f.snaps)
         assert math.isfinite(f.theta1) and math.isfinite(f.theta2) and math.isfinite(f.travel)
         assert all(math.isfinite(c.beta_rad) for c in f.contacts)
         assert (f.ending.value == "two_point") == (len(f.contacts) == 2)

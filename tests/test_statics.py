@@ -58,6 +58,8 @@ def pushes():
     for phi1, phi2, k, r, xc in CASES:
         d = FingerDesign(phi1, phi2, k)
         out.append((d, r, xc, solver.push_right(d, r, xc, Scenario())))
+        if out[-1][-1].snaps:  # the same push under jam_rule=stop, which ends jammed where snap jumps
+            out.append((d, r, xc, solver.push_right(d, r, xc, Scenario(jam_rule="stop"))))
     return out
 
 
@@ -170,10 +172,20 @@ def test_sticking_tip_stays_on_one_material_point():
     d = FingerDesign(25, 45, 0.1)
     f = solver.push_right(d, 0.9, 1.0, Scenario())
     p = f.path
-    offsets = [(p.px[i] - 1.0, p.py[i] - (f.first_contact_yc - p.y[i])) for i in range(len(p))
-               if p.state[i] is CS.TIP_STICK]
-    assert len(offsets) > 10
-    np.testing.assert_allclose(offsets, [offsets[0]] * len(offsets), atol=1e-12)
+    # each stick holds one point from where it starts to where it ends; a jump (two steps at one
+    # travel) lands on a new point
+    runs, run = [], []
+    for i in range(len(p)):
+        if p.state[i] is CS.TIP_STICK and not (run and p.y[i] == p.y[i - 1]):
+            run.append((p.px[i] - 1.0, p.py[i] - (f.first_contact_yc - p.y[i])))
+        else:
+            runs.append(run)
+            run = [(p.px[i] - 1.0, p.py[i] - (f.first_contact_yc - p.y[i]))] if p.state[i] is CS.TIP_STICK else []
+    runs.append(run)
+    assert max(len(r) for r in runs) > 10
+    for offsets in runs:
+        if offsets:
+            np.testing.assert_allclose(offsets, [offsets[0]] * len(offsets), atol=1e-12)
 
 
 @pytest.mark.parametrize("phi1, phi2, k, r, xc", [(25, 45, 0.1, 0.9, 0.6), (40, 20, 1.0, 0.5, 0.3),
