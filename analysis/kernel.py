@@ -23,6 +23,13 @@ by ever smaller steps is ``jammed``):
   it never changes the equilibrium, and rolling would over-constrain the one
   degree of freedom left: the contact always slides.
 
+Where no state continues the path (a loss of equilibrium: no solution, a slip
+reversal that cannot stick, chatter), jam rule 'stop' ends the push jammed;
+'snap' (SPEC section 2, item 4) lets the finger jump at that travel along the
+frozen-travel flow of :mod:`.jump` and goes on from where it comes to rest
+(:func:`_after_loss`); the path then holds two steps at that travel, before
+and after.
+
 Units: lengths in link lengths, angles in radians, forces per unit k2
 (``k1 = k_ratio``, ``k2 = 1``). Frames: the right finger's grasper frame, base at
 the origin; the object's centre is ``(xc, yc0 - y)`` after travel y.
@@ -506,9 +513,8 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, snap, h_max, dth_max,
     work = np.zeros(NSOL)
     jout = np.zeros(jump.NJ)
     trace = np.zeros((0, 3))
-    nsnap = 0
-    last_snap = -1.0
-    snap_chatter = 0
+    book = np.zeros(3)  # jumps so far, travel of the last, jumps in a row each within CHATTER_TRAVEL
+    book[1] = -1.0
     info[:] = 0.0
     contacts[:, :] = 0.0
     site, yc0, param = first_contact(phi1, phi2, r, xc)
@@ -651,116 +657,84 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, snap, h_max, dth_max,
             info[0] = END_RELEASED
             info[4] = MSG_FN_ZERO if ev == EV_FN else MSG_PASSED
             break
-        loss = MSG_NONE
         if ev == EV_NO_SOLUTION:
-            loss = MSG_NO_CONTINUATION
-        else:
-            if ev == EV_CONE:
-                # leave the cone on the side the force is heading: the one sliding direction through this point
-                solve(kind, sol[Q], hi, p, ref, mid, work)
-                new = TIP_SLIDE if kind == TIP_STICK else LINK2_SLIDE
-                ref[R_SIGMA] = 1.0 if mid[FT] >= 0.0 else -1.0
-            elif ev == EV_SLIP:
-                new = TIP_STICK if kind == TIP_SLIDE else LINK2_ROLL
-            elif ev == EV_TIP_TO_LINK2:
-                # the same contact point and force: a sliding contact goes on sliding the same way
-                new = LINK2_SLIDE if kind == TIP_SLIDE else LINK2_ROLL
-            elif ev == EV_LINK2_TO_TIP:
-                new = TIP_SLIDE if kind == LINK2_SLIDE else TIP_STICK
-            elif ev == EV_LINK1_KNEE:
-                new = LINK2_ROLL
-            else:  # EV_LINK2_KNEE: a straight finger's contact passes the knee onto link 1
-                new = LINK1_SLIDE
-            if y - last_switch < CHATTER_TRAVEL:
-                chatter += 1
-            else:
-                chatter = 0
-            last_switch = y
-            switches += 1
-            if chatter >= CHATTER:
-                loss = MSG_CHATTER
-            else:
-                q0 = _enter(new, sol, y, p, ref, work)
-                if not solve(new, q0, y, p, ref, trial, work):
-                    loss = MSG_NO_CONTINUATION
-                elif ev == EV_SLIP:
-                    # decide the graze: the stick must be inside the cone a little further on
-                    if not reach(new, trial, y, y + REVERSAL_PROBE, 0.0, p, ref, mid, work, dth_max) or \
-                            p[P_MU] * mid[FN] - abs(mid[FT]) < 0.0:
-                        loss = MSG_REVERSAL
-                    else:
-                        ref[R_GRACE] = y + REVERSAL_PROBE
-        if loss == MSG_NONE:
-            kind = new
-            sol[:] = trial
-            n = _record(n, y, kind, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
-            h = 1e-8
-            continue
-        if not snap:
-            info[0] = END_JAMMED
-            info[4] = loss
-            break
-        # jam_rule 'snap': the equilibrium branch has ended, the finger jumps at this travel
-        if nsnap >= snaps.shape[0]:
-            info[0] = END_JAMMED
-            info[4] = MSG_SNAP_LIMIT
-            break
-        if y - last_snap < CHATTER_TRAVEL:
-            snap_chatter += 1
-        else:
-            snap_chatter = 0
-        last_snap = y
-        if snap_chatter >= CHATTER:
-            info[0] = END_JAMMED
-            info[4] = MSG_SNAP_CYCLE
-            break
-        ending, message, landed, kind_on, y_on = _jump(kind, sol, y, p, ref, trial, work, jout, trace)
-        if ending == END_JAMMED:
-            info[0] = END_JAMMED
-            info[4] = message
-            break
-        snaps[nsnap, 0] = y
-        snaps[nsnap, 1] = sol[TH1]
-        snaps[nsnap, 2] = sol[TH2]
-        snaps[nsnap, 3] = trial[TH1]
-        snaps[nsnap, 4] = trial[TH2]
-        snaps[nsnap, 5] = landed
-        nsnap += 1
-        if landed == FREE:
-            # at rest clear of the object: the rest pose at this travel, then the next touch (if any)
-            mid[:] = 0.0
-            mid[PX] = math.nan
-            mid[PY] = math.nan
-            n = _record(n, y, FREE, mid, ys, th1s, th2s, states, pxs, pys, fns, fts)
-            kind = FREE
-            sol[:] = mid
-            if ending >= 0:
-                info[0] = ending
-                info[4] = message
+            if snap:  # jam_rule 'snap': the equilibrium branch has ended, the finger jumps
+                go_on, n, kind, y = _after_loss(kind, sol, y, n, p, ref, trial, mid, work, jout, trace, snaps, book,
+                                                ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, info)
+                if go_on:
+                    y_prev = -1.0
+                    h = 1e-8
+                    continue
                 break
-            y = y_on
-            kind = kind_on
-            sol[:] = trial
-            n = _record(n, y, kind, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
-            y_prev = -1.0
-            h = 1e-8
-            continue
-        if ending == END_TWO_POINT:
-            sol[:] = trial
-            _two_point(landed, sol, y, p, contacts, info)
-            n = _record(n, y, TWO_POINT, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
-            snaps[nsnap - 1, 5] = TWO_POINT
-            info[0] = END_TWO_POINT
-            info[4] = MSG_TWO_POINT
+            info[0] = END_JAMMED
+            info[4] = MSG_NO_CONTINUATION
             break
-        kind = landed
+        if ev == EV_CONE:
+            # leave the cone on the side the force is heading: the one sliding direction through this point
+            solve(kind, sol[Q], hi, p, ref, mid, work)
+            new = TIP_SLIDE if kind == TIP_STICK else LINK2_SLIDE
+            ref[R_SIGMA] = 1.0 if mid[FT] >= 0.0 else -1.0
+        elif ev == EV_SLIP:
+            new = TIP_STICK if kind == TIP_SLIDE else LINK2_ROLL
+        elif ev == EV_TIP_TO_LINK2:
+            # the same contact point and force: a sliding contact goes on sliding the same way
+            new = LINK2_SLIDE if kind == TIP_SLIDE else LINK2_ROLL
+        elif ev == EV_LINK2_TO_TIP:
+            new = TIP_SLIDE if kind == LINK2_SLIDE else TIP_STICK
+        elif ev == EV_LINK1_KNEE:
+            new = LINK2_ROLL
+        else:  # EV_LINK2_KNEE: a straight finger's contact passes the knee onto link 1
+            new = LINK1_SLIDE
+        if y - last_switch < CHATTER_TRAVEL:
+            chatter += 1
+        else:
+            chatter = 0
+        last_switch = y
+        switches += 1
+        if chatter >= CHATTER:
+            if snap:  # jam_rule 'snap': the equilibrium branch has ended, the finger jumps
+                go_on, n, kind, y = _after_loss(kind, sol, y, n, p, ref, trial, mid, work, jout, trace, snaps, book,
+                                                ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, info)
+                if go_on:
+                    y_prev = -1.0
+                    h = 1e-8
+                    continue
+                break
+            info[0] = END_JAMMED
+            info[4] = MSG_CHATTER
+            break
+        q0 = _enter(new, sol, y, p, ref, work)
+        if not solve(new, q0, y, p, ref, trial, work):
+            if snap:  # jam_rule 'snap': the equilibrium branch has ended, the finger jumps
+                go_on, n, kind, y = _after_loss(kind, sol, y, n, p, ref, trial, mid, work, jout, trace, snaps, book,
+                                                ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, info)
+                if go_on:
+                    y_prev = -1.0
+                    h = 1e-8
+                    continue
+                break
+            info[0] = END_JAMMED
+            info[4] = MSG_NO_CONTINUATION
+            break
+        if ev == EV_SLIP:
+            # decide the graze: the stick must be inside the cone a little further on
+            if not reach(new, trial, y, y + REVERSAL_PROBE, 0.0, p, ref, mid, work, dth_max) or \
+                    p[P_MU] * mid[FN] - abs(mid[FT]) < 0.0:
+                if snap:  # jam_rule 'snap': the equilibrium branch has ended, the finger jumps
+                    go_on, n, kind, y = _after_loss(kind, sol, y, n, p, ref, trial, mid, work, jout, trace, snaps, book,
+                                                    ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, info)
+                    if go_on:
+                        y_prev = -1.0
+                        h = 1e-8
+                        continue
+                    break
+                info[0] = END_JAMMED
+                info[4] = MSG_REVERSAL
+                break
+            ref[R_GRACE] = y + REVERSAL_PROBE
+        kind = new
         sol[:] = trial
         n = _record(n, y, kind, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
-        if ending >= 0:
-            info[0] = ending
-            info[4] = message
-            break
-        y_prev = -1.0
         h = 1e-8
     if info[0] != END_TWO_POINT and info[0] != END_ERROR and kind != FREE:
         contacts[0, 0] = SITE_LINK1 if kind == LINK1_SLIDE else (SITE_LINK2 if kind == LINK2_ROLL or kind == LINK2_SLIDE else SITE_TIP)
@@ -771,8 +745,72 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, snap, h_max, dth_max,
     info[5] = y
     info[6] = switches
     info[7] = tried
-    info[8] = nsnap
+    info[8] = book[0]
     return n
+
+
+@njit(cache=True)
+def _after_loss(kind, sol, y, n, p, ref, trial, mid, work, jout, trace, snaps, book,
+                ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, info):
+    """Jump where the equilibrium of state kind (solution sol at travel y) is lost; record it.
+
+    Records the jump in snaps and its configuration after (two path steps at
+    the one travel: the one before is already recorded). Returns (go_on, n,
+    kind, y): go_on where the push goes on from sol, in state kind at travel y
+    (the landed state, or the next touch after springing back to rest);
+    otherwise info holds the ending. book (3,): jumps so far, the travel of
+    the last, and how many in a row each came within CHATTER_TRAVEL of the last.
+    """
+    nsnap = int(book[0])
+    if nsnap >= snaps.shape[0]:
+        info[0] = END_JAMMED
+        info[4] = MSG_SNAP_LIMIT
+        return False, n, kind, y
+    book[2] = book[2] + 1.0 if y - book[1] < CHATTER_TRAVEL else 0.0
+    book[1] = y
+    if book[2] >= CHATTER:
+        info[0] = END_JAMMED
+        info[4] = MSG_SNAP_CYCLE
+        return False, n, kind, y
+    ending, message, landed, kind_on, y_on = _jump(kind, sol, y, p, ref, trial, work, jout, trace)
+    if ending == END_JAMMED:
+        info[0] = END_JAMMED
+        info[4] = message
+        return False, n, kind, y
+    snaps[nsnap, 0] = y
+    snaps[nsnap, 1] = sol[TH1]
+    snaps[nsnap, 2] = sol[TH2]
+    snaps[nsnap, 3] = trial[TH1]
+    snaps[nsnap, 4] = trial[TH2]
+    snaps[nsnap, 5] = TWO_POINT if ending == END_TWO_POINT else landed
+    book[0] = nsnap + 1
+    if landed == FREE:
+        # at rest clear of the object: the rest pose at this travel, then the next touch (if any)
+        mid[:] = 0.0
+        mid[PX] = math.nan
+        mid[PY] = math.nan
+        n = _record(n, y, FREE, mid, ys, th1s, th2s, states, pxs, pys, fns, fts)
+        if ending >= 0:
+            sol[:] = mid
+            info[0] = ending
+            info[4] = message
+            return False, n, FREE, y
+        sol[:] = trial
+        n = _record(n, y_on, kind_on, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
+        return True, n, kind_on, y_on
+    sol[:] = trial
+    if ending == END_TWO_POINT:
+        _two_point(landed, sol, y, p, contacts, info)
+        n = _record(n, y, TWO_POINT, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
+        info[0] = END_TWO_POINT
+        info[4] = MSG_TWO_POINT
+        return False, n, landed, y
+    n = _record(n, y, landed, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
+    if ending >= 0:
+        info[0] = ending
+        info[4] = message
+        return False, n, landed, y
+    return True, n, landed, y
 
 
 @njit(cache=True)
