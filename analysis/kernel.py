@@ -780,8 +780,8 @@ def _after_loss(kind, sol, y, n, p, ref, trial, mid, work, jout, trace, snaps, b
     snaps[nsnap, 0] = y
     snaps[nsnap, 1] = sol[TH1]
     snaps[nsnap, 2] = sol[TH2]
-    snaps[nsnap, 3] = trial[TH1]
-    snaps[nsnap, 4] = trial[TH2]
+    snaps[nsnap, 3] = 0.0 if landed == FREE else trial[TH1]
+    snaps[nsnap, 4] = 0.0 if landed == FREE else trial[TH2]
     snaps[nsnap, 5] = TWO_POINT if ending == END_TWO_POINT else landed
     book[0] = nsnap + 1
     if landed == FREE:
@@ -872,7 +872,19 @@ def _jump(kind, sol, y, p, ref, trial, work, jout, trace):
     _pose(seg, jout[jump.J_TH1], jout[jump.J_TH2], jout[jump.J_FN], jout[jump.J_FT], y, p, trial)
     on_tip = seg == 2 and jout[jump.J_T] >= 1.0 - 1e-12
     if code == jump.JUMP_REST_FREE:
-        site, yc, param = jump.next_touch(p[P_PHI1], p[P_PHI2], p[P_R], p[P_XC], cy)
+        # the rest finger touching the object already is touched now; else the next touch as it approaches
+        g1, t1 = jump.gap(1, 0.0, 0.0, p[P_PHI1], p[P_PHI2], p[P_R], p[P_XC], cy)
+        g2, t2 = jump.gap(2, 0.0, 0.0, p[P_PHI1], p[P_PHI2], p[P_R], p[P_XC], cy)
+        if min(g1, g2) <= jump.LIFT_GAP:
+            yc = cy
+            if g2 <= g1:
+                site = SITE_TIP if t2 >= 1.0 - 1e-12 else SITE_LINK2
+                param = t2
+            else:
+                site = SITE_LINK1
+                param = t1
+        else:
+            site, yc, param = jump.next_touch(p[P_PHI1], p[P_PHI2], p[P_R], p[P_XC], cy)
         if site == SITE_NONE:
             return END_RELEASED, MSG_SNAP_CLEAR, FREE, FREE, y
         y_on = p[P_YC0] - yc

@@ -246,3 +246,33 @@ def test_an_older_store_gains_the_snaps_columns(tmp_path):
         assert st.count() == 1 and st.trials()[0].right.snaps == ()
         st.put([t], solver.SOLVER_OPTIONS)
         assert st.find("analytic", d, t.obj, t.scenario, solver.SOLVER_OPTIONS).right.snaps == t.right.snaps
+
+
+def test_next_touch_is_where_the_descending_object_first_meets_the_rest_finger():
+    """After a jump back to the rest pose clear of the object, the push resumes at next_touch.
+
+    For seeded random designs and objects clear of the rest finger, the object's
+    centre descending along x = xc stays clear down to the returned height and
+    touches the rest finger there; where no touch is returned it never touches.
+    """
+    rng = np.random.default_rng(7)
+    touched = 0
+    for _ in range(300):
+        phi1 = rng.uniform(0.0, 90.0)
+        d = FingerDesign(phi1, rng.uniform(0.0, 90.0 - phi1), 1.0)
+        r = rng.uniform(0.05, 1.0)
+        xc = rng.uniform(-0.5, 2.2)
+        start = rng.uniform(0.0, 3.0)
+
+        def clearance(yc):
+            return min(jump.gap(seg, 0.0, 0.0, d.phi1, d.phi2, r, xc, yc)[0] for seg in (1, 2))
+
+        if clearance(start) <= 1e-9:
+            continue
+        site, yc, _ = jump.next_touch(d.phi1, d.phi2, r, xc, start)
+        heights = np.linspace(start, yc if site != kernel.SITE_NONE else -2.0, 400)
+        assert all(clearance(h) > 0.0 for h in heights[:-1]), (d, r, xc, start)
+        if site != kernel.SITE_NONE:
+            touched += 1
+            assert clearance(yc) == pytest.approx(0.0, abs=1e-9), (d, r, xc, start)
+    assert touched >= 50
