@@ -3,6 +3,7 @@ finger geometry, result types and the MJCF generator. Imports nothing of ours.""
 
 from .closure import closure_holds
 from .errors import CompliantGraspError, NotBuiltError, ParameterError
+from .face import BASE_LEVER_MAX, FACE_GAP_MAX, pressed_into_face
 from .grid import SweepGrid, XcMax, xc_max_from, xc_scan
 from .geometry import contact_beta, link_angles, mirror_x, rest_reach, right_finger_points
 from .options import EQUATOR, TWO_POINT, ClosureReading, FingersOption, JamRule, Link1Policy
@@ -12,6 +13,7 @@ from .queue import TrialQueue
 from .results import ContactPoint, Ending, FingerPath, FingerResult, SnapEvent, TrialResult, combine_fingers
 
 __all__ = [
+    "BASE_LEVER_MAX", "FACE_GAP_MAX", "pressed_into_face",
     "ClosureReading", "CompliantGraspError", "ContactPoint", "ContactSite", "ContactState",
     "EQUATOR", "Ending", "EngineOptions", "Finger", "FingerDesign", "FingerPath", "FingerResult",
     "FingersOption", "GraspObject", "JamRule", "Link1Policy", "NotBuiltError", "Outcome", "ParameterError",

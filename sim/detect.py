@@ -32,6 +32,12 @@ SLIDE_FRACTION = 0.99
 APPROACH, PUSH, ACTUATE, DONE = 0, 1, 2, 3
 # endings, indices into driver._ENDINGS
 TWO_POINT, DEFLECTION_LIMIT, RELEASED, JAMMED, NO_CONTACT = 0, 1, 2, 3, 4
+# why a push ended, one code per ending message: values of driver.EngineEnding, whose table
+# driver.ENDING_MESSAGES gives each code's ending and text. MSG_PRESSED_AT_BASE and
+# MSG_NEVER_TOUCHES are set by the driver (the rule of models.face; the geometry of the
+# approach), never here.
+(MSG_TWO_POINT, MSG_A1_LIMIT, MSG_FACE, MSG_PRESSED_AT_BASE, MSG_LOST, MSG_PASSED, MSG_CLOSED_PAST, MSG_DRIVE_JAM,
+ MSG_MOTOR_JAM, MSG_FACE_FIRST, MSG_NEVER_TOUCHES) = range(11)
 # engine-health errors, indices into ERRORS (the first that applies is reported)
 NON_FINITE, WARNING, PENETRATION, JOINT_SPEED, TRAVEL_LIMIT, TIME_LIMIT = 0, 1, 2, 3, 4, 5
 ERRORS = ("non-finite state", "MuJoCo warning", "penetration beyond penetration_tol={pen:g} l",
@@ -47,12 +53,36 @@ PUSH_SIZE = 11
 # a side contact is on a link's outer side when the object's centre lies more than
 # 120 deg round from the link's inner normal (for a side contact it is 0 or 180 deg)
 OUTER_COS = -0.5
-Y_FIRST, LAST_TOUCH, T_ACT, CY = range(4)  # mem: float memory (CY: the object's centre height, scratch)
-PHASE, PRESSED1, PRESSED2, AGE, PATH_EVERY, SITE, OUTCOME = range(7)  # flags: integer memory
+# mem: float memory. CY: the object's centre height (scratch); LEVER_REF: the link-1 contact's
+# distance from the base joint [l] at the last path point with link 1 alone touching (or at
+# first contact), NaN before; SNAP_Y, SNAP_TH1, SNAP_TH2: travel [l] and deflections [rad]
+# where the open snap started
+Y_FIRST, LAST_TOUCH, T_ACT, CY, LEVER_REF, SNAP_Y, SNAP_TH1, SNAP_TH2 = range(8)
+MEM_SIZE = 8
+# flags: integer memory. WHY: the ending's MSG_* code (-1 while running); SNAPPING: 1 while a snap is open
+PHASE, PRESSED1, PRESSED2, AGE, PATH_EVERY, SITE, OUTCOME, WHY, SNAPPING = range(9)
+FLAGS_SIZE = 9
 # OUTCOME: -1 while running, then the ending, or ERROR_BASE + the error
 ERROR_BASE = 10
-# final[:, k]: travel, th1, th2, touch1, p1x, p1y, beta1, touch2, tip, p2x, p2y, beta2
-FINAL_SIZE = 12
+# final[:, k]: travel, th1, th2, touch1, p1x, p1y, beta1, touch2, tip, p2x, p2y, beta2, the object's
+# centre height [l], LEVER_REF at the end
+FINAL_SIZE = 14
+# snaps[:, m, k]: travel, th1_before, th2_before, th1_after, th2_after, landed (a state code)
+SNAP_SIZE = 6
+# A snap (SPEC section 7) starts when a finger joint turns faster than SNAP_RATE_FACTOR times the
+# push speed [rad/s per l/s, i.e. rad per l of travel] while the contact is released or slipping,
+# and ends when both joints are back below that rate. A quasi-static push turns a joint by about
+# travel / lever: a few rad per l for a contact levered a fraction of a link from its joint
+# (inner-tenth levers only where a contact runs into a joint, at the end of a push). The finger's
+# own relaxation (critically damped at 1/sqrt(joint_inertia) = 20 rad/s per rad at the defaults)
+# turns a joint that is a tenth of a radian off equilibrium at about 2 rad/s, 20 times the
+# 0.1 l/s push: the factor 20 separates the two.
+SNAP_RATE_FACTOR = 20.0
+# a fast stretch counts as a snap only when a joint moved at least SNAP_MIN_JUMP [rad] (about 3 deg)
+# in it: the contact's sub-1e-3 l bounces (see EngineOptions.touch_margin) turn the joints by
+# milliradians, and the last stretch of a push into a joint (a lever running to 0) turns them fast
+# but by less than this before the push ends
+SNAP_MIN_JUMP = 0.05
 
 
 @numba.njit(cache=True)
@@ -104,7 +134,8 @@ def _passed_outside(t1, t2, tip, beta1, beta2, a1, a2):
 
 
 @numba.njit(cache=True)
-def decide(ids, sd, q, qv, ctrl, time, warning, lay, limits, push, mem, flags, path, npath, final, ended):
+def decide(ids, sd, q, qv, ctrl, time, warning, lay, limits, push, mem, flags, path, npath, final, ended, snaps,
+           nsnaps):
     """Advance the pushes in rows ids by one control step; return how many ended (their rows: ended[:k]).
 
     sd, q, qv, ctrl, time: the batch's bound sensordata, qpos, qvel, ctrl (written:
@@ -115,6 +146,8 @@ def decide(ids, sd, q, qv, ctrl, time, warning, lay, limits, push, mem, flags, p
     push, mem, flags: the per-slot rows named above (mem and flags are updated).
     path: (nsim, rows, 8) path points (travel, th1, th2, state, px, py, fn, ft); npath: their count.
     final: (nsim, FINAL_SIZE), written for the pushes that end.
+    snaps: (nsim, rows, SNAP_SIZE) the pushes' snaps (see SNAP_RATE_FACTOR); nsnaps: their count.
+    A path point is also recorded where a snap starts and where it ends.
     """
     link1, link2, face, j1, j2, base_q, drive, base_u, motor_u = (lay[0], lay[1], lay[2], lay[3], lay[4], lay[5],
                                                                   lay[6], lay[7], lay[8])
@@ -143,6 +176,8 @@ def decide(ids, sd, q, qv, ctrl, time, warning, lay, limits, push, mem, flags, p
         # push starts; with 'actuate', a link-1 first contact stops the base
         if ph == APPROACH and (pr1 or pr2):
             mem[Y_FIRST, i] = y
+            if pr1 and not t2:
+                mem[LEVER_REF, i] = math.hypot(cv[0, j, 0], cv[0, j, 1])
             site = SITE_LINK1 if pr1 and not pr2 else (SITE_TIP if tip else SITE_LINK2)
             flags[SITE, i] = site
             ph = PUSH
@@ -167,19 +202,25 @@ def decide(ids, sd, q, qv, ctrl, time, warning, lay, limits, push, mem, flags, p
         # endings, the later overriding the earlier: two-point contact needs both links in the
         # touch band, each having pressed on the object at least once (the band bridges
         # lift-off; it must not anticipate an arrival)
-        ending = -1
+        ending = why = -1
         if ph == APPROACH and (on_face or mem[CY, i] - push[R, i] <= 0):
-            ending = NO_CONTACT
-        if (started and not touch and y - mem[LAST_TOUCH, i] > release_travel) or (acting and a2 - a1 >= math.pi):
-            ending = RELEASED
-        if (pushing and abs(sd[i, drive]) >= (1 - 1e-9) * jam_force) or (acting and ctrl[i, motor_u] > jam_force):
-            ending = JAMMED
-        if pushing and (a1 <= limit_tol or on_face):
-            ending = DEFLECTION_LIMIT
+            ending, why = NO_CONTACT, MSG_FACE_FIRST
+        if started and not touch and y - mem[LAST_TOUCH, i] > release_travel:
+            ending, why = RELEASED, MSG_LOST
+        if acting and a2 - a1 >= math.pi:
+            ending, why = RELEASED, MSG_CLOSED_PAST
+        if pushing and abs(sd[i, drive]) >= (1 - 1e-9) * jam_force:
+            ending, why = JAMMED, MSG_DRIVE_JAM
+        if acting and ctrl[i, motor_u] > jam_force:
+            ending, why = JAMMED, MSG_MOTOR_JAM
+        if pushing and on_face:
+            ending, why = DEFLECTION_LIMIT, MSG_FACE
+        if pushing and a1 <= limit_tol:
+            ending, why = DEFLECTION_LIMIT, MSG_A1_LIMIT
         if started and t1 and t2 and flags[PRESSED1, i] and flags[PRESSED2, i]:
-            ending = TWO_POINT
+            ending, why = TWO_POINT, MSG_TWO_POINT
         if started and _passed_outside(t1, t2, tip, beta1, beta2, a1, a2):
-            ending = RELEASED
+            ending, why = RELEASED, MSG_PASSED
 
         error = -1
         if time[i] > push[TIME_LIMIT_S, i]:
@@ -195,14 +236,22 @@ def decide(ids, sd, q, qv, ctrl, time, warning, lay, limits, push, mem, flags, p
         if not (_finite(q[i]) and _finite(qv[i]) and _finite(sd[i])):
             error = NON_FINITE
 
-        if error < 0 and started and (flags[AGE, i] % flags[PATH_EVERY, i] == 0 or ending >= 0):
+        state = _state_code(t1, t2, tip, fn1, fn2, ft1, ft2, push[MU, i], acting)
+        snap_edge = False
+        if error < 0:
+            snap_edge = _snap_step(i, pushing, ending >= 0, travel, q[i, j1], q[i, j2], qv[i, j1], qv[i, j2],
+                                   push[SPEED, i], state, mem, flags, snaps, nsnaps)
+        lever_ref = mem[LEVER_REF, i]
+        if error < 0 and started and (flags[AGE, i] % flags[PATH_EVERY, i] == 0 or ending >= 0 or snap_edge):
             m = npath[i]
+            if t1 and not t2:
+                mem[LEVER_REF, i] = math.hypot(cv[0, j, 0], cv[0, j, 1])
             if m < path.shape[1]:
                 two = t2
                 path[i, m, 0] = travel
                 path[i, m, 1] = q[i, j1]
                 path[i, m, 2] = q[i, j2]
-                path[i, m, 3] = _state_code(t1, t2, tip, fn1, fn2, ft1, ft2, push[MU, i], acting)
+                path[i, m, 3] = state
                 path[i, m, 4] = cv[1, j, 0] if two else cv[0, j, 0]
                 path[i, m, 5] = cv[1, j, 1] if two else cv[0, j, 1]
                 path[i, m, 6] = fn2 if two else fn1
@@ -211,12 +260,42 @@ def decide(ids, sd, q, qv, ctrl, time, warning, lay, limits, push, mem, flags, p
         if error >= 0 or ending >= 0:
             flags[PHASE, i] = DONE
             flags[OUTCOME, i] = ERROR_BASE + error if error >= 0 else ending
+            flags[WHY, i] = why
             final[i, 0], final[i, 1], final[i, 2] = travel, q[i, j1], q[i, j2]
             final[i, 3], final[i, 4], final[i, 5], final[i, 6] = t1, cv[0, j, 0], cv[0, j, 1], beta1
             final[i, 7], final[i, 8], final[i, 9], final[i, 10], final[i, 11] = t2, tip, cv[1, j, 0], cv[1, j, 1], beta2
+            final[i, 12], final[i, 13] = mem[CY, i], lever_ref
             ended[k] = i
             k += 1
     return k
+
+
+@numba.njit(cache=True)
+def _snap_step(i, pushing, ends, travel, th1, th2, w1, w2, speed, state, mem, flags, snaps, nsnaps):
+    """Open or close push i's snap at this control step; True where one opened or closed (a path point).
+
+    A snap opens while pushing when a joint rate |w| [rad/s] exceeds SNAP_RATE_FACTOR x speed
+    with the contact released or slipping (state FREE or a slide), and closes when both rates are
+    back below it, or when the push ends; it is recorded if a joint moved SNAP_MIN_JUMP or more:
+    (travel at the opening, th at the opening, th at the closing, the state at the closing).
+    """
+    fast = max(abs(w1), abs(w2)) > SNAP_RATE_FACTOR * speed
+    if flags[SNAPPING, i] == 0:
+        loose = state == _FREE or state == _TIP_SLIDE or state == _LINK2_SLIDE or state == _LINK1_SLIDE
+        if pushing and fast and loose and not ends:
+            flags[SNAPPING, i] = 1
+            mem[SNAP_Y, i], mem[SNAP_TH1, i], mem[SNAP_TH2, i] = travel, th1, th2
+            return True
+        return False
+    if fast and not ends:
+        return False
+    flags[SNAPPING, i] = 0
+    m = nsnaps[i]
+    if max(abs(th1 - mem[SNAP_TH1, i]), abs(th2 - mem[SNAP_TH2, i])) >= SNAP_MIN_JUMP and m < snaps.shape[1]:
+        snaps[i, m, 0], snaps[i, m, 1], snaps[i, m, 2] = mem[SNAP_Y, i], mem[SNAP_TH1, i], mem[SNAP_TH2, i]
+        snaps[i, m, 3], snaps[i, m, 4], snaps[i, m, 5] = th1, th2, state
+        nsnaps[i] = m + 1
+    return True
 
 
 @numba.njit(cache=True)

@@ -14,7 +14,10 @@ arrays (:mod:`sim.detect`), and ends it at once when its outcome is decided:
 - two-point contact: link 1 and link 2 (or the tip) touch the object (within
   ``touch_margin``, each having pressed on it at least once);
 - deflection limit: ``a1 <= limit_tol`` (joint 1's soft range), or the object
-  touches the face while touching the finger;
+  touches the face while touching the finger, or the base drive saturates while
+  the object is pressed into the face through a link-1 contact running into the
+  base joint (:func:`models.face.pressed_into_face`: the bounded drive stops just
+  short of the face there, SPEC section 4);
 - released: no contact for ``release_travel`` of travel after contact, or the
   object has passed the finger on the outside (it touches a link's outer side,
   or the tip beyond link 2's outer side: the capsules have an outer side, the
@@ -23,6 +26,19 @@ arrays (:mod:`sim.detect`), and ends it at once when its outcome is decided:
   gain makes a blocked base saturate it at any speed); with ``actuate``, the
   joint-2 motor needs more than ``jam_force`` torque;
 - no contact: the object reaches the face without touching the finger.
+
+Every ending carries a message saying why it ended, from one table indexed by
+:class:`EngineEnding` (``ENDING_MESSAGES``).
+
+Snaps (SPEC section 7): the engine's finger always behaves physically, so
+where its equilibrium is lost it jumps by its own joint dynamics, whatever
+``Scenario.jam_rule`` says (the option changes only the analytic solver; it is
+part of the scenario, so of the store key, all the same). The driver sees the
+jump: a joint turning faster than ``detect.SNAP_RATE_FACTOR`` times the push
+speed while the contact is released or slipping opens a snap, the joints
+slowing below that rate close it, and a jump of at least
+``detect.SNAP_MIN_JUMP`` is recorded as a :class:`models.SnapEvent`
+(``FingerResult.snaps``), with a path point where it opens and where it closes.
 
 Engine health: a non-finite state, a MuJoCo warning, a penetration beyond
 ``penetration_tol``, a travel beyond the scenario's travel limit or a simulated
@@ -36,6 +52,7 @@ qpos, as with ``mj_step``); the lag is ``push_speed * timestep`` of travel.
 from __future__ import annotations
 
 import collections
+import enum
 import itertools
 import math
 from collections.abc import Iterable, Iterator, Sequence
@@ -47,7 +64,7 @@ from mujoco import batch as mjbatch
 
 from compliant_grasp.models import (
     ContactPoint, ContactSite, EngineOptions, Ending, Finger, FingerDesign, FingerPath, FingerResult,
-    GraspObject, Link1Policy, Scenario, Status, TrialQueue, TrialResult,
+    GraspObject, Link1Policy, Scenario, SnapEvent, Status, TrialQueue, TrialResult, pressed_into_face,
 )
 from compliant_grasp.models.approach import first_contact
 
@@ -59,6 +76,7 @@ BACKEND = "engine"
 RELEASE_TRAVEL = 0.02  # travel without contact after which a contact counts as lost [l]
 PATH_TRAVEL = 0.005  # travel between two recorded path points of a push [l]
 PATH_ROWS = 2000  # recorded path points per push, at most
+SNAP_ROWS = 16  # recorded snaps per push, at most
 MAX_SIMS = 2048  # simulations per batch
 REFILL_SHARE = 32  # refill when 1/REFILL_SHARE of the slots (or every waiting push) are free
 
@@ -66,6 +84,53 @@ Spec = tuple[FingerDesign, GraspObject, Scenario]
 
 _ENDINGS = (Ending.TWO_POINT, Ending.DEFLECTION_LIMIT, Ending.RELEASED, Ending.JAMMED, Ending.NO_CONTACT)  # detect's codes
 _SITES = (ContactSite.LINK1, ContactSite.LINK2, ContactSite.TIP)  # detect's SITE_* codes
+
+
+class EngineEnding(enum.IntEnum):
+    """Why an engine push ended: detect's MSG_* codes, keys of ENDING_MESSAGES."""
+
+    TWO_POINT = detect.MSG_TWO_POINT
+    A1_LIMIT = detect.MSG_A1_LIMIT
+    FACE = detect.MSG_FACE
+    PRESSED_AT_BASE = detect.MSG_PRESSED_AT_BASE
+    LOST = detect.MSG_LOST
+    PASSED = detect.MSG_PASSED
+    CLOSED_PAST = detect.MSG_CLOSED_PAST
+    DRIVE_JAM = detect.MSG_DRIVE_JAM
+    MOTOR_JAM = detect.MSG_MOTOR_JAM
+    FACE_FIRST = detect.MSG_FACE_FIRST
+    NEVER_TOUCHES = detect.MSG_NEVER_TOUCHES
+
+
+# each engine ending's outcome and message ({release}: RELEASE_TRAVEL [l]; {jam}: jam_force [k2/l])
+ENDING_MESSAGES = {
+    EngineEnding.TWO_POINT: (Ending.TWO_POINT, "two-point contact"),
+    EngineEnding.A1_LIMIT: (Ending.DEFLECTION_LIMIT, "the finger reached the robot face (joint 1's range: "
+                                                     "phi1 + th1 <= limit_tol)"),
+    EngineEnding.FACE: (Ending.DEFLECTION_LIMIT, "the object, touching the finger, reached the robot face"),
+    EngineEnding.PRESSED_AT_BASE: (Ending.DEFLECTION_LIMIT,
+                                   "the object, pressed onto link 1 as the contact runs into the base joint, "
+                                   "stopped just short of the robot face: the base drive reached jam_force={jam:g} "
+                                   "k2/l (the force needed grows without bound there)"),
+    EngineEnding.LOST: (Ending.RELEASED, "released: no contact for {release:g} l of travel"),
+    EngineEnding.PASSED: (Ending.RELEASED, "released: the object passed the finger on the outside"),
+    EngineEnding.CLOSED_PAST: (Ending.RELEASED, "released: link 2 closed past link 1 without touching the object "
+                                                "(link-1 policy 'actuate')"),
+    EngineEnding.DRIVE_JAM: (Ending.JAMMED, "jammed: the base drive reached jam_force={jam:g} k2/l"),
+    EngineEnding.MOTOR_JAM: (Ending.JAMMED, "jammed: the joint-2 motor needed more than jam_force={jam:g} k2 "
+                                            "(link-1 policy 'actuate')"),
+    EngineEnding.FACE_FIRST: (Ending.NO_CONTACT, "the object reaches the robot face before touching the finger"),
+    EngineEnding.NEVER_TOUCHES: (Ending.NO_CONTACT, "the object never touches the finger"),
+}
+
+
+def ending_message(code: EngineEnding, engine: EngineOptions, design: FingerDesign) -> tuple[Ending, str]:
+    """An engine ending's outcome and message, with the degenerate-design note of the analytic side."""
+    ending, text = ENDING_MESSAGES[code]
+    text = text.format(release=RELEASE_TRAVEL, jam=engine.jam_force)
+    if design.degenerate:
+        text = f"{text} (degenerate design {design.degenerate}: tiny perturbations can change the outcome)"
+    return ending, text
 
 
 @dataclass
@@ -81,8 +146,9 @@ class _Push:
     y0: float  # the object's centre height at time 0 [l]
 
 
-def _no_contact(finger: Finger) -> FingerResult:
-    return FingerResult(finger, Ending.NO_CONTACT, ContactSite.NONE, math.nan, 0.0, 0.0, 0.0, ())
+def _no_contact(finger: Finger, engine: EngineOptions, design: FingerDesign) -> FingerResult:
+    ending, message = ending_message(EngineEnding.NEVER_TOUCHES, engine, design)
+    return FingerResult(finger, ending, ContactSite.NONE, math.nan, 0.0, 0.0, 0.0, (), message=message)
 
 
 class _Slots:
@@ -109,12 +175,14 @@ class _Slots:
         self.limits = np.array([engine.limit_tol, engine.jam_force, engine.penetration_tol, RELEASE_TRAVEL,
                                 engine.max_joint_speed])
         self.push = np.zeros((detect.PUSH_SIZE, nsim))
-        self.mem = np.zeros((4, nsim))
-        self.flags = np.zeros((7, nsim), dtype=np.int64)
+        self.mem = np.zeros((detect.MEM_SIZE, nsim))
+        self.flags = np.zeros((detect.FLAGS_SIZE, nsim), dtype=np.int64)
         self.flags[detect.PHASE] = detect.DONE
         self.final = np.zeros((nsim, detect.FINAL_SIZE))
         self.path = np.empty((nsim, PATH_ROWS, 8))  # rows below npath are meaningful; pages fill as used
         self.npath = np.zeros(nsim, dtype=np.int64)
+        self.snaps = np.zeros((nsim, SNAP_ROWS, detect.SNAP_SIZE))
+        self.nsnaps = np.zeros(nsim, dtype=np.int64)
         self.ended = np.zeros(nsim, dtype=np.int64)
         self.error = [""] * nsim
         self.steps = 0  # substeps simulated, all simulations together
@@ -148,10 +216,12 @@ class _Slots:
         self.batch.forward(ids)
         self.mem[:, slots] = 0.0
         self.mem[d.Y_FIRST, slots] = np.nan
+        self.mem[d.LEVER_REF, slots] = np.nan
         for row, value in ((d.PHASE, d.APPROACH), (d.PRESSED1, 0), (d.PRESSED2, 0), (d.AGE, 0), (d.SITE, -1),
-                           (d.OUTCOME, -1)):
+                           (d.OUTCOME, -1), (d.WHY, -1), (d.SNAPPING, 0)):
             self.flags[row, slots] = value
         self.npath[slots] = 0
+        self.nsnaps[slots] = 0
 
     def step(self) -> list[int]:
         """One control step of every running slot; the slots whose push ended at it."""
@@ -170,7 +240,7 @@ class _Slots:
             ids = ids[self.flags[detect.PHASE, ids] != detect.DONE]
         k = detect.decide(ids, self.sensordata, self.qpos, self.qvel, self.ctrl, self.time, self.batch.warning,
                           self.lay_codes, self.limits, self.push, self.mem, self.flags, self.path, self.npath,
-                          self.final, self.ended)
+                          self.final, self.ended, self.snaps, self.nsnaps)
         ended = [int(i) for i in self.ended[:k]]
         for i in ended:
             code = int(self.flags[detect.OUTCOME, i])
@@ -201,10 +271,15 @@ class _Slots:
         if self.error[i]:
             return FingerResult(p.finger, Ending.NO_CONTACT, first, fc_yc, 0.0, 0.0, 0.0, (), path, Status.ERROR,
                                 self.error[i])
-        ending = _ENDINGS[int(self.flags[d.OUTCOME, i])]
+        travel, th1, th2, t1, p1x, p1y, beta1, t2, tip, p2x, p2y, beta2, cy, lever_before = self.final[i]
+        why = EngineEnding(int(self.flags[d.WHY, i]))
+        if why is EngineEnding.DRIVE_JAM and pressed_into_face(bool(t1 and not t2), math.hypot(p1x, p1y),
+                                                               float(lever_before), float(cy - p.r)):
+            why = EngineEnding.PRESSED_AT_BASE
+        ending, message = ending_message(why, self.engine, p.design)
         if ending is Ending.NO_CONTACT:
-            return FingerResult(p.finger, ending, ContactSite.NONE, math.nan, 0.0, 0.0, 0.0, (), path)
-        travel, th1, th2, t1, p1x, p1y, beta1, t2, tip, p2x, p2y, beta2 = self.final[i]
+            return FingerResult(p.finger, ending, ContactSite.NONE, math.nan, 0.0, 0.0, 0.0, (), path,
+                                message=message)
         contacts = []
         if t1:
             contacts.append(ContactPoint(ContactSite.LINK1, float(sign * p1x), float(p1y), float(beta1)))
@@ -212,7 +287,12 @@ class _Slots:
             contacts.append(ContactPoint(ContactSite.TIP if tip else ContactSite.LINK2, float(sign * p2x), float(p2y),
                                          float(beta2)))
         return FingerResult(p.finger, ending, first, float(fc_yc), float(travel), float(th1), float(th2),
-                            tuple(contacts), path)
+                            tuple(contacts), path, message=message, snaps=self._snaps(i))
+
+    def _snaps(self, i: int) -> tuple[SnapEvent, ...]:
+        """Slot i's recorded snaps (travel since first contact, deflections before and after, landing state)."""
+        return tuple(SnapEvent(float(y), float(a1), float(a2), float(b1), float(b2), STATE_CODES[int(s)])
+                     for y, a1, a2, b1, b2, s in self.snaps[i, :self.nsnaps[i]])
 
 
 def _time_limit(p: _Push, e: EngineOptions, actuates: bool) -> float:
@@ -272,7 +352,7 @@ def _pushes_of(t: int, spec: Spec, engine: EngineOptions) -> tuple[list[_Push], 
         if math.isfinite(yc):
             pushes.append(_Push(t, finger, design, obj.r, x, scenario, yc + engine.start_gap))
         else:
-            decided[finger] = _no_contact(finger)
+            decided[finger] = _no_contact(finger, engine, design)
     return pushes, decided
 
 
@@ -289,6 +369,9 @@ def run_trials(specs: Iterable[Spec] | TrialQueue, engine: EngineOptions | None 
     stats: if given, ``stats['steps']`` accumulates the substeps simulated and
         ``stats['push_steps'][(trial, finger)]`` holds each push's substeps
         (trial: the spec's index in the order read).
+    The engine behaves physically under either ``Scenario.jam_rule``: the option
+    does not change an engine push (its finger snaps by its own dynamics, and the
+    snaps are recorded), though it stays in the scenario and so in the store key.
     Results are bit-identical at any thread count and slot count (each slot is
     reset before its push, and detection only reads its own rows), and to ``plain``.
     """
