@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from compliant_grasp.models import (
-    ContactSite, EngineOptions, Ending, FingerDesign, GraspObject, Outcome, ParameterError, Scenario, Status,
+    FACE_GAP_MAX, ContactSite, EngineOptions, Ending, FingerDesign, GraspObject, Outcome, ParameterError, Scenario,
+    Status,
 )
 from compliant_grasp import sim
 from compliant_grasp.sim.driver import run_trials
@@ -126,3 +127,32 @@ def test_bench_repeats_a_and_b_and_reports_their_medians():
         [b / a for a, b in zip(out["raw_batch_steps_per_s_per_repeat"], out["sweep_steps_per_s_per_repeat"])])
     with pytest.raises(ParameterError, match="repeats"):
         bench(ENGINE, specs=bench_specs()[:1], repeats=0)
+
+
+def test_every_engine_ending_carries_the_message_of_its_code():
+    """One table gives each EngineEnding its outcome and text; every push's message comes from it."""
+    from compliant_grasp.sim.driver import ENDING_MESSAGES, EngineEnding
+
+    assert set(ENDING_MESSAGES) == set(EngineEnding)
+    assert len({text for _, text in ENDING_MESSAGES.values()}) == len(EngineEnding)
+    texts = {text.split("=")[0] for _, text in ENDING_MESSAGES.values()}
+    specs = SPECS + [(FingerDesign(25, 45, 1.0), GraspObject(0.1, 2.5), Scenario())]
+    for group in run_trials(specs, ENGINE):
+        for t in group:
+            for f in (t.right, t.left):
+                assert f.status is Status.OK and f.message.split("=")[0] in texts
+                assert ENDING_MESSAGES[next(c for c in EngineEnding if ENDING_MESSAGES[c][1].split("=")[0]
+                                            == f.message.split("=")[0])][0] is f.ending
+
+
+def test_a_jam_away_from_the_face_stays_jammed():
+    """30/15, k1/k2 10, r/l 0.9, xc 1.1: link 2 bent back against the object far from the face; the drive
+    saturates with the contact on link 2, not link 1 at the base: jammed, as in the analytic solver."""
+    from compliant_grasp.analysis.solver import run_trial as analytic_trial
+
+    design, obj = FingerDesign(30, 15, 10.0), GraspObject(0.9, 1.1)
+    engine = sim.run_trial(design, obj, Scenario(), ENGINE).right
+    assert engine.ending is Ending.JAMMED and engine.message.startswith("jammed: the base drive reached jam_force")
+    assert [c.site for c in engine.contacts] == [ContactSite.LINK2]
+    assert engine.end_yc - obj.r > FACE_GAP_MAX  # the object is not at the face
+    assert analytic_trial(design, obj, Scenario()).right.ending is Ending.JAMMED
