@@ -4,6 +4,7 @@ finger geometry, result types and the MJCF generator. Imports nothing of ours.""
 from .backend import Backend, Spec
 from .closure import closure_holds
 from .errors import CompliantGraspError, MissingDependencyError, ParameterError
+from .face import BASE_LEVER_MAX, FACE_GAP_MAX, pressed_into_face
 from .grid import PAPER_GRID, QUICK_GRID, SweepGrid, XcMax, grid_label, xc_max_from, xc_scan
 from .geometry import contact_beta, link_angles, mirror_x, rest_reach, right_finger_points
 from .options import EQUATOR, TWO_POINT, ClosureReading, FingersOption, JamRule, Link1Policy
@@ -14,7 +15,7 @@ from .versioning import package_version, source_version
 from .results import ContactPoint, Ending, FingerPath, FingerResult, SnapEvent, TrialResult, actuate_reusable, combine_fingers
 
 __all__ = [
-    "Backend", "PAPER_GRID", "QUICK_GRID", "Spec", "grid_label",
+    "BASE_LEVER_MAX", "Backend", "FACE_GAP_MAX", "PAPER_GRID", "QUICK_GRID", "Spec", "grid_label", "pressed_into_face",
     "ClosureReading", "CompliantGraspError", "ContactPoint", "ContactSite", "ContactState",
     "EQUATOR", "Ending", "EngineOptions", "Finger", "FingerDesign", "FingerPath", "FingerResult",
     "FingersOption", "GraspObject", "JamRule", "Link1Policy", "MissingDependencyError", "Outcome", "ParameterError",

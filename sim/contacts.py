@@ -14,14 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from compliant_grasp.models import ContactState
-
 from .detect import TIP_TOL, classify_rows
 from .model import Layout
 
-STATE_CODES = (ContactState.FREE, ContactState.TIP_STICK, ContactState.TIP_SLIDE, ContactState.LINK2_ROLL,
-               ContactState.LINK2_SLIDE, ContactState.LINK1_ROLL, ContactState.LINK1_SLIDE, ContactState.ACTUATE,
-               ContactState.TWO_POINT)
 
 
 @dataclass

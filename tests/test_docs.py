@@ -21,7 +21,7 @@ OUTPUT_ROOTS = ("results", "report")
 # Endings that make an inline-code word a file name rather than an identifier.
 FILE_ENDINGS = ("py", "md", "xml", "json", "png", "gif", "mp4", "sqlite", "toml", "html", "csv", "txt")
 # Text that cites a file no clone has.
-NOT_IN_A_CLONE = ("SPEC.md", "problem.md section", "../shared", "shared/seed")
+NOT_IN_A_CLONE = ("SPEC.md", "SPEC section", "../shared", "shared/seed")
 SOURCE_DIRS = ("models", "sim", "analysis", "videos", "tests", "docs")
 
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)\)")

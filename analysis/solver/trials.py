@@ -28,6 +28,7 @@ from compliant_grasp.models import (
 )
 
 from compliant_grasp.models.backend import Spec
+from compliant_grasp.models.codes import ending_of, site_of, state_of
 
 from . import kernel
 
@@ -35,9 +36,6 @@ BACKEND = "analytic"
 NMAX = 20000  # recorded steps per push; a push needs a few hundred
 SNAP_MAX = 64  # recorded jumps per push; more ends the push jammed (kernel.MSG_SNAP_CYCLE)
 
-_STATES = tuple(ContactState)
-_SITES = (ContactSite.LINK1, ContactSite.LINK2, ContactSite.TIP, ContactSite.NONE)
-_ENDINGS = (Ending.TWO_POINT, Ending.DEFLECTION_LIMIT, Ending.RELEASED, Ending.JAMMED, Ending.NO_CONTACT)
 
 MESSAGES = {
     kernel.MSG_NONE: "",
@@ -161,15 +159,15 @@ def push_right(design: FingerDesign, r: float, xc: float, scenario: Scenario,
     if design.degenerate and code != kernel.END_NO_CONTACT:
         message = f"{message} (degenerate design {design.degenerate}: tiny perturbations can change the outcome)"
     if code == kernel.END_ERROR:
-        return FingerResult(finger, Ending.JAMMED, _SITES[int(info[1])], float(info[2]), float(info[5]),
+        return FingerResult(finger, Ending.JAMMED, site_of(info[1]), float(info[2]), float(info[5]),
                             0.0, 0.0, (), FingerPath.empty(), Status.ERROR, message)
     path = FingerPath(b.ys[:n].copy(), b.th1[:n].copy(), b.th2[:n].copy(),
-                      tuple([_STATES[s] for s in b.states[:n].tolist()]), sign * b.px[:n], b.py[:n].copy(),
+                      tuple([state_of(s) for s in b.states[:n].tolist()]), sign * b.px[:n], b.py[:n].copy(),
                       b.fn[:n].copy(), b.ft[:n].copy())
-    contacts = tuple(ContactPoint(_SITES[int(c[0])], sign * float(c[1]), float(c[2]), float(c[3]))
+    contacts = tuple(ContactPoint(site_of(c[0]), sign * float(c[1]), float(c[2]), float(c[3]))
                      for c in b.contacts[: int(info[3])])
     return FingerResult(
-        finger=finger, ending=_ENDINGS[code], first_contact=_SITES[int(info[1])],
+        finger=finger, ending=ending_of(code), first_contact=site_of(info[1]),
         first_contact_yc=float(info[2]), travel=float(info[5]),
         theta1=float(b.th1[n - 1]) if n else 0.0, theta2=float(b.th2[n - 1]) if n else 0.0,
         contacts=contacts, path=path, message=message, snaps=_snaps(b.snaps[: int(info[8])]),
@@ -179,7 +177,7 @@ def push_right(design: FingerDesign, r: float, xc: float, scenario: Scenario,
 def _snaps(rows: np.ndarray) -> tuple[SnapEvent, ...]:
     """The kernel's jump records, shape (m, 6): travel, th1, th2 before, th1, th2 after, landed state."""
     return tuple(SnapEvent(float(row[0]), float(row[1]), float(row[2]), float(row[3]), float(row[4]),
-                           _STATES[int(row[5])]) for row in rows)
+                           state_of(row[5])) for row in rows)
 
 
 @functools.cache

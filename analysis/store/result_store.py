@@ -47,14 +47,15 @@ from compliant_grasp.models import (
     FingerResult, FingersOption, GraspObject, Scenario, SnapEvent, Status, TrialResult, package_version,
 )
 
+from compliant_grasp.models.codes import state_code, state_of
+
 from .versions import version_of
 
 DEFAULT_PATH = "results/results.sqlite"
 DEFAULT_PATH_POINTS = 12
 SCHEMA = 4
 
-_STATES = list(ContactState)
-_STATE_CODE = {s: i for i, s in enumerate(_STATES)}
+_STATE_CODE = {s: state_code(s) for s in ContactState}  # the stored path's state column: models.codes
 _PATH_FIELDS = ("y", "th1", "th2", "px", "py", "fn", "ft")
 
 _FINGER_COLUMNS = ("ending", "first_contact", "yc0", "travel", "th1", "th2", "status", "message", "contacts", "path",
@@ -131,7 +132,7 @@ def unpack_path(blob: bytes | None) -> FingerPath:
     forces = np.frombuffer(raw, dtype="<f4", count=2 * n, offset=4 + 16 * n).reshape(2, n).astype(float)
     codes = np.frombuffer(raw, dtype=np.uint8, count=n, offset=4 + 24 * n)
     fields = dict(zip(_PATH_FIELDS, (y, *small, *forces)))
-    return FingerPath(state=tuple(_STATES[c] for c in codes), **fields)
+    return FingerPath(state=tuple(state_of(c) for c in codes), **fields)
 
 
 def _contacts_text(contacts: Sequence[ContactPoint]) -> str:
