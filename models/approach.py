@@ -29,14 +29,15 @@ def first_contact(design: FingerDesign, r: float, xc: float) -> tuple[float, Con
     knee = (ll * math.cos(a1), ll * math.sin(a1))
     tip = (knee[0] + ll * math.cos(a2), knee[1] + ll * math.sin(a2))
     best = (-math.inf, ContactSite.NONE)
-    # links first so that a tie with an end disc (the straight finger) is a link contact
+    # links first so that a tie with an end disc (the straight finger) is a link contact; the knee is
+    # link 1's far end, as in the analytic kernel's own first contact (tests/test_approach.py compares them)
     for start, angle, site in ((base, a1, ContactSite.LINK1), (knee, a2, ContactSite.LINK2)):
         c, s = math.cos(angle), math.sin(angle)
         if c > 1e-12:
             along = (xc - start[0] + r * s) / c
             if -1e-12 <= along <= ll + 1e-12:
                 best = max(best, (start[1] + along * s + r * c, site), key=lambda t: t[0])
-    for point, site in ((base, ContactSite.LINK1), (knee, ContactSite.LINK2), (tip, ContactSite.TIP)):
+    for point, site in ((base, ContactSite.LINK1), (knee, ContactSite.LINK1), (tip, ContactSite.TIP)):
         dx = xc - point[0]
         if abs(dx) <= r:
             yc = point[1] + math.sqrt(r * r - dx * dx)

@@ -38,8 +38,26 @@ def mirror_x(points):
     return p
 
 
+BETA_MIN = -0.5 * math.pi  # [rad]: a right finger's contact angles lie in (BETA_MIN, BETA_MIN + 2 pi]
+
+
+def unwrap_beta(beta: float) -> float:
+    """A contact angle [rad] in the right finger's range (-90, 270] deg, never wrapped to (-180, 180].
+
+    A right finger touches the object from its own side or, with link 2
+    driven past vertical (link-1 policy ``actuate``), from above it: a link of
+    absolute angle ``a`` in (-90, 270) deg touches at ``beta = a`` exactly, so
+    the angle is taken in the window that holds every link angle, and a tip
+    contact's angle is then continuous with link 2's (problem.md section 3).
+    """
+    b = math.fmod(float(beta) - BETA_MIN, 2.0 * math.pi)
+    if b <= 0.0:
+        b += 2.0 * math.pi
+    return b + BETA_MIN
+
+
 def contact_beta(point, centre) -> float:
-    """Angle of a contact point around the object's centre [rad], right-finger frame.
+    """Angle of a contact point around the object's centre [rad], right-finger frame, in (-90, 270] deg.
 
     Measured from the direction -y (towards the robot face), positive towards
     +x (the right finger's side), so that ``point = centre + r (sin b, -cos b)``.
@@ -47,7 +65,7 @@ def contact_beta(point, centre) -> float:
     """
     dx = float(point[0]) - float(centre[0])
     dy = float(point[1]) - float(centre[1])
-    return math.atan2(dx, -dy)
+    return unwrap_beta(math.atan2(dx, -dy))
 
 
 def rest_reach(design: FingerDesign) -> float:

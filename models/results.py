@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .closure import closure_holds
+from .geometry import unwrap_beta
 from .options import ClosureReading, FingersOption
 from .outcomes import ContactSite, ContactState, Finger, Outcome, Status
 
@@ -34,13 +35,18 @@ class ContactPoint:
     """One contact at the end of a push, in the grasper frame at that step (base at the origin) [l].
 
     beta_rad is measured around the object's centre from -y, positive towards
-    this finger's side (problem.md section 3).
+    this finger's side (problem.md section 3), in (-90, 270] deg: a backend's
+    raw angle is unwrapped here (:func:`.geometry.unwrap_beta`), so both
+    backends' contacts are in the same window by construction.
     """
 
     site: ContactSite
     x: float
     y: float
     beta_rad: float
+
+    def __post_init__(self):
+        object.__setattr__(self, "beta_rad", unwrap_beta(self.beta_rad))
 
     @property
     def beta_deg(self) -> float:

@@ -554,8 +554,8 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, snap, h_max, dth_max,
     contacts[0, 2] = py
     contacts[0, 3] = math.atan2(px - xc, -(py - yc0))
     info[3] = 1
-    if yc0 - r <= GEOM_TOL:
-        info[0] = END_DEFLECTION_LIMIT
+    if yc0 - r <= GEOM_TOL:  # only link 1 lying on the face (phi1 = 0) is touched: nothing deflects
+        info[0] = END_NO_CONTACT
         info[4] = MSG_FACE_AT_CONTACT
         return n
     if site == SITE_LINK1 and actuate:

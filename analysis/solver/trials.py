@@ -43,7 +43,7 @@ MESSAGES = {
     kernel.MSG_A1_ZERO: "the finger reached the robot face (phi1 + th1 = 0)",
     kernel.MSG_A1_PI: "the finger curled onto the robot face (phi1 + th1 = 180 deg)",
     kernel.MSG_FACE: "the object, touching the finger, reached the robot face",
-    kernel.MSG_FACE_AT_CONTACT: "the object touches the finger only at the robot face",
+    kernel.MSG_FACE_AT_CONTACT: "the object reaches the robot face touching only link 1, which lies on it (phi1 = 0): nothing deflects",
     kernel.MSG_FN_ZERO: "released: the normal force fell to zero",
     kernel.MSG_PASSED: "released: the object passed the tip on the outside",
     kernel.MSG_NO_CONTINUATION: "jammed: no quasi-static state continues the path",
