@@ -2,8 +2,13 @@
 
 The scene lies in the plane z = 0 with the approach direction +y pointing up in
 the image and +x to the right. MuJoCo's free orthographic camera takes its view
-height [l] from the model's ``vis.global_.fovy``, so :func:`apply` sets that on
-the model it renders (with the offscreen buffer size).
+height from the model's ``vis.global_.fovy``, read one of two ways depending on
+the MuJoCo release: as the view height itself [l] (4.0), or as an angle [deg]
+giving the perspective view height at the lookat point,
+``2 distance tan(fovy / 2)`` (4.1). :func:`apply` sets the value that gives
+the framing's height for a camera at :data:`DISTANCE` under the reading the
+installed MuJoCo's own ``mjv_cameraFrustum`` confirms (with the offscreen
+buffer size).
 """
 
 from __future__ import annotations
@@ -13,6 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from compliant_grasp.models import ParameterError
+
+from .gl import RenderError
+
+DISTANCE = 10.0  # [l]: the free camera's distance from its lookat point (sets the view height under fovy [deg])
 
 
 @dataclass(frozen=True)
@@ -61,16 +70,58 @@ def circle_points(cx: float, cy: float, r: float, n: int = 16) -> np.ndarray:
     return np.stack([cx + r * np.cos(a), cy + r * np.sin(a)], axis=-1)
 
 
-def apply(model, framing: Framing, width: int, height: int) -> None:
-    """Prepare a compiled model for this framing: orthographic view height and an offscreen buffer
-    large enough for width x height pixels (raised, never lowered)."""
-    model.vis.global_.fovy = framing.height
+def apply(model, framing: Framing, width: int, height: int, distance: float = DISTANCE) -> None:
+    """Prepare a compiled model for this framing: orthographic view height for the camera of
+    :func:`make_camera` at distance [l], and an offscreen buffer large enough for width x height
+    pixels (raised, never lowered).
+
+    Raises RenderError when neither reading of ``global/fovy`` gives the framing's height.
+    """
+    if not (np.isfinite(distance) and distance > 0):
+        raise ParameterError(f"distance={distance!r} is out of range; valid: distance > 0 [l]")
     model.vis.global_.orthographic = 1
     model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), int(width))
     model.vis.global_.offheight = max(int(model.vis.global_.offheight), int(height))
+    _place_eye(model, framing, distance)
+    cam = make_camera(framing, distance)
+    candidates = (("a view height [l]", framing.height),
+                  ("an angle [deg]", float(np.degrees(2.0 * np.arctan(framing.height / (2.0 * distance))))))
+    shown = []
+    for reading, fovy in candidates:
+        model.vis.global_.fovy = fovy
+        h = view_height(model, cam)
+        if abs(h - framing.height) <= 1e-4 * framing.height:
+            return
+        shown.append(f"global/fovy = {fovy:.6g} as {reading} shows {h:.6g} l")
+    raise RenderError(f"the orthographic free camera cannot be set to a view {framing.height:.6g} l high at "
+                      f"distance {distance:.6g} l: " + "; ".join(shown))
 
 
-def make_camera(framing: Framing, distance: float = 10.0):
+def _place_eye(model, framing: Framing, distance: float) -> None:
+    """Put the orthographic eye distance [l] above the framing's centre under either MuJoCo release.
+
+    MuJoCo 4.0 puts the eye of an orthographic free camera at the camera's distance from its
+    lookat point; 4.1 puts it behind the model's bounding sphere (``stat.center``, ``stat.extent``),
+    ``|lookat - center| + 2 extent`` from the lookat point. A sphere of radius distance / 2 centred
+    on the lookat point gives both the same eye, so the headlight's specular term (which follows
+    the eye) shades the same, and the depth range (``vis.map.znear`` and ``zfar`` times the
+    extent) follows the camera rather than the model's size. The statistic scales visualisation
+    only; stepping does not read it.
+    """
+    model.stat.center[:] = (framing.centre[0], framing.centre[1], 0.0)
+    model.stat.extent = distance / 2.0
+
+
+def view_height(model, cam) -> float:
+    """The world height [l] of the view of MjvCamera cam on model, from MuJoCo's own frustum."""
+    import mujoco
+
+    zver, zhor, zclip = (np.zeros(2, dtype=np.float32) for _ in range(3))
+    mujoco.mjv_cameraFrustum(zver, zhor, zclip, model, cam)
+    return float(zver[0] + zver[1])
+
+
+def make_camera(framing: Framing, distance: float = DISTANCE):
     """A free orthographic MjvCamera looking down -z at the framing's centre, +y up in the image."""
     import mujoco
 
