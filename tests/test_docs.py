@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import glob
 import re
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -109,9 +110,12 @@ def test_paths_exist_or_name_their_command(doc):
 
 
 def test_outputs_are_not_committed():
-    """The output folders the docs call 'produced by a command' are ignored by git, so a clone lacks them."""
+    """The output folders the docs call 'produced by a command' are ignored by git at the top level only, so a
+    clone lacks them and code folders of the same name (analysis/report/) are still tracked."""
     ignored = _text(".gitignore").split()
-    assert all(f"{root}/" in ignored for root in OUTPUT_ROOTS), ignored
+    assert all(f"/{root}/" in ignored for root in OUTPUT_ROOTS), ignored
+    tracked = subprocess.run(["git", "ls-files", "analysis/report"], cwd=REPO, capture_output=True, text=True).stdout
+    assert "analysis/report/__init__.py" in tracked.split()
 
 
 def test_problem_sections_are_numbered_like_the_citations():
