@@ -133,3 +133,12 @@ def test_modules_stay_small(path):
     rel = str(path.relative_to(ROOT))
     if rel not in LONG_ALLOWED:
         assert len(path.read_text().splitlines()) <= LONGEST_MODULE, rel
+
+
+def test_every_package_folder_is_installed():
+    """pyproject's package list names every folder with an __init__.py, so a wheel holds the whole tree."""
+    import tomllib
+
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {module_name(p) for p in sources() if p.name == "__init__.py"}
+    assert found == listed, (found - listed, listed - found)

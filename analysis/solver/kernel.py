@@ -64,6 +64,10 @@ SITE_LINK1, SITE_LINK2, SITE_TIP, SITE_NONE = range(4)
 (EV_NONE, EV_A1_ZERO, EV_A1_PI, EV_SECOND, EV_FN, EV_PASSED, EV_TIP_TO_LINK2, EV_LINK2_TO_TIP, EV_LINK2_KNEE,
  EV_LINK1_KNEE, EV_CONE, EV_SLIP, EV_NO_SOLUTION) = range(13)
 
+# The push's summary record info (NINFO,): ending, first-contact site, yc0, number of final contacts, message,
+# travel, state switches, steps tried, number of jumps.
+I_ENDING, I_SITE, I_YC0, I_NCONTACTS, I_MESSAGE, I_TRAVEL, I_SWITCHES, I_TRIED, I_SNAPS = range(9)
+NINFO = 9
 # Parameter vector p.
 P_PHI1, P_PHI2, P_KR, P_R, P_XC, P_MU, P_YC0 = range(7)
 # State references: tip stick offset d0 = T - C, rolling start (s0, a0), friction sign, IK branch,
@@ -517,13 +521,13 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, snap, h_max, dth_max,
     info[:] = 0.0
     contacts[:, :] = 0.0
     site, yc0, param = first_contact(phi1, phi2, r, xc)
-    info[1] = site
-    info[2] = yc0
+    info[I_SITE] = site
+    info[I_YC0] = yc0
     if site == SITE_NONE or yc0 < r - GEOM_TOL:
-        info[0] = END_NO_CONTACT
-        info[1] = SITE_NONE
-        info[2] = math.nan
-        info[4] = MSG_FACE_FIRST if site != SITE_NONE else MSG_NO_CONTACT
+        info[I_ENDING] = END_NO_CONTACT
+        info[I_SITE] = SITE_NONE
+        info[I_YC0] = math.nan
+        info[I_MESSAGE] = MSG_FACE_FIRST if site != SITE_NONE else MSG_NO_CONTACT
         return 0
     p[P_YC0] = yc0
     a2r = phi1 + phi2
@@ -553,15 +557,15 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, snap, h_max, dth_max,
     contacts[0, 1] = px
     contacts[0, 2] = py
     contacts[0, 3] = math.atan2(px - xc, -(py - yc0))
-    info[3] = 1
+    info[I_NCONTACTS] = 1
     if yc0 - r <= GEOM_TOL:  # only link 1 lying on the face (phi1 = 0) is touched: nothing deflects
-        info[0] = END_NO_CONTACT
-        info[4] = MSG_FACE_AT_CONTACT
+        info[I_ENDING] = END_NO_CONTACT
+        info[I_MESSAGE] = MSG_FACE_AT_CONTACT
         return n
     if site == SITE_LINK1 and actuate:
         return _actuate(p, param, ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, info, n)
     if not evaluate(kind, sol[Q], 0.0, p, ref, sol):
-        info[0] = END_ERROR
+        info[I_ENDING] = END_ERROR
         return n
     y = 0.0
     y_face = yc0 - r
@@ -576,8 +580,8 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, snap, h_max, dth_max,
     tried = 0
     while True:
         if n >= nmax - 2 or tried > 20 * nmax:
-            info[0] = END_ERROR
-            info[4] = MSG_STEP_LIMIT
+            info[I_ENDING] = END_ERROR
+            info[I_MESSAGE] = MSG_STEP_LIMIT
             break
         y_new = min(y + h, y_face)
         guess = sol[Q]
@@ -611,8 +615,8 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, snap, h_max, dth_max,
             y = y_new
             n = _record(n, y, kind, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
             if y >= y_face:
-                info[0] = END_DEFLECTION_LIMIT
-                info[4] = MSG_FACE
+                info[I_ENDING] = END_DEFLECTION_LIMIT
+                info[I_MESSAGE] = MSG_FACE
                 break
             h = min((4.0 if h < 0.01 * h_max else 1.6) * h, h_max)
             continue
@@ -639,22 +643,22 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, snap, h_max, dth_max,
         if ev != EV_SECOND and ev != EV_A1_ZERO and y_face - y <= 1e-9:
             # anything else within rounding of the face is the object reaching it (and at xc = 0 on
             # link 1 the tangent from the base degenerates there)
-            info[0] = END_DEFLECTION_LIMIT
-            info[4] = MSG_FACE
+            info[I_ENDING] = END_DEFLECTION_LIMIT
+            info[I_MESSAGE] = MSG_FACE
             break
         if ev == EV_A1_ZERO or ev == EV_A1_PI:
-            info[0] = END_DEFLECTION_LIMIT
-            info[4] = MSG_A1_ZERO if ev == EV_A1_ZERO else MSG_A1_PI
+            info[I_ENDING] = END_DEFLECTION_LIMIT
+            info[I_MESSAGE] = MSG_A1_ZERO if ev == EV_A1_ZERO else MSG_A1_PI
             break
         if ev == EV_SECOND:
             _two_point(kind, sol, y, p, contacts, info)
             states[n - 1] = TWO_POINT
-            info[0] = END_TWO_POINT
-            info[4] = MSG_TWO_POINT
+            info[I_ENDING] = END_TWO_POINT
+            info[I_MESSAGE] = MSG_TWO_POINT
             break
         if ev == EV_FN or ev == EV_PASSED:
-            info[0] = END_RELEASED
-            info[4] = MSG_FN_ZERO if ev == EV_FN else MSG_PASSED
+            info[I_ENDING] = END_RELEASED
+            info[I_MESSAGE] = MSG_FN_ZERO if ev == EV_FN else MSG_PASSED
             break
         if ev == EV_NO_SOLUTION:
             if snap:  # jam_rule 'snap': the equilibrium branch has ended, the finger jumps
@@ -665,8 +669,8 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, snap, h_max, dth_max,
                     h = 1e-8
                     continue
                 break
-            info[0] = END_JAMMED
-            info[4] = MSG_NO_CONTINUATION
+            info[I_ENDING] = END_JAMMED
+            info[I_MESSAGE] = MSG_NO_CONTINUATION
             break
         if ev == EV_CONE:
             # leave the cone on the side the force is heading: the one sliding direction through this point
@@ -699,8 +703,8 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, snap, h_max, dth_max,
                     h = 1e-8
                     continue
                 break
-            info[0] = END_JAMMED
-            info[4] = MSG_CHATTER
+            info[I_ENDING] = END_JAMMED
+            info[I_MESSAGE] = MSG_CHATTER
             break
         q0 = _enter(new, sol, y, p, ref, work)
         if not solve(new, q0, y, p, ref, trial, work):
@@ -712,8 +716,8 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, snap, h_max, dth_max,
                     h = 1e-8
                     continue
                 break
-            info[0] = END_JAMMED
-            info[4] = MSG_NO_CONTINUATION
+            info[I_ENDING] = END_JAMMED
+            info[I_MESSAGE] = MSG_NO_CONTINUATION
             break
         if ev == EV_SLIP:
             # decide the graze: the stick must be inside the cone a little further on
@@ -727,24 +731,24 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, snap, h_max, dth_max,
                         h = 1e-8
                         continue
                     break
-                info[0] = END_JAMMED
-                info[4] = MSG_REVERSAL
+                info[I_ENDING] = END_JAMMED
+                info[I_MESSAGE] = MSG_REVERSAL
                 break
             ref[R_GRACE] = y + REVERSAL_PROBE
         kind = new
         sol[:] = trial
         n = _record(n, y, kind, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
         h = 1e-8
-    if info[0] != END_TWO_POINT and info[0] != END_ERROR and kind != FREE:
+    if info[I_ENDING] != END_TWO_POINT and info[I_ENDING] != END_ERROR and kind != FREE:
         contacts[0, 0] = SITE_LINK1 if kind == LINK1_SLIDE else (SITE_LINK2 if kind == LINK2_ROLL or kind == LINK2_SLIDE else SITE_TIP)
         contacts[0, 1] = sol[PX]
         contacts[0, 2] = sol[PY]
         contacts[0, 3] = math.atan2(sol[PX] - xc, -(sol[PY] - (yc0 - y)))
-        info[3] = 1
-    info[5] = y
-    info[6] = switches
-    info[7] = tried
-    info[8] = book[0]
+        info[I_NCONTACTS] = 1
+    info[I_TRAVEL] = y
+    info[I_SWITCHES] = switches
+    info[I_TRIED] = tried
+    info[I_SNAPS] = book[0]
     return n
 
 
@@ -762,19 +766,19 @@ def _after_loss(kind, sol, y, n, p, ref, trial, mid, work, jout, trace, snaps, b
     """
     nsnap = int(book[0])
     if nsnap >= snaps.shape[0]:
-        info[0] = END_JAMMED
-        info[4] = MSG_SNAP_LIMIT
+        info[I_ENDING] = END_JAMMED
+        info[I_MESSAGE] = MSG_SNAP_LIMIT
         return False, n, kind, y
     book[2] = book[2] + 1.0 if y - book[1] < CHATTER_TRAVEL else 0.0
     book[1] = y
     if book[2] >= CHATTER:
-        info[0] = END_JAMMED
-        info[4] = MSG_SNAP_CYCLE
+        info[I_ENDING] = END_JAMMED
+        info[I_MESSAGE] = MSG_SNAP_CYCLE
         return False, n, kind, y
     ending, message, landed, kind_on, y_on = _jump(kind, sol, y, p, ref, trial, work, jout, trace)
     if ending == END_JAMMED:
-        info[0] = END_JAMMED
-        info[4] = message
+        info[I_ENDING] = END_JAMMED
+        info[I_MESSAGE] = message
         return False, n, kind, y
     snaps[nsnap, 0] = y
     snaps[nsnap, 1] = sol[TH1]
@@ -791,8 +795,8 @@ def _after_loss(kind, sol, y, n, p, ref, trial, mid, work, jout, trace, snaps, b
         n = _record(n, y, FREE, mid, ys, th1s, th2s, states, pxs, pys, fns, fts)
         if ending >= 0:
             sol[:] = mid
-            info[0] = ending
-            info[4] = message
+            info[I_ENDING] = ending
+            info[I_MESSAGE] = message
             return False, n, FREE, y
         sol[:] = trial
         n = _record(n, y_on, kind_on, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
@@ -801,13 +805,13 @@ def _after_loss(kind, sol, y, n, p, ref, trial, mid, work, jout, trace, snaps, b
     if ending == END_TWO_POINT:
         _two_point(landed, sol, y, p, contacts, info)
         n = _record(n, y, TWO_POINT, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
-        info[0] = END_TWO_POINT
-        info[4] = MSG_TWO_POINT
+        info[I_ENDING] = END_TWO_POINT
+        info[I_MESSAGE] = MSG_TWO_POINT
         return False, n, landed, y
     n = _record(n, y, landed, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
     if ending >= 0:
-        info[0] = ending
-        info[4] = message
+        info[I_ENDING] = ending
+        info[I_MESSAGE] = message
         return False, n, landed, y
     return True, n, landed, y
 
@@ -975,7 +979,7 @@ def _two_point(kind, sol, y, p, contacts, info):
     contacts[1, 1] = qx
     contacts[1, 2] = qy
     contacts[1, 3] = math.atan2(qx - cx, -(qy - cy))
-    info[3] = 2
+    info[I_NCONTACTS] = 2
 
 
 @njit(cache=True)
@@ -1025,9 +1029,9 @@ def _actuate(p, s1, ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, info, 
         sol[TH2] = (a - phi1 - phi2) * i / steps
         n = _record(n, 0.0, ACTUATE, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
     states[n - 1] = TWO_POINT
-    info[0] = END_TWO_POINT
-    info[3] = 2
-    info[4] = MSG_ACTUATED
+    info[I_ENDING] = END_TWO_POINT
+    info[I_NCONTACTS] = 2
+    info[I_MESSAGE] = MSG_ACTUATED
     return n
 
 

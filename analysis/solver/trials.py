@@ -123,7 +123,7 @@ class _Buffers:
         self.ft = np.empty(nmax)
         self.contacts = np.empty((2, 4))
         self.snaps = np.empty((SNAP_MAX, 6))
-        self.info = np.empty(9)
+        self.info = np.empty(kernel.NINFO)
 
 
 _BUFFERS = None
@@ -149,28 +149,29 @@ def push_right(design: FingerDesign, r: float, xc: float, scenario: Scenario,
                     options.h_max, math.radians(options.dth_max_deg),
                     b.ys, b.th1, b.th2, b.states, b.px, b.py, b.fn, b.ft, b.contacts, b.snaps, b.info)
     info = b.info
-    code = int(info[0])
+    code = int(info[kernel.I_ENDING])
     if n == 0 and code == kernel.END_NO_CONTACT:
-        return _no_contact(finger, int(info[4]))
+        return _no_contact(finger, int(info[kernel.I_MESSAGE]))
     sign = -1.0 if finger is Finger.LEFT else 1.0
-    message = MESSAGES[int(info[4])]
+    message = MESSAGES[int(info[kernel.I_MESSAGE])]
     if code == kernel.END_ERROR and not message:  # the first contact's state has no solution
         message = "internal solver error: the contact state at first contact could not be solved"
     if design.degenerate and code != kernel.END_NO_CONTACT:
         message = f"{message} (degenerate design {design.degenerate}: tiny perturbations can change the outcome)"
     if code == kernel.END_ERROR:
-        return FingerResult(finger, Ending.JAMMED, site_of(info[1]), float(info[2]), float(info[5]),
+        return FingerResult(finger, Ending.JAMMED, site_of(info[kernel.I_SITE]), float(info[kernel.I_YC0]),
+                            float(info[kernel.I_TRAVEL]),
                             0.0, 0.0, (), FingerPath.empty(), Status.ERROR, message)
     path = FingerPath(b.ys[:n].copy(), b.th1[:n].copy(), b.th2[:n].copy(),
                       tuple([state_of(s) for s in b.states[:n].tolist()]), sign * b.px[:n], b.py[:n].copy(),
                       b.fn[:n].copy(), b.ft[:n].copy())
     contacts = tuple(ContactPoint(site_of(c[0]), sign * float(c[1]), float(c[2]), float(c[3]))
-                     for c in b.contacts[: int(info[3])])
+                     for c in b.contacts[: int(info[kernel.I_NCONTACTS])])
     return FingerResult(
-        finger=finger, ending=ending_of(code), first_contact=site_of(info[1]),
-        first_contact_yc=float(info[2]), travel=float(info[5]),
+        finger=finger, ending=ending_of(code), first_contact=site_of(info[kernel.I_SITE]),
+        first_contact_yc=float(info[kernel.I_YC0]), travel=float(info[kernel.I_TRAVEL]),
         theta1=float(b.th1[n - 1]) if n else 0.0, theta2=float(b.th2[n - 1]) if n else 0.0,
-        contacts=contacts, path=path, message=message, snaps=_snaps(b.snaps[: int(info[8])]),
+        contacts=contacts, path=path, message=message, snaps=_snaps(b.snaps[: int(info[kernel.I_SNAPS])]),
     )
 
 
