@@ -1,5 +1,6 @@
 """The result store: round trip, unique keys, resume after a real kill -9, no duplicates."""
 
+import json
 import signal
 import sqlite3
 import subprocess
@@ -254,3 +255,52 @@ def test_a_sweep_keeps_no_committed_trial_in_memory(tmp_path, chunk):
         summary = run_sweep(TINY, Runner("fake", None, run, chunk), store, stream=open("/dev/null", "w"), commit_s=0.0)
     assert summary.trials_run == len(made) > 10
     assert max(alive_late) == 0
+
+
+WRITER = textwrap.dedent("""
+    import dataclasses, sys, time
+    sys.path.insert(0, {tests!r})
+    from compliant_grasp.models import FingerDesign, GraspObject, Scenario
+    from compliant_grasp.analysis.store import ResultStore
+    from fake_backend import fake_trial
+    proc, first, last = sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+    time.sleep(float(sys.argv[5]))
+    with ResultStore(sys.argv[1]) as store:
+        for i in range(first, last):
+            t = fake_trial(FingerDesign(25, 45, 0.1), GraspObject(0.5, i / 100), Scenario())
+            # a text shared by both writers for every trial, and one that only this writer writes
+            right = dataclasses.replace(t.right, message=f"right {{i}}")
+            left = dataclasses.replace(t.left, message=f"left {{i}} by {{proc}}")
+            store.put([dataclasses.replace(t, right=right, left=left)], options={{"writer": proc}})
+""")
+
+
+@pytest.mark.parametrize("order", [("A", "B"), ("B", "A")])
+def test_two_processes_writing_one_store_keep_every_text_right(tmp_path, order):
+    """Two real processes put overlapping trials (one row per transaction) into one store at once: every
+    row's message and options text is the one its writer gave it, and every text id resolves."""
+    script = tmp_path / "writer.py"
+    script.write_text(WRITER.format(tests=str(TESTS)))
+    path = tmp_path / "shared.sqlite"
+    ranges = {"A": (0, 60), "B": (30, 90)}
+    procs = [subprocess.Popen([sys.executable, script, path, w, *map(str, ranges[w]), str(0.3 * n)],
+                              stderr=subprocess.PIPE, text=True) for n, w in enumerate(order)]
+    for p in procs:
+        _, err = p.communicate(timeout=120)
+        assert p.returncode == 0, err
+    with sqlite3.connect(path) as db:
+        rows = db.execute("SELECT xc, options, right_message, left_message, message FROM trials_readable").fetchall()
+        dangling = db.execute("SELECT COUNT(*) FROM trials WHERE options NOT IN (SELECT id FROM texts) "
+                              "OR right_message NOT IN (SELECT id FROM texts)").fetchone()[0]
+    assert dangling == 0
+    assert len(rows) == 120
+    for xc, options, right, left, message in rows:
+        writer = json.loads(options)["writer"]
+        i = round(xc * 100)
+        assert ranges[writer][0] <= i < ranges[writer][1]
+        assert right == f"right {i}" and left == f"left {i} by {writer}"
+        assert message == f"right: right {i}; left: left {i} by {writer}"
+    with ResultStore(path, readonly=True) as store:
+        back = store.trials()
+    assert {(t.options, t.right.message, t.left.message) for t in back} == {
+        (options, right, left) for _, options, right, left, _ in rows}

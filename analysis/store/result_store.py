@@ -11,7 +11,18 @@ solving again.
 
 Messages and backend options are interned in a ``texts`` table (a sweep
 repeats a few dozen texts hundreds of thousands of times); the view
-``trials_readable`` shows them as text, and the CSV export reads it.
+``trials_readable`` shows them as text, and the CSV export reads it. A text's
+id is assigned by SQLite inside the writing transaction (``BEGIN IMMEDIATE``:
+one writer at a time across processes) and read back there, so several
+processes writing into one store never give one id to two texts; an id, once
+committed, never changes, and readers re-read the table on every query.
+
+A file is a store when it has the ``trials`` table and ``PRAGMA user_version``
+equal to :data:`SCHEMA`; a store is created only where no file exists (or an
+empty one). Anything else (a folder, a text file, a damaged database, another
+program's SQLite file, an older or newer schema) raises :class:`StoreError`
+and is left unchanged. ``readonly=True`` opens with SQLite's ``mode=ro`` (a
+store in a read-only folder or file is readable) and never creates a file.
 
 The unique ``key`` is a hash over every parameter, the backend's options and
 the row's version, the package version plus a hash of the source the backend
@@ -32,6 +43,7 @@ import csv
 import hashlib
 import json
 import math
+import os
 import sqlite3
 import struct
 import zlib
@@ -44,7 +56,8 @@ import numpy as np
 
 from compliant_grasp.models import (
     ClosureReading, ContactPoint, ContactSite, ContactState, Ending, Finger, FingerDesign, FingerPath,
-    FingerResult, FingersOption, GraspObject, Scenario, SnapEvent, Status, TrialResult, package_version,
+    CompliantGraspError, FingerResult, FingersOption, GraspObject, Scenario, SnapEvent, Status, TrialResult,
+    package_version,
 )
 
 from compliant_grasp.models.codes import state_code, state_of
@@ -54,6 +67,11 @@ from .versions import version_of
 DEFAULT_PATH = "results/results.sqlite"
 DEFAULT_PATH_POINTS = 12
 SCHEMA = 4
+_SQLITE_MAGIC = b"SQLite format 3\x00"
+
+
+class StoreError(CompliantGraspError):
+    """A path that is not a usable result store (the message names the path and why); the CLI exits 2."""
 
 _STATE_CODE = {s: state_code(s) for s in ContactState}  # the stored path's state column: models.codes
 _PATH_FIELDS = ("y", "th1", "th2", "px", "py", "fn", "ft")
@@ -67,6 +85,7 @@ _PARAM_COLUMNS = ("phi1_deg", "phi2_deg", "k_ratio", "k2", "link_length", "r", "
 _TEXT_PARAMS = ("link1_policy", "jam_rule")
 
 
+_TEXT_COLUMNS = ("options", "message", "right_message", "left_message")  # stored as ids into texts
 _ALL_COLUMNS = ("id", "key", "backend", *_PARAM_COLUMNS, "options", "version", "outcome", "finger", "status",
                 "message", "first_contact", "theta1", "theta2",
                 *(f"{side}_{c}" for side in ("right", "left") for c in _FINGER_COLUMNS), "created")
@@ -249,39 +268,139 @@ class ResultStore:
     path_points: the most path steps kept per finger.
     """
 
-    def __init__(self, path: str | Path = DEFAULT_PATH, path_points: int = DEFAULT_PATH_POINTS):
+    def __init__(self, path: str | Path = DEFAULT_PATH, path_points: int = DEFAULT_PATH_POINTS,
+                 readonly: bool = False):
         self.path = str(path)
-        if self.path != ":memory:":
-            Path(self.path).parent.mkdir(parents=True, exist_ok=True)
+        self.readonly = bool(readonly)
         self.path_points = int(path_points)
-        self._db = sqlite3.connect(self.path, timeout=30.0)
-        self._db.execute("PRAGMA journal_mode=WAL")
-        self._db.execute("PRAGMA synchronous=NORMAL")
-        self._db.executescript(_schema_sql())
-        self._add_snaps_columns()
         self.version = package_version()  # of the package that wrote the rows
         self._keys: dict[tuple, str] = {}
-        self._messages = {text: i for i, text in self._db.execute("SELECT id, text FROM texts")}
-        self._new_messages: dict[str, int] = {}
+        self._text_ids: dict[str, int] = {}  # committed texts only: an id never changes once committed
+        self._db = self._open()
+        try:
+            self._check_schema()
+        except BaseException:
+            self._db.close()
+            raise
 
-    def _add_snaps_columns(self) -> None:
-        """Give a store made before the snaps columns existed those columns (NULL: no snaps) and the view."""
-        have = {row[1] for row in self._db.execute("PRAGMA table_info(trials)")}
+    def _open(self) -> sqlite3.Connection:
+        """Connect after checking the path (see the module docstring); StoreError names what is wrong."""
+        where = self.path
+        if where == ":memory:":
+            if self.readonly:
+                raise StoreError("--store ':memory:' cannot be read: a store in memory is empty")
+            return sqlite3.connect(where, timeout=30.0)
+        if not where.strip():
+            raise StoreError("--store '' is not a path; valid: a file path such as results/results.sqlite")
+        file = Path(where)
+        try:
+            exists = file.exists()
+            if file.is_dir():
+                raise StoreError(f"{where}: is a directory, not a result store file")
+            if exists and not file.is_file():
+                raise StoreError(f"{where}: is not a regular file, not a result store")
+            if exists and file.stat().st_size:
+                with open(file, "rb") as f:
+                    if f.read(16) != _SQLITE_MAGIC:
+                        raise StoreError(f"{where}: is not an SQLite database, not a result store; left unchanged")
+        except OSError as e:
+            raise StoreError(f"{where}: cannot be read ({e.strerror or e})") from None
+        if self.readonly:
+            if not exists:
+                raise StoreError(f"{where}: no result store there (a read command never creates one)")
+            return self._connect_readonly(file)
+        folder = file.parent
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise StoreError(f"{where}: its folder cannot be created ({e.strerror or e})") from None
+        if not os.access(folder, os.W_OK | os.X_OK) or (exists and not os.access(file, os.R_OK | os.W_OK)):
+            raise StoreError(f"{where}: not writable (a sweep needs to write the file and its folder)")
+        try:
+            db = sqlite3.connect(where, timeout=30.0)
+            db.execute("PRAGMA synchronous=NORMAL")  # this connection only; WAL keeps committed rows safe
+            return db
+        except sqlite3.Error as e:
+            raise StoreError(f"{where}: cannot be opened ({e})") from None
+
+    def _connect_readonly(self, file: Path) -> sqlite3.Connection:
+        """``mode=ro``; where SQLite cannot create the WAL index beside a store nobody can write (a read-only
+        folder), ``immutable=1`` reads the file as it is."""
+        uri = file.resolve().as_uri()
+        last = None
+        for flags in ("mode=ro", "mode=ro&immutable=1"):
+            try:
+                db = sqlite3.connect(f"{uri}?{flags}", uri=True, timeout=30.0)
+                db.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()
+                return db
+            except sqlite3.Error as e:
+                last = e
+        raise StoreError(f"{self.path}: cannot be read as a result store ({last})")
+
+    def _check_schema(self) -> None:
+        """Refuse a file that is not a store of this schema; create the schema in a new, empty file."""
+        try:
+            tables = {n for (n,) in self._db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            version = self._db.execute("PRAGMA user_version").fetchone()[0]
+            columns = {row[1] for row in self._db.execute("PRAGMA table_info(trials)")}
+        except sqlite3.DatabaseError as e:
+            raise StoreError(f"{self.path}: not a readable SQLite database ({e}); left unchanged") from None
+        if "trials" not in tables:
+            if tables:
+                raise StoreError(f"{self.path}: an SQLite file without a trials table, not a result store; "
+                                 f"refused and left unchanged")
+            if self.readonly:
+                raise StoreError(f"{self.path}: an empty SQLite file, not a result store")
+            self._write_schema()
+            return
+        required = set(_ALL_COLUMNS) - {"right_snaps", "left_snaps"}
+        if version > SCHEMA or (version and version < SCHEMA):
+            raise StoreError(f"{self.path}: store schema {version}, this version reads {SCHEMA}; "
+                             f"use a new --store (the file is left unchanged)")
+        if not required <= columns or "texts" not in tables:
+            lacking = sorted(required - columns)
+            what = f"no column {lacking[0]}" if lacking else "no texts table"
+            raise StoreError(f"{self.path}: store schema older than {SCHEMA} ({what}), this version reads {SCHEMA}; "
+                             f"use a new --store (the file is left unchanged)")
+        if not self.readonly and (version != SCHEMA or not columns >= {"right_snaps", "left_snaps"}):
+            self._add_snaps_columns(columns)
+
+    def _write_schema(self) -> None:
+        try:
+            self._db.execute("PRAGMA journal_mode=WAL")
+            self._db.executescript(_schema_sql() + f"PRAGMA user_version = {SCHEMA};")
+        except sqlite3.Error as e:
+            raise StoreError(f"{self.path}: the store cannot be created ({e})") from None
+
+    def _add_snaps_columns(self, have: set[str]) -> None:
+        """Give a schema-4 store made before the snaps columns existed those columns (NULL: no snaps), the view
+        and the schema marker."""
         missing = [f"{side}_snaps" for side in ("right", "left") if f"{side}_snaps" not in have]
-        if missing:
+        try:
             with self._db:
                 for c in missing:
                     self._db.execute(f"ALTER TABLE trials ADD COLUMN {c} TEXT")
-                self._db.execute("DROP VIEW IF EXISTS trials_readable")
-            self._db.executescript(_schema_sql())
+                if missing:
+                    self._db.execute("DROP VIEW IF EXISTS trials_readable")
+            self._db.executescript(_schema_sql() + f"PRAGMA user_version = {SCHEMA};")
+        except sqlite3.Error as e:
+            raise StoreError(f"{self.path}: the store cannot be updated ({e})") from None
 
-    def _message_id(self, text: str) -> int:
-        """The id of a message or options text, interned on first use (written with the next commit)."""
-        i = self._messages.get(text)
-        if i is None:
-            i = self._messages[text] = len(self._messages) + 1
-            self._new_messages[text] = i
-        return i
+    def _texts(self) -> dict[int, str]:
+        """Every interned text by id, read now (another process may have added some)."""
+        return {i: text for i, text in self._db.execute("SELECT id, text FROM texts")}
+
+    def _intern(self, texts: Iterable[str]) -> dict[str, int]:
+        """The ids of texts, inserting the new ones in the order given (the same sweep numbers its texts the
+        same way in every run); call inside the write transaction."""
+        ids = {}
+        for t in dict.fromkeys(texts):
+            if t in self._text_ids:
+                ids[t] = self._text_ids[t]
+                continue
+            self._db.execute("INSERT OR IGNORE INTO texts (text) VALUES (?)", (t,))
+            ids[t] = self._db.execute("SELECT id FROM texts WHERE text = ?", (t,)).fetchone()[0]
+        return ids
 
     def close(self) -> None:
         self._db.close()
@@ -318,11 +437,17 @@ class ResultStore:
         return self._db.execute("SELECT COUNT(*) FROM trials WHERE backend = ?", (backend,)).fetchone()[0]
 
     def put(self, results: Iterable[TrialResult], options: dict | None = None) -> int:
-        """Store finished trials in one transaction; returns how many were new (duplicates are ignored)."""
+        """Store finished trials in one transaction; returns how many were new (duplicates are ignored).
+
+        The transaction takes the write lock first (``BEGIN IMMEDIATE``), then interns the texts and inserts
+        the rows, so that the ids it reads back are the ones it commits.
+        """
+        if self.readonly:
+            raise StoreError(f"{self.path}: opened read-only")
         now = datetime.now(timezone.utc).isoformat(timespec="seconds")
         rows = []
-        message_id = self._message_id
         opts = options_text(options)
+        keep = str  # texts go in as themselves; _TEXT_COLUMNS are replaced by their ids below
         for t in results:
             outcome, finger = t.outcome_under(ClosureReading(None), FingersOption.INDEPENDENT)
             deciding = t.right if finger is Finger.RIGHT else t.left
@@ -330,23 +455,34 @@ class ResultStore:
             rows.append([
                 self.key(t.backend, d, o, s, options), t.backend,
                 d.phi1_deg, d.phi2_deg, d.k_ratio, d.k2, d.link_length, o.r, o.xc,
-                s.mu, s.push_speed, s.travel_limit, s.link1_policy.value, s.jam_rule.value, message_id(opts), self.version_of(t.backend),
-                outcome.value if outcome is not None else None, finger.value, t.status.value, message_id(t.message),
+                s.mu, s.push_speed, s.travel_limit, s.link1_policy.value, s.jam_rule.value, opts, self.version_of(t.backend),
+                outcome.value if outcome is not None else None, finger.value, t.status.value, t.message,
                 deciding.first_contact.value, _num(deciding.theta1), _num(deciding.theta2),
-                *_finger_values(t.right, self.path_points, message_id),
-                *_finger_values(t.left, self.path_points, message_id), now,
+                *_finger_values(t.right, self.path_points, keep),
+                *_finger_values(t.left, self.path_points, keep), now,
             ])
         if not rows:
             return 0
         columns = _ALL_COLUMNS[1:]
+        at = [columns.index(c) for c in _TEXT_COLUMNS]
         sql = f"INSERT OR IGNORE INTO trials ({', '.join(columns)}) VALUES ({', '.join('?' * len(columns))})"
-        with self._db:
-            self._db.executemany("INSERT OR IGNORE INTO texts (id, text) VALUES (?, ?)",
-                                 [(i, m) for m, i in self._new_messages.items()])
-            self._new_messages.clear()
-            before = self._db.total_changes
-            self._db.executemany(sql, rows)
-            return self._db.total_changes - before
+        db = self._db
+        db.execute("BEGIN IMMEDIATE")
+        try:
+            ids = self._intern(row[i] or "" for row in rows for i in at)
+            for row in rows:
+                for i in at:
+                    row[i] = ids[row[i] or ""]
+            before = db.total_changes
+            db.executemany(sql, rows)
+            added = db.total_changes - before
+            db.execute("COMMIT")
+        except BaseException:
+            if db.in_transaction:
+                db.execute("ROLLBACK")
+            raise
+        self._text_ids.update(ids)
+        return added
 
     def _select(self, with_path: bool, where: str = "", args: Sequence = ()) -> list[StoredTrial]:
         finger_cols = [f"{side}_{c}" if (c != "path" or with_path) else "NULL"
@@ -355,7 +491,7 @@ class ResultStore:
                f"FROM trials {where} ORDER BY id")
         out = []
         nf = len(_FINGER_COLUMNS)
-        texts = {i: m for m, i in self._messages.items()}
+        texts = self._texts()
         im = _FINGER_COLUMNS.index("message")
         designs: dict[tuple, FingerDesign] = {}
         scenarios: dict[tuple, Scenario] = {}
