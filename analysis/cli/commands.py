@@ -7,9 +7,12 @@ import sys
 
 from compliant_grasp import sim
 from compliant_grasp.analysis import solver
-from compliant_grasp.analysis.jobs import report_videos, run_sweeps, validate, write_report
+from pathlib import Path
+
+from compliant_grasp.analysis.jobs import report_videos, run_sweeps, validate
+from compliant_grasp.analysis.report import build_report
 from compliant_grasp.analysis.runs import make_executor
-from compliant_grasp.analysis.store import ResultStore
+from compliant_grasp.analysis.store import ResultStore, StoreError, atomic_output
 from compliant_grasp.models import (
     PAPER_GRID, QUICK_GRID, FingerDesign, GraspObject, JamRule, Link1Policy, ParameterError, Scenario, Status,
     SweepGrid,
@@ -97,8 +100,23 @@ def cmd_render(args):
     return 0
 
 
+def writable_store(path) -> None:
+    """Refuse (StoreError, one line) a store path a writing command cannot use, before any work."""
+    ResultStore(path).close()
+
+
+def output_folder(path, what: str = "-o") -> Path:
+    """A folder to write outputs into: it may not be an existing file; created if missing."""
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise StoreError(f"{what} {path}: exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
 def cmd_sweep(args):
 
+    writable_store(args.store)
     grid = SweepGrid(args.phi_step, args.k_ratio, args.r, args.mu, args.xc_step)
     backends = BACKENDS if args.backend == "both" else (args.backend,)
     policies = ("push", "actuate") if args.link1_policy == "both" else (args.link1_policy,)
@@ -113,21 +131,26 @@ def cmd_report(args):
 
     base = QUICK_GRID if args.quick else PAPER_GRID
     grid = base if args.phi_step is None else SweepGrid(args.phi_step, base.k_ratios, base.radii, base.mu, base.xc_step)
+    ResultStore(args.store, readonly=True).close()  # a read command: never creates or changes a store
+    output_folder(args.output)
     videos = report_videos(args.store, args.output, grid, sys.stderr) if args.videos else None
-    print(write_report(args.store, args.output, summaries=(), videos=videos, grid=grid))
+    with ResultStore(args.store, readonly=True) as store:
+        print(build_report(store, grid, args.output, summaries=(), videos=videos))
 
 
 def cmd_validate(args):
 
+    writable_store(args.store)
+    output_folder(args.output)
     print(validate(args.store, args.output, quick=args.quick))
 
 
 def cmd_export(args):
 
-    with ResultStore(args.store) as store:
+    with ResultStore(args.store, readonly=True) as store:
         if args.output == "-":
             n = store.export_csv(sys.stdout, args.backend)
         else:
-            with open(args.output, "w", newline="") as f:
+            with atomic_output(args.output, "w", newline="") as f:
                 n = store.export_csv(f, args.backend)
     sys.stderr.write(f"{n} rows exported\n")

@@ -1,13 +1,17 @@
 """The ``compliant-grasp`` command: parse, call one library function, print.
 
-Bad arguments and library errors (:class:`ParameterError`) exit with status 2
-and one line on stderr; any other error of this package exits 1 with one line.
+Bad arguments, library errors (:class:`ParameterError`), a path that is not a
+usable result store (:class:`StoreError`) and an output or input file that
+cannot be written or read (``OSError``: a read-only folder, a full disk) exit
+with status 2 and one line on stderr; any other error of this package exits 1
+with one line.
 """
 
 from __future__ import annotations
 
 import sys
 
+from compliant_grasp.analysis.store import StoreError
 from compliant_grasp.models import CompliantGraspError, ParameterError
 
 from . import commands, study_commands
@@ -36,8 +40,12 @@ def main(argv=None) -> int:
         if None not in (getattr(args, "phi1", None), getattr(args, "phi2", None)):
             commands._params(args)  # validate the design before any work, for every command
         rc = COMMANDS[args.command](args)
-    except ParameterError as e:
+    except (ParameterError, StoreError) as e:
         sys.stderr.write(f"compliant-grasp {args.command}: error: {e}\n")
+        return 2
+    except OSError as e:  # a file this command reads or writes; outputs are renamed into place only when whole
+        where = f"{e.filename}: " if e.filename else ""
+        sys.stderr.write(f"compliant-grasp {args.command}: error: {where}{e.strerror or e}\n")
         return 2
     except CompliantGraspError as e:
         sys.stderr.write(f"compliant-grasp {args.command}: error: {e}\n")

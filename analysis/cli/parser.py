@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 
 from compliant_grasp.models import ClosureReading, FingersOption, JamRule, Link1Policy, ParameterError
@@ -16,7 +17,11 @@ BACKENDS = ("analytic", "engine")
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse that prints a single line and exits 2 on a bad argument."""
+    """argparse that prints a single line and exits 2 on a bad argument; '-inf', '-1e308' are values, not options."""
+
+    def __init__(self, *a, **kw):
+        super().__init__(*a, **kw)
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)(e[-+]?\d+)?$|^-(inf|infinity|nan)$", re.I)
 
     def error(self, message):
         sys.stderr.write(f"{self.prog}: error: {message}\n")
@@ -30,7 +35,7 @@ def _typed(kind, check, what):
         try:
             value = kind(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number; valid: {what}") from None
         if not check(value):
             raise argparse.ArgumentTypeError(f"{text!r} is out of range; valid: {what}")
         return value
@@ -56,7 +61,58 @@ pixels = _typed(int, lambda v: 16 <= v <= 4096, "an integer 16 <= px <= 4096")
 frames_per_s = _typed(float, lambda v: 1.0 <= v <= 120.0, "1 <= fps <= 120")
 
 
+# The bounds of every length, ratio, friction and step (lengths in link lengths l): beyond them a trial is
+# outside the grasper's reach (r, xc), the springs' ratio is degenerate, or a grid would not fit in memory.
+R_RANGE, XC_RANGE, K_RANGE, MU_RANGE = (1e-3, 4.0), (-10.0, 10.0), (1e-3, 1e3), (0.0, 10.0)
+
+
+def _between(low, high, unit="", kind=float, open_low=False):
+    text = f"{low:g} {'<' if open_low else '<='} value <= {high:g}{unit}"
+    return _typed(kind, lambda v: math.isfinite(v) and (v > low if open_low else v >= low) and v <= high, text)
+
+
+radius = _between(*R_RANGE, " l")
+centre = _between(*XC_RANGE, " l")
+k_ratio = _between(*K_RANGE)
+friction = _between(*MU_RANGE)
+xc_step = _between(1e-3, 0.5, " l")
+seconds = _between(0.1, 60.0, " s")
+
+
+def _grid_step(text, base=1.0):
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    n = 90.0 / value if math.isfinite(value) and value > 0 else math.nan
+    if not (math.isfinite(n) and value >= base and abs(n - round(n)) < 1e-9 and round(n) >= 2
+            and abs(value / base - round(value / base)) < 1e-9):
+        raise argparse.ArgumentTypeError(f"{text!r} is out of range; valid: a step of at least {base:g} deg, a multiple "
+                                         f"of {base:g} that divides 90 into 2 or more parts")
+    return value
+
+
+def phi_step(text):
+    return _grid_step(text, 1.0)
+
+
+def report_phi_step(text):
+    return _grid_step(text, 5.0)
+
+
+def count(low, high):
+    return _typed(int, lambda v: low <= v <= high, f"an integer {low} <= n <= {high}")
+
+
 def _closure(text):
+    if text.strip().startswith("beta_min="):
+        try:
+            b = float(text.split("=", 1)[1])
+        except ValueError:
+            b = math.nan
+        if not (math.isfinite(b) and 0.0 <= b <= 90.0):
+            raise argparse.ArgumentTypeError(f"{text!r} is out of range; valid: two_point, equator, beta_min=B "
+                                             f"(0 <= B <= 90 deg)")
     try:
         return ClosureReading.parse(text)
     except ParameterError as e:
@@ -77,11 +133,12 @@ def _choice_of(enum_cls, field):
 def _add_design(p, *, xc=True, required=True):
     p.add_argument("--phi1", type=angle_deg, required=required, help="rest angle of link 1 [deg]")
     p.add_argument("--phi2", type=angle_deg, required=required, help="rest angle of link 2 relative to link 1 [deg]")
-    p.add_argument("--k-ratio", type=positive, default=1.0, help="stiffness ratio k1/k2 (default 1)")
-    p.add_argument("--r", type=positive, required=required, help="object radius [l]")
+    p.add_argument("--k-ratio", type=k_ratio, default=1.0, help="stiffness ratio k1/k2, 1e-3..1e3 (default 1)")
+    p.add_argument("--r", type=radius, required=required, help="object radius [l], 0.001..4")
     if xc:
-        p.add_argument("--xc", type=finite, required=required, help="object centre distance from the centreline [l]")
-    p.add_argument("--mu", type=nonnegative, default=2.0, help="friction coefficient (default 2)")
+        p.add_argument("--xc", type=centre, required=required,
+                       help="object centre distance from the centreline [l], -10..10")
+    p.add_argument("--mu", type=friction, default=2.0, help="friction coefficient, 0..10 (default 2)")
     _add_jam_rule(p)
 
 
@@ -102,22 +159,41 @@ def _add_readings(p):
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def _number_list(text):
+def _number_list(text, low=0.0, high=math.inf, unit=""):
+    valid = f"one or more numbers {low:g} {'<=' if low > 0 else '<'} value <= {high:g}{unit}, comma-separated"
     try:
         values = tuple(float(v) for v in text.split(",") if v.strip())
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of numbers") from None
-    if not values or not all(math.isfinite(v) and v > 0 for v in values):
-        raise argparse.ArgumentTypeError(f"{text!r} is out of range; valid: one or more numbers > 0")
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of numbers; valid: {valid}") from None
+    if not values or not all(math.isfinite(v) and (v >= low if low > 0 else v > 0) and v <= high
+                                 for v in values):
+        raise argparse.ArgumentTypeError(f"{text!r} is out of range; valid: {valid}")
     return values
 
 
+def _list_of(low, high, unit="", name="list"):
+    def convert(text):
+        return _number_list(text, low, high, unit)
+
+    convert.__name__ = name
+    return convert
+
+
+k_ratios = _list_of(*K_RANGE, name="k_ratios")
+radii = _list_of(0.0, R_RANGE[1], " l", name="radii")
+frictions = _list_of(0.0, MU_RANGE[1], name="frictions")
+speeds = _list_of(0.0, 10.0, " l/s", name="speeds")
+timesteps = _list_of(0.0, 0.1, " s", name="timesteps")
+
+
 def _add_sweep_grid(p):
-    p.add_argument("--phi-step", type=positive, default=5.0, help="phi1, phi2 grid step [deg] dividing 90 (default 5)")
-    p.add_argument("--k-ratio", type=_number_list, default=(0.1, 1.0, 10.0), help="k1/k2 values (default 0.1,1,10)")
-    p.add_argument("--r", type=_number_list, default=(0.1, 0.5, 0.9), help="object radii [l] (default 0.1,0.5,0.9)")
-    p.add_argument("--mu", type=nonnegative, default=2.0, help="friction coefficient (default 2)")
-    p.add_argument("--xc-step", type=positive, default=0.01, help="xc scan step [l] (default 0.01)")
+    p.add_argument("--phi-step", type=phi_step, default=5.0,
+                   help="phi1, phi2 grid step [deg], >= 1, dividing 90 (default 5)")
+    p.add_argument("--k-ratio", type=k_ratios, default=(0.1, 1.0, 10.0),
+                   help="k1/k2 values, each 1e-3..1e3 (default 0.1,1,10)")
+    p.add_argument("--r", type=radii, default=(0.1, 0.5, 0.9), help="object radii [l], each 0 < r <= 4 (default 0.1,0.5,0.9)")
+    p.add_argument("--mu", type=friction, default=2.0, help="friction coefficient, 0..10 (default 2)")
+    p.add_argument("--xc-step", type=xc_step, default=0.01, help="xc scan step [l], 0.001..0.5 (default 0.01)")
     p.add_argument("--link1-policy", choices=("push", "actuate", "both"), default="push",
                    help="push (default) | actuate | both (actuate runs only the trials with a link-1 first contact)")
     _add_jam_rule(p)
@@ -132,7 +208,7 @@ def _add_executor(p):
                    help="CPUs of the local Ray instance (default: all)")
     p.add_argument("--ray-task-trials", type=_typed(int, lambda v: v >= 1, "an integer >= 1"), default=512,
                    help="trials per Ray task (default 512)")
-    p.add_argument("--ray-task-cpus", type=positive, default=1.0,
+    p.add_argument("--ray-task-cpus", type=_between(0.0, 1024.0, open_low=True), default=1.0,
                    help="CPUs each Ray task reserves (default 1; the engine batch uses all of its node's threads)")
 
 
@@ -165,8 +241,9 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("-o", "--output", default="report", help="output directory")
             p.add_argument("--quick", action="store_true", help="a coarser grid, labelled as such")
         if name == "report":
-            p.add_argument("--phi-step", type=positive, default=None,
-                           help="report on this phi sub-grid [deg] of the paper's grid (labelled as a sub-grid)")
+            p.add_argument("--phi-step", type=report_phi_step, default=None,
+                           help="report on this phi sub-grid [deg] of the paper's grid, a multiple of 5 dividing 90 "
+                                "(labelled as a sub-grid)")
             p.add_argument("--videos", action="store_true", help="also render the sample videos into the report")
 
     p = sub.add_parser("export", help="export the result store (paths left out)")
@@ -183,7 +260,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fps", type=frames_per_s, default=30.0, help="frames per second (default 30)")
     p.add_argument("--width", type=pixels, default=640, help="frame width [px] (default 640)")
     p.add_argument("--height", type=pixels, default=480, help="frame height [px] (default 480)")
-    p.add_argument("--seconds", type=positive, default=4.0, help="length of the push in the video [s] (default 4)")
+    p.add_argument("--seconds", type=seconds, default=4.0, help="length of the push in the video [s], 0.1..60 (default 4)")
     p.add_argument("--gl", choices=("egl", "osmesa"), default=None,
                    help="headless OpenGL backend (default: MUJOCO_GL if egl or osmesa, else egl)")
     p.add_argument("--no-ghost", action="store_true", help="do not draw the analytic finger (skips the solver)")
@@ -192,15 +269,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT)
 
     p = sub.add_parser("optimum", help="the continuous design optimum per panel (analytic, confirmed in the engine)")
-    p.add_argument("--k-ratio", type=_number_list, default=(0.1, 1.0, 10.0), help="k1/k2 values (default 0.1,1,10)")
-    p.add_argument("--r", type=_number_list, default=(0.1, 0.5, 0.9), help="object radii [l] (default 0.1,0.5,0.9)")
-    p.add_argument("--mu", type=nonnegative, default=2.0, help="friction coefficient (default 2)")
+    p.add_argument("--k-ratio", type=k_ratios, default=(0.1, 1.0, 10.0),
+                   help="k1/k2 values, each 1e-3..1e3 (default 0.1,1,10)")
+    p.add_argument("--r", type=radii, default=(0.1, 0.5, 0.9), help="object radii [l], each 0 < r <= 4 (default 0.1,0.5,0.9)")
+    p.add_argument("--mu", type=friction, default=2.0, help="friction coefficient, 0..10 (default 2)")
     p.add_argument("--closure", type=_closure, action="append", default=None,
                    help="closure reading, repeatable (default: two_point and equator)")
     p.add_argument("--link1-policy", type=_choice_of(Link1Policy, "link1_policy"), default=Link1Policy.PUSH)
     p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT)
-    p.add_argument("--grid-step", type=positive, default=5.0, help="first grid step [deg] dividing 90 (default 5)")
-    p.add_argument("--margin-deg", type=nonnegative, default=0.0,
+    p.add_argument("--grid-step", type=phi_step, default=5.0, help="first grid step [deg], >= 1, dividing 90 (default 5)")
+    p.add_argument("--margin-deg", type=_between(0.0, 30.0, " deg"), default=0.0,
                    help="keep phi1, phi2 >= this [deg], away from the degenerate edges (default 0)")
     p.add_argument("--no-engine", action="store_true",
                    help="skip the engine confirmation (otherwise run for the first closure reading)")
@@ -215,7 +293,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--setting", action="append", default=None, help="run only this setting (repeatable), e.g. baseline")
     p.add_argument("--closure", type=_closure, default=ClosureReading(None), help="closure reading (default two_point)")
     p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT)
-    p.add_argument("--threads", type=_typed(int, lambda v: v >= 0, "an integer >= 0"), default=0,
+    p.add_argument("--threads", type=count(0, 1024), default=0,
                    help="engine batch threads (default 0: all CPUs)")
     p.add_argument("--store", default="results/sensitivity.sqlite",
                    help="SQLite result store (default: its own, so that no setting reloads the main sweep's rows)")
@@ -223,9 +301,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("study", help="the friction study or the width-normalised workspace (analytic, via the store)")
     p.add_argument("which", choices=("friction", "width"))
-    p.add_argument("--phi-step", type=positive, default=10.0, help="phi1, phi2 grid step [deg] dividing 90 (default 10)")
-    p.add_argument("--mu", type=_number_list, default=(0.2, 0.5, 1.0, 2.0),
-                   help="friction: the mu values (default 0.2,0.5,1,2; the reference 2 is always added)")
+    p.add_argument("--phi-step", type=phi_step, default=10.0,
+                   help="phi1, phi2 grid step [deg], >= 1, dividing 90 (default 10)")
+    p.add_argument("--mu", type=frictions, default=(0.2, 0.5, 1.0, 2.0),
+                   help="friction: the mu values, each 0 < mu <= 10 (default 0.2,0.5,1,2; the reference 2 is always added)")
     p.add_argument("--closure", type=_closure, default=ClosureReading(None), help="closure reading (default two_point)")
     p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT)
     p.add_argument("--store", default="results/results.sqlite", help="SQLite result store")
@@ -234,21 +313,21 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="print performance figures")
     p.add_argument("--what", choices=("analytic", "engine"), required=True)
     p.add_argument("--json", action="store_true")
-    p.add_argument("--workers", type=int, default=None, help="analytic: processes (default: the CPU count)")
+    p.add_argument("--workers", type=count(1, 256), default=None, help="analytic: processes, 1..256 (default: the CPU count)")
     p.add_argument("--certify", action="store_true",
                    help="analytic: also rerun the grid at half the step and report what changes")
-    p.add_argument("--repeats", type=int, default=3,
+    p.add_argument("--repeats", type=count(1, 100), default=3,
                    help="engine: times (a) raw and (b) sweep are measured, alternately; medians are printed (default 3)")
 
     p = sub.add_parser("convergence", help="engine quasi-staticity: halve push speed and time step on fixed trials")
-    p.add_argument("--levels", type=int, default=5,
+    p.add_argument("--levels", type=count(2, 8), default=5,
                    help="levels of the speed sequence from 0.8 l/s (default 5; the time step gets one fewer, from 0.005 s)")
     p.add_argument("-o", "--output", default=None, help="also plot th1, th2 per level to this .png")
-    p.add_argument("--grid-step", type=float, default=None,
+    p.add_argument("--grid-step", type=phi_step, default=None,
                    help="instead: certify push speed and time step on a sub-grid of this phi step [deg] (whole xc scans)")
-    p.add_argument("--speeds", type=_number_list, default=(0.2, 0.1, 0.05),
+    p.add_argument("--speeds", type=speeds, default=(0.2, 0.1, 0.05),
                    help="with --grid-step: push speeds [l/s], fastest first (default 0.2,0.1,0.05)")
-    p.add_argument("--timesteps", type=_number_list, default=None,
+    p.add_argument("--timesteps", type=timesteps, default=None,
                    help="with --grid-step: time steps [s], coarsest first; the speeds are halved at the first, "
                         "these at the chosen speed (default: the engine's time step only)")
     p.add_argument("--store-dir", default="results/speed_certificate",

@@ -7,7 +7,8 @@ from pathlib import Path
 
 from compliant_grasp.analysis.report.figures import convergence_figure
 from compliant_grasp.analysis.solver.bench import bench as analytic_bench
-from compliant_grasp.analysis.store import ResultStore
+from compliant_grasp.analysis.store import ResultStore, write_text_atomic
+from compliant_grasp.analysis.studies.engine_settings import settings as sensitivity_settings
 from compliant_grasp.analysis.studies import (
     DEFAULT_READINGS, SUBSETS, OptimumSettings, certify_settings, friction_study, optimum_study, sensitivity,
     width_study, write_json, write_studies,
@@ -66,7 +67,7 @@ def _speed_certificate(args):
     if timesteps and any(not 0.0 < dt <= 0.1 for dt in timesteps):
         raise ParameterError(f"--timesteps={args.timesteps!r} is out of range; valid: time steps 0 < dt <= 0.1 s")
     result = certify_settings(SweepGrid(phi_step_deg=args.grid_step), list(args.speeds), args.store_dir, timesteps)
-    (Path(args.store_dir) / "certificate.json").write_text(json.dumps(result, indent=1))  # the report shows it
+    write_text_atomic(Path(args.store_dir) / "certificate.json", json.dumps(result, indent=1))  # the report shows it
     if args.json:
         print(json.dumps(result))
         return
@@ -102,6 +103,12 @@ def cmd_optimum(args):
 
 def cmd_sensitivity(args):
 
+    if args.setting:
+        names = {x.name for x in sensitivity_settings(args.design)}
+        unknown = sorted(set(args.setting) - names)
+        if unknown:
+            raise ParameterError(f"--setting {', '.join(unknown)} is not in the '{args.design}' design; valid: "
+                                 f"{', '.join(sorted(names))}")
     with ResultStore(args.store) as store:
         study = sensitivity(store, SUBSETS[args.subset], args.design, args.closure, args.fingers, args.setting,
                             args.threads)

@@ -43,38 +43,25 @@ import csv
 import hashlib
 import json
 import math
-import os
 import sqlite3
-import struct
-import zlib
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
-import numpy as np
-
 from compliant_grasp.models import (
     ClosureReading, ContactPoint, ContactSite, ContactState, Ending, Finger, FingerDesign, FingerPath,
-    CompliantGraspError, FingerResult, FingersOption, GraspObject, Scenario, SnapEvent, Status, TrialResult,
+    FingerResult, FingersOption, GraspObject, Scenario, SnapEvent, Status, TrialResult,
     package_version,
 )
 
-from compliant_grasp.models.codes import state_code, state_of
-
+from .opening import StoreError, connect
+from .packing import DEFAULT_PATH_POINTS, _contacts_text, _snaps_text, pack_path, parse_contacts, parse_snaps, unpack_path
 from .versions import version_of
 
 DEFAULT_PATH = "results/results.sqlite"
-DEFAULT_PATH_POINTS = 12
 SCHEMA = 4
-_SQLITE_MAGIC = b"SQLite format 3\x00"
 
-
-class StoreError(CompliantGraspError):
-    """A path that is not a usable result store (the message names the path and why); the CLI exits 2."""
-
-_STATE_CODE = {s: state_code(s) for s in ContactState}  # the stored path's state column: models.codes
-_PATH_FIELDS = ("y", "th1", "th2", "px", "py", "fn", "ft")
 
 _FINGER_COLUMNS = ("ending", "first_contact", "yc0", "travel", "th1", "th2", "status", "message", "contacts", "path",
                    "snaps")
@@ -109,75 +96,6 @@ def trial_key(backend: str, design: FingerDesign, obj: GraspObject, scenario: Sc
         "version": version or package_version(), "schema": SCHEMA,
     })
     return hashlib.sha256(text.encode()).hexdigest()[:32]
-
-
-def _decimate(path: FingerPath, max_points: int) -> np.ndarray:
-    """Indices of the steps kept: ends, every state change and its predecessor, then evenly spaced."""
-    n = len(path)
-    if n <= max_points:
-        return np.arange(n)
-    codes = np.array([_STATE_CODE[s] for s in path.state])
-    change = np.flatnonzero(codes[1:] != codes[:-1]) + 1
-    keep = set(change.tolist()) | set((change - 1).tolist()) | {0, n - 1}
-    room = max_points - len(keep)
-    if room > 0:
-        keep |= set(np.linspace(0, n - 1, room + 2).round().astype(int).tolist())
-    return np.array(sorted(keep))
-
-
-def pack_path(path: FingerPath, max_points: int = DEFAULT_PATH_POINTS) -> bytes:
-    """A path as zlib(n as uint32, y as n float64, th1 th2 px py as 4 x n float16, fn ft as 2 x n float32,
-    n uint8 state codes).
-
-    y stays float64 so that ``state_at`` compares travel exactly as on the full path.
-    """
-    idx = _decimate(path, max_points)
-    y = np.asarray(path.y)[idx].astype("<f8")
-    small = np.stack([np.asarray(getattr(path, f))[idx] for f in _PATH_FIELDS[1:5]]).astype("<f2")
-    forces = np.stack([np.asarray(getattr(path, f))[idx] for f in _PATH_FIELDS[5:]]).astype("<f4")
-    codes = np.array([_STATE_CODE[path.state[i]] for i in idx], dtype=np.uint8)
-    return zlib.compress(struct.pack("<I", len(idx)) + y.tobytes() + small.tobytes() + forces.tobytes()
-                         + codes.tobytes(), 6)
-
-
-def unpack_path(blob: bytes | None) -> FingerPath:
-    """The inverse of :func:`pack_path` (float16 precision except travel, decimated steps)."""
-    if not blob:
-        return FingerPath.empty()
-    raw = zlib.decompress(blob)
-    (n,) = struct.unpack_from("<I", raw)
-    y = np.frombuffer(raw, dtype="<f8", count=n, offset=4).copy()
-    small = np.frombuffer(raw, dtype="<f2", count=4 * n, offset=4 + 8 * n).reshape(4, n).astype(float)
-    forces = np.frombuffer(raw, dtype="<f4", count=2 * n, offset=4 + 16 * n).reshape(2, n).astype(float)
-    codes = np.frombuffer(raw, dtype=np.uint8, count=n, offset=4 + 24 * n)
-    fields = dict(zip(_PATH_FIELDS, (y, *small, *forces)))
-    return FingerPath(state=tuple(state_of(c) for c in codes), **fields)
-
-
-def _contacts_text(contacts: Sequence[ContactPoint]) -> str:
-    return json.dumps([[c.site.value, c.x, c.y, c.beta_rad] for c in contacts])
-
-
-def parse_contacts(text: str) -> tuple[ContactPoint, ...]:
-    """Contacts as stored: [[site, x, y, beta_rad], ...]."""
-    if not text or text == "[]":
-        return ()
-    return tuple(ContactPoint(_SITE[s], x, y, b) for s, x, y, b in json.loads(text))
-
-
-def _snaps_text(snaps: Sequence[SnapEvent]) -> str | None:
-    """Snap events as stored: [[travel, th1, th2 before, th1, th2 after (radians), landed state], ...]; NULL if none."""
-    if not snaps:
-        return None
-    return json.dumps([[e.travel, e.th1_before, e.th2_before, e.th1_after, e.th2_after, e.landed.value]
-                       for e in snaps])
-
-
-def parse_snaps(text: str | None) -> tuple[SnapEvent, ...]:
-    """The inverse of :func:`_snaps_text`."""
-    if not text:
-        return ()
-    return tuple(SnapEvent(y, b1, b2, a1, a2, ContactState(s)) for y, b1, b2, a1, a2, s in json.loads(text))
 
 
 def _num(value: float) -> float | None:
@@ -276,66 +194,12 @@ class ResultStore:
         self.version = package_version()  # of the package that wrote the rows
         self._keys: dict[tuple, str] = {}
         self._text_ids: dict[str, int] = {}  # committed texts only: an id never changes once committed
-        self._db = self._open()
+        self._db = connect(self.path, self.readonly)
         try:
             self._check_schema()
         except BaseException:
             self._db.close()
             raise
-
-    def _open(self) -> sqlite3.Connection:
-        """Connect after checking the path (see the module docstring); StoreError names what is wrong."""
-        where = self.path
-        if where == ":memory:":
-            if self.readonly:
-                raise StoreError("--store ':memory:' cannot be read: a store in memory is empty")
-            return sqlite3.connect(where, timeout=30.0)
-        if not where.strip():
-            raise StoreError("--store '' is not a path; valid: a file path such as results/results.sqlite")
-        file = Path(where)
-        try:
-            exists = file.exists()
-            if file.is_dir():
-                raise StoreError(f"{where}: is a directory, not a result store file")
-            if exists and not file.is_file():
-                raise StoreError(f"{where}: is not a regular file, not a result store")
-            if exists and file.stat().st_size:
-                with open(file, "rb") as f:
-                    if f.read(16) != _SQLITE_MAGIC:
-                        raise StoreError(f"{where}: is not an SQLite database, not a result store; left unchanged")
-        except OSError as e:
-            raise StoreError(f"{where}: cannot be read ({e.strerror or e})") from None
-        if self.readonly:
-            if not exists:
-                raise StoreError(f"{where}: no result store there (a read command never creates one)")
-            return self._connect_readonly(file)
-        folder = file.parent
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-        except OSError as e:
-            raise StoreError(f"{where}: its folder cannot be created ({e.strerror or e})") from None
-        if not os.access(folder, os.W_OK | os.X_OK) or (exists and not os.access(file, os.R_OK | os.W_OK)):
-            raise StoreError(f"{where}: not writable (a sweep needs to write the file and its folder)")
-        try:
-            db = sqlite3.connect(where, timeout=30.0)
-            db.execute("PRAGMA synchronous=NORMAL")  # this connection only; WAL keeps committed rows safe
-            return db
-        except sqlite3.Error as e:
-            raise StoreError(f"{where}: cannot be opened ({e})") from None
-
-    def _connect_readonly(self, file: Path) -> sqlite3.Connection:
-        """``mode=ro``; where SQLite cannot create the WAL index beside a store nobody can write (a read-only
-        folder), ``immutable=1`` reads the file as it is."""
-        uri = file.resolve().as_uri()
-        last = None
-        for flags in ("mode=ro", "mode=ro&immutable=1"):
-            try:
-                db = sqlite3.connect(f"{uri}?{flags}", uri=True, timeout=30.0)
-                db.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()
-                return db
-            except sqlite3.Error as e:
-                last = e
-        raise StoreError(f"{self.path}: cannot be read as a result store ({last})")
 
     def _check_schema(self) -> None:
         """Refuse a file that is not a store of this schema; create the schema in a new, empty file."""
