@@ -151,6 +151,9 @@ def cmd_export(args):
         if args.output == "-":
             n = store.export_csv(sys.stdout, args.backend)
         else:
-            with atomic_output(args.output, "w", newline="") as f:
-                n = store.export_csv(f, args.backend)
+            try:
+                with atomic_output(args.output, "w", newline="") as f:
+                    n = store.export_csv(f, args.backend)
+            except OSError as e:  # a failed write or flush names no file: name the output
+                raise OSError(e.errno, e.strerror or str(e), e.filename or str(args.output)) from None
     sys.stderr.write(f"{n} rows exported\n")
