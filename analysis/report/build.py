@@ -14,7 +14,7 @@ import json
 from datetime import datetime, timezone
 from pathlib import Path
 
-from compliant_grasp.analysis.store import ResultStore
+from compliant_grasp.analysis.store import ResultStore, write_text_atomic
 from compliant_grasp.models import FingerDesign, SweepGrid
 
 from . import figures
@@ -100,9 +100,9 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, summaries=(), vid
     generated = datetime.now(timezone.utc).isoformat(timespec="seconds")
     all_figs = figs + ([threshold_fig] if threshold_fig else []) + beyond_figs
     summary = summary_json(d, store, all_figs, summaries, videos, beyond_summary, generated)
-    (out / "summary.json").write_text(json.dumps(summary, indent=1, default=str))
+    write_text_atomic(out / "summary.json", json.dumps(summary, indent=1, default=str))
     page = render_page(d, figs, threshold_fig, conv_fig, beyond_html, summaries, videos, store.version, store.path,
                        store.size_bytes(), generated)
     index = out / "index.html"
-    index.write_text(page)
+    write_text_atomic(index, page)
     return index

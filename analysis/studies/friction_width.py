@@ -33,7 +33,7 @@ from compliant_grasp.models import (
     TWO_POINT, ClosureReading, FingerDesign, FingersOption, Scenario, SweepGrid, rest_reach,
 )
 
-from compliant_grasp.analysis.store import ResultStore
+from compliant_grasp.analysis.store import ResultStore, write_text_atomic
 from compliant_grasp.analysis.runs import analytic_runner, run_sweep
 from compliant_grasp.analysis.evaluation.workspace import Workspace, load_scans, workspace
 
@@ -177,4 +177,4 @@ def write_json(study, path) -> None:
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(study.to_json(), indent=1, default=str))
+    write_text_atomic(path, json.dumps(study.to_json(), indent=1, default=str))

@@ -43,6 +43,7 @@ from compliant_grasp.models import (
 )
 
 from compliant_grasp import sim
+from compliant_grasp.analysis.store import write_text_atomic
 from compliant_grasp.analysis.solver import run_trial, xc_max
 
 PAPER_OPTIMUM = (25.0, 45.0)
@@ -372,4 +373,4 @@ def write_studies(studies: Sequence[OptimumStudy], path) -> None:
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({"studies": [s.to_json() for s in studies]}, indent=1, default=str))
+    write_text_atomic(path, json.dumps({"studies": [s.to_json() for s in studies]}, indent=1, default=str))
