@@ -11,7 +11,18 @@ solving again.
 
 Messages and backend options are interned in a ``texts`` table (a sweep
 repeats a few dozen texts hundreds of thousands of times); the view
-``trials_readable`` shows them as text, and the CSV export reads it.
+``trials_readable`` shows them as text, and the CSV export reads it. A text's
+id is assigned by SQLite inside the writing transaction (``BEGIN IMMEDIATE``:
+one writer at a time across processes) and read back there, so several
+processes writing into one store never give one id to two texts; an id, once
+committed, never changes, and readers re-read the table on every query.
+
+A file is a store when it has the ``trials`` table and ``PRAGMA user_version``
+equal to :data:`SCHEMA`; a store is created only where no file exists (or an
+empty one). Anything else (a folder, a text file, a damaged database, another
+program's SQLite file, an older or newer schema) raises :class:`StoreError`
+and is left unchanged. ``readonly=True`` opens with SQLite's ``mode=ro`` (a
+store in a read-only folder or file is readable) and never creates a file.
 
 The unique ``key`` is a hash over every parameter, the backend's options and
 the row's version, the package version plus a hash of the source the backend
@@ -33,30 +44,24 @@ import hashlib
 import json
 import math
 import sqlite3
-import struct
-import zlib
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
-import numpy as np
-
 from compliant_grasp.models import (
     ClosureReading, ContactPoint, ContactSite, ContactState, Ending, Finger, FingerDesign, FingerPath,
-    FingerResult, FingersOption, GraspObject, Scenario, SnapEvent, Status, TrialResult, package_version,
+    FingerResult, FingersOption, GraspObject, Scenario, SnapEvent, Status, TrialResult,
+    package_version,
 )
 
-from compliant_grasp.models.codes import state_code, state_of
-
+from .opening import StoreError, connect
+from .packing import DEFAULT_PATH_POINTS, _contacts_text, _snaps_text, pack_path, parse_contacts, parse_snaps, unpack_path
 from .versions import version_of
 
 DEFAULT_PATH = "results/results.sqlite"
-DEFAULT_PATH_POINTS = 12
 SCHEMA = 4
 
-_STATE_CODE = {s: state_code(s) for s in ContactState}  # the stored path's state column: models.codes
-_PATH_FIELDS = ("y", "th1", "th2", "px", "py", "fn", "ft")
 
 _FINGER_COLUMNS = ("ending", "first_contact", "yc0", "travel", "th1", "th2", "status", "message", "contacts", "path",
                    "snaps")
@@ -67,6 +72,7 @@ _PARAM_COLUMNS = ("phi1_deg", "phi2_deg", "k_ratio", "k2", "link_length", "r", "
 _TEXT_PARAMS = ("link1_policy", "jam_rule")
 
 
+_TEXT_COLUMNS = ("options", "message", "right_message", "left_message")  # stored as ids into texts
 _ALL_COLUMNS = ("id", "key", "backend", *_PARAM_COLUMNS, "options", "version", "outcome", "finger", "status",
                 "message", "first_contact", "theta1", "theta2",
                 *(f"{side}_{c}" for side in ("right", "left") for c in _FINGER_COLUMNS), "created")
@@ -90,75 +96,6 @@ def trial_key(backend: str, design: FingerDesign, obj: GraspObject, scenario: Sc
         "version": version or package_version(), "schema": SCHEMA,
     })
     return hashlib.sha256(text.encode()).hexdigest()[:32]
-
-
-def _decimate(path: FingerPath, max_points: int) -> np.ndarray:
-    """Indices of the steps kept: ends, every state change and its predecessor, then evenly spaced."""
-    n = len(path)
-    if n <= max_points:
-        return np.arange(n)
-    codes = np.array([_STATE_CODE[s] for s in path.state])
-    change = np.flatnonzero(codes[1:] != codes[:-1]) + 1
-    keep = set(change.tolist()) | set((change - 1).tolist()) | {0, n - 1}
-    room = max_points - len(keep)
-    if room > 0:
-        keep |= set(np.linspace(0, n - 1, room + 2).round().astype(int).tolist())
-    return np.array(sorted(keep))
-
-
-def pack_path(path: FingerPath, max_points: int = DEFAULT_PATH_POINTS) -> bytes:
-    """A path as zlib(n as uint32, y as n float64, th1 th2 px py as 4 x n float16, fn ft as 2 x n float32,
-    n uint8 state codes).
-
-    y stays float64 so that ``state_at`` compares travel exactly as on the full path.
-    """
-    idx = _decimate(path, max_points)
-    y = np.asarray(path.y)[idx].astype("<f8")
-    small = np.stack([np.asarray(getattr(path, f))[idx] for f in _PATH_FIELDS[1:5]]).astype("<f2")
-    forces = np.stack([np.asarray(getattr(path, f))[idx] for f in _PATH_FIELDS[5:]]).astype("<f4")
-    codes = np.array([_STATE_CODE[path.state[i]] for i in idx], dtype=np.uint8)
-    return zlib.compress(struct.pack("<I", len(idx)) + y.tobytes() + small.tobytes() + forces.tobytes()
-                         + codes.tobytes(), 6)
-
-
-def unpack_path(blob: bytes | None) -> FingerPath:
-    """The inverse of :func:`pack_path` (float16 precision except travel, decimated steps)."""
-    if not blob:
-        return FingerPath.empty()
-    raw = zlib.decompress(blob)
-    (n,) = struct.unpack_from("<I", raw)
-    y = np.frombuffer(raw, dtype="<f8", count=n, offset=4).copy()
-    small = np.frombuffer(raw, dtype="<f2", count=4 * n, offset=4 + 8 * n).reshape(4, n).astype(float)
-    forces = np.frombuffer(raw, dtype="<f4", count=2 * n, offset=4 + 16 * n).reshape(2, n).astype(float)
-    codes = np.frombuffer(raw, dtype=np.uint8, count=n, offset=4 + 24 * n)
-    fields = dict(zip(_PATH_FIELDS, (y, *small, *forces)))
-    return FingerPath(state=tuple(state_of(c) for c in codes), **fields)
-
-
-def _contacts_text(contacts: Sequence[ContactPoint]) -> str:
-    return json.dumps([[c.site.value, c.x, c.y, c.beta_rad] for c in contacts])
-
-
-def parse_contacts(text: str) -> tuple[ContactPoint, ...]:
-    """Contacts as stored: [[site, x, y, beta_rad], ...]."""
-    if not text or text == "[]":
-        return ()
-    return tuple(ContactPoint(_SITE[s], x, y, b) for s, x, y, b in json.loads(text))
-
-
-def _snaps_text(snaps: Sequence[SnapEvent]) -> str | None:
-    """Snap events as stored: [[travel, th1, th2 before, th1, th2 after (radians), landed state], ...]; NULL if none."""
-    if not snaps:
-        return None
-    return json.dumps([[e.travel, e.th1_before, e.th2_before, e.th1_after, e.th2_after, e.landed.value]
-                       for e in snaps])
-
-
-def parse_snaps(text: str | None) -> tuple[SnapEvent, ...]:
-    """The inverse of :func:`_snaps_text`."""
-    if not text:
-        return ()
-    return tuple(SnapEvent(y, b1, b2, a1, a2, ContactState(s)) for y, b1, b2, a1, a2, s in json.loads(text))
 
 
 def _num(value: float) -> float | None:
@@ -249,39 +186,85 @@ class ResultStore:
     path_points: the most path steps kept per finger.
     """
 
-    def __init__(self, path: str | Path = DEFAULT_PATH, path_points: int = DEFAULT_PATH_POINTS):
+    def __init__(self, path: str | Path = DEFAULT_PATH, path_points: int = DEFAULT_PATH_POINTS,
+                 readonly: bool = False):
         self.path = str(path)
-        if self.path != ":memory:":
-            Path(self.path).parent.mkdir(parents=True, exist_ok=True)
+        self.readonly = bool(readonly)
         self.path_points = int(path_points)
-        self._db = sqlite3.connect(self.path, timeout=30.0)
-        self._db.execute("PRAGMA journal_mode=WAL")
-        self._db.execute("PRAGMA synchronous=NORMAL")
-        self._db.executescript(_schema_sql())
-        self._add_snaps_columns()
         self.version = package_version()  # of the package that wrote the rows
         self._keys: dict[tuple, str] = {}
-        self._messages = {text: i for i, text in self._db.execute("SELECT id, text FROM texts")}
-        self._new_messages: dict[str, int] = {}
+        self._text_ids: dict[str, int] = {}  # committed texts only: an id never changes once committed
+        self._db = connect(self.path, self.readonly)
+        try:
+            self._check_schema()
+        except BaseException:
+            self._db.close()
+            raise
 
-    def _add_snaps_columns(self) -> None:
-        """Give a store made before the snaps columns existed those columns (NULL: no snaps) and the view."""
-        have = {row[1] for row in self._db.execute("PRAGMA table_info(trials)")}
+    def _check_schema(self) -> None:
+        """Refuse a file that is not a store of this schema; create the schema in a new, empty file."""
+        try:
+            tables = {n for (n,) in self._db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            version = self._db.execute("PRAGMA user_version").fetchone()[0]
+            columns = {row[1] for row in self._db.execute("PRAGMA table_info(trials)")}
+        except sqlite3.DatabaseError as e:
+            raise StoreError(f"{self.path}: not a readable SQLite database ({e}); left unchanged") from None
+        if "trials" not in tables:
+            if tables:
+                raise StoreError(f"{self.path}: an SQLite file without a trials table, not a result store; "
+                                 f"refused and left unchanged")
+            if self.readonly:
+                raise StoreError(f"{self.path}: an empty SQLite file, not a result store")
+            self._write_schema()
+            return
+        required = set(_ALL_COLUMNS) - {"right_snaps", "left_snaps"}
+        if version > SCHEMA or (version and version < SCHEMA):
+            raise StoreError(f"{self.path}: store schema {version}, this version reads {SCHEMA}; "
+                             f"use a new --store (the file is left unchanged)")
+        if not required <= columns or "texts" not in tables:
+            lacking = sorted(required - columns)
+            what = f"no column {lacking[0]}" if lacking else "no texts table"
+            raise StoreError(f"{self.path}: store schema older than {SCHEMA} ({what}), this version reads {SCHEMA}; "
+                             f"use a new --store (the file is left unchanged)")
+        if not self.readonly and (version != SCHEMA or not columns >= {"right_snaps", "left_snaps"}):
+            self._add_snaps_columns(columns)
+
+    def _write_schema(self) -> None:
+        try:
+            self._db.execute("PRAGMA journal_mode=WAL")
+            self._db.executescript(_schema_sql() + f"PRAGMA user_version = {SCHEMA};")
+        except sqlite3.Error as e:
+            raise StoreError(f"{self.path}: the store cannot be created ({e})") from None
+
+    def _add_snaps_columns(self, have: set[str]) -> None:
+        """Give a schema-4 store made before the snaps columns existed those columns (NULL: no snaps), the view
+        and the schema marker."""
         missing = [f"{side}_snaps" for side in ("right", "left") if f"{side}_snaps" not in have]
-        if missing:
+        try:
             with self._db:
                 for c in missing:
                     self._db.execute(f"ALTER TABLE trials ADD COLUMN {c} TEXT")
-                self._db.execute("DROP VIEW IF EXISTS trials_readable")
-            self._db.executescript(_schema_sql())
+                if missing:
+                    self._db.execute("DROP VIEW IF EXISTS trials_readable")
+            self._db.executescript(_schema_sql() + f"PRAGMA user_version = {SCHEMA};")
+        except sqlite3.Error as e:
+            raise StoreError(f"{self.path}: the store cannot be updated ({e})") from None
 
-    def _message_id(self, text: str) -> int:
-        """The id of a message or options text, interned on first use (written with the next commit)."""
-        i = self._messages.get(text)
-        if i is None:
-            i = self._messages[text] = len(self._messages) + 1
-            self._new_messages[text] = i
-        return i
+    def _texts(self) -> dict[int, str]:
+        """Every interned text by id, read now (another process may have added some)."""
+        return {i: text for i, text in self._db.execute("SELECT id, text FROM texts")}
+
+    def _intern(self, texts: Iterable[str]) -> dict[str, int]:
+        """The ids of texts, inserting the new ones in the order given (the same sweep numbers its texts the
+        same way in every run); call inside the write transaction."""
+        ids = {}
+        for t in dict.fromkeys(texts):
+            if t in self._text_ids:
+                ids[t] = self._text_ids[t]
+                continue
+            self._db.execute("INSERT OR IGNORE INTO texts (text) VALUES (?)", (t,))
+            ids[t] = self._db.execute("SELECT id FROM texts WHERE text = ?", (t,)).fetchone()[0]
+        return ids
 
     def close(self) -> None:
         self._db.close()
@@ -318,11 +301,17 @@ class ResultStore:
         return self._db.execute("SELECT COUNT(*) FROM trials WHERE backend = ?", (backend,)).fetchone()[0]
 
     def put(self, results: Iterable[TrialResult], options: dict | None = None) -> int:
-        """Store finished trials in one transaction; returns how many were new (duplicates are ignored)."""
+        """Store finished trials in one transaction; returns how many were new (duplicates are ignored).
+
+        The transaction takes the write lock first (``BEGIN IMMEDIATE``), then interns the texts and inserts
+        the rows, so that the ids it reads back are the ones it commits.
+        """
+        if self.readonly:
+            raise StoreError(f"{self.path}: opened read-only")
         now = datetime.now(timezone.utc).isoformat(timespec="seconds")
         rows = []
-        message_id = self._message_id
         opts = options_text(options)
+        keep = str  # texts go in as themselves; _TEXT_COLUMNS are replaced by their ids below
         for t in results:
             outcome, finger = t.outcome_under(ClosureReading(None), FingersOption.INDEPENDENT)
             deciding = t.right if finger is Finger.RIGHT else t.left
@@ -330,23 +319,34 @@ class ResultStore:
             rows.append([
                 self.key(t.backend, d, o, s, options), t.backend,
                 d.phi1_deg, d.phi2_deg, d.k_ratio, d.k2, d.link_length, o.r, o.xc,
-                s.mu, s.push_speed, s.travel_limit, s.link1_policy.value, s.jam_rule.value, message_id(opts), self.version_of(t.backend),
-                outcome.value if outcome is not None else None, finger.value, t.status.value, message_id(t.message),
+                s.mu, s.push_speed, s.travel_limit, s.link1_policy.value, s.jam_rule.value, opts, self.version_of(t.backend),
+                outcome.value if outcome is not None else None, finger.value, t.status.value, t.message,
                 deciding.first_contact.value, _num(deciding.theta1), _num(deciding.theta2),
-                *_finger_values(t.right, self.path_points, message_id),
-                *_finger_values(t.left, self.path_points, message_id), now,
+                *_finger_values(t.right, self.path_points, keep),
+                *_finger_values(t.left, self.path_points, keep), now,
             ])
         if not rows:
             return 0
         columns = _ALL_COLUMNS[1:]
+        at = [columns.index(c) for c in _TEXT_COLUMNS]
         sql = f"INSERT OR IGNORE INTO trials ({', '.join(columns)}) VALUES ({', '.join('?' * len(columns))})"
-        with self._db:
-            self._db.executemany("INSERT OR IGNORE INTO texts (id, text) VALUES (?, ?)",
-                                 [(i, m) for m, i in self._new_messages.items()])
-            self._new_messages.clear()
-            before = self._db.total_changes
-            self._db.executemany(sql, rows)
-            return self._db.total_changes - before
+        db = self._db
+        db.execute("BEGIN IMMEDIATE")
+        try:
+            ids = self._intern(row[i] or "" for row in rows for i in at)
+            for row in rows:
+                for i in at:
+                    row[i] = ids[row[i] or ""]
+            before = db.total_changes
+            db.executemany(sql, rows)
+            added = db.total_changes - before
+            db.execute("COMMIT")
+        except BaseException:
+            if db.in_transaction:
+                db.execute("ROLLBACK")
+            raise
+        self._text_ids.update(ids)
+        return added
 
     def _select(self, with_path: bool, where: str = "", args: Sequence = ()) -> list[StoredTrial]:
         finger_cols = [f"{side}_{c}" if (c != "path" or with_path) else "NULL"
@@ -355,7 +355,7 @@ class ResultStore:
                f"FROM trials {where} ORDER BY id")
         out = []
         nf = len(_FINGER_COLUMNS)
-        texts = {i: m for m, i in self._messages.items()}
+        texts = self._texts()
         im = _FINGER_COLUMNS.index("message")
         designs: dict[tuple, FingerDesign] = {}
         scenarios: dict[tuple, Scenario] = {}
