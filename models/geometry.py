@@ -38,11 +38,11 @@ def mirror_x(points):
     return p
 
 
-BETA_MIN = -0.5 * math.pi  # [rad]: a right finger's contact angles lie in (BETA_MIN, BETA_MIN + 2 pi]
+BETA_MIN = -0.5 * math.pi  # [rad]: a right finger's contact angles lie in [BETA_MIN, BETA_MIN + 2 pi)
 
 
 def unwrap_beta(beta: float) -> float:
-    """A contact angle [rad] in the right finger's range (-90, 270] deg, never wrapped to (-180, 180].
+    """A contact angle [rad] in the right finger's range [-90, 270) deg, never wrapped to (-180, 180].
 
     A right finger touches the object from its own side or, with link 2
     driven past vertical (link-1 policy ``actuate``), from above it: a link of
@@ -50,14 +50,17 @@ def unwrap_beta(beta: float) -> float:
     the angle is taken in the window that holds every link angle, and a tip
     contact's angle is then continuous with link 2's (problem.md section 3).
     """
-    b = math.fmod(float(beta) - BETA_MIN, 2.0 * math.pi)
-    if b <= 0.0:
+    b = float(beta)
+    if BETA_MIN <= b < BETA_MIN + 2.0 * math.pi:
+        return b  # already in the window: unchanged to the last bit
+    b = math.fmod(b - BETA_MIN, 2.0 * math.pi)
+    if b < 0.0:
         b += 2.0 * math.pi
     return b + BETA_MIN
 
 
 def contact_beta(point, centre) -> float:
-    """Angle of a contact point around the object's centre [rad], right-finger frame, in (-90, 270] deg.
+    """Angle of a contact point around the object's centre [rad], right-finger frame, in [-90, 270) deg.
 
     Measured from the direction -y (towards the robot face), positive towards
     +x (the right finger's side), so that ``point = centre + r (sin b, -cos b)``.

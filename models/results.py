@@ -35,7 +35,7 @@ class ContactPoint:
     """One contact at the end of a push, in the grasper frame at that step (base at the origin) [l].
 
     beta_rad is measured around the object's centre from -y, positive towards
-    this finger's side (problem.md section 3), in (-90, 270] deg: a backend's
+    this finger's side (problem.md section 3), in [-90, 270) deg: a backend's
     raw angle is unwrapped here (:func:`.geometry.unwrap_beta`), so both
     backends' contacts are in the same window by construction.
     """

@@ -19,9 +19,14 @@ BACKENDS = (solver, sim)
 @given(st.floats(-20.0, 20.0, allow_nan=False))
 def test_unwrap_keeps_the_angle_and_lands_in_the_right_fingers_window(beta):
     b = unwrap_beta(beta)
-    assert -0.5 * math.pi < b <= 1.5 * math.pi + 1e-12
+    assert -0.5 * math.pi <= b < 1.5 * math.pi
     assert math.cos(b) == pytest.approx(math.cos(beta), abs=1e-9)
     assert math.sin(b) == pytest.approx(math.sin(beta), abs=1e-9)
+
+
+def test_an_angle_in_the_window_is_kept_to_the_last_bit():
+    for deg in (-90.0, -45.0, 0.0, 15.0, 89.9, 195.8, 269.9):
+        assert unwrap_beta(math.radians(deg)) == math.radians(deg)
 
 
 def test_a_link_driven_past_vertical_keeps_its_angle():

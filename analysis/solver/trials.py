@@ -22,7 +22,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from compliant_grasp.models import (
-    TWO_POINT, ClosureReading, ContactPoint, ContactSite, ContactState, Ending, Finger, FingerDesign,
+    TWO_POINT, ClosureReading, ContactPoint, ContactSite, Ending, Finger, FingerDesign,
     FingerPath, FingerResult, FingersOption, GraspObject, JamRule, Link1Policy, Outcome, ParameterError, Scenario,
     SnapEvent, Status, TrialResult, XcMax, source_version, xc_max_from, xc_scan,
 )

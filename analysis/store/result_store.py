@@ -50,9 +50,8 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from compliant_grasp.models import (
-    ClosureReading, ContactPoint, ContactSite, ContactState, Ending, Finger, FingerDesign, FingerPath,
-    FingerResult, FingersOption, GraspObject, Scenario, SnapEvent, Status, TrialResult,
-    package_version,
+    ClosureReading, ContactSite, Ending, Finger, FingerDesign, FingerPath, FingerResult, FingersOption,
+    GraspObject, Scenario, Status, TrialResult, package_version,
 )
 
 from .opening import StoreError, connect
