@@ -11,13 +11,15 @@ the named readings).
 from .claims import ClaimResult, evaluate
 from .compare import LABELS, Confusion, Disagreement, XcMaxAgreement, confusion, non_degenerate, xc_max_agreement
 from .reading_study import (
-    NAMED_DESIGNS, PAPER_XC_MAX, READINGS, StudyRow, ThresholdCurve, reading_study, threshold_curves,
+    NAMED_DESIGNS, PAPER_XC_MAX, READINGS, StudyRow, ThresholdCurve, named_cells, reading_study, threshold_curves,
 )
-from .workspace import CellWorkspace, Scans, Workspace, dominant_options, load_scans, workspace
+from .workspace import (
+    CellWorkspace, Scans, Workspace, cut_at_first_success, dominant_options, load_scans, workspace,
+)
 
 __all__ = [
     "CellWorkspace", "ClaimResult", "Confusion", "Disagreement", "LABELS", "NAMED_DESIGNS", "PAPER_XC_MAX",
     "READINGS", "Scans", "StudyRow", "ThresholdCurve", "Workspace", "XcMaxAgreement", "confusion",
-    "dominant_options", "evaluate", "load_scans", "non_degenerate", "reading_study", "threshold_curves",
+    "cut_at_first_success", "dominant_options", "evaluate", "load_scans", "named_cells", "non_degenerate", "reading_study", "threshold_curves",
     "workspace", "xc_max_agreement",
 ]

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from compliant_grasp.models import ClosureReading, FingersOption, Link1Policy
+from compliant_grasp.models import ClosureReading, FingersOption, Link1Policy, SweepGrid
 
 from .claims import ClaimResult, evaluate
 from .workspace import Scans, Workspace, workspace
@@ -81,12 +81,18 @@ class ThresholdCurve:
                 "xc_max": list(self.xc_max), "paper_xc_max": PAPER_XC_MAX.get(self.design)}
 
 
+def named_cells(grid: SweepGrid, r: float = 0.9, designs=NAMED_DESIGNS) -> list[tuple[float, float, float, float]]:
+    """The paper's named designs at r/l = r, every stiffness ratio of the grid, as cells (phi1, phi2, k_ratio, r):
+    their engine scans run whole (not cut at the first success), for the threshold curves."""
+    return [(p1, p2, k, r) for k in grid.k_ratios for p1, p2 in designs]
+
+
 def threshold_curves(scans: Scans, r: float = 0.9, designs=NAMED_DESIGNS, thresholds=THRESHOLDS_DEG,
                      fingers: FingersOption = FingersOption.INDEPENDENT) -> list[ThresholdCurve]:
     """The threshold curve of each named design at every stiffness ratio of the grid."""
     if r not in scans.grid.radii:
         return []
-    cells = [(p1, p2, k, r) for k in scans.grid.k_ratios for p1, p2 in designs]
+    cells = named_cells(scans.grid, r, designs)
     values = {c: [] for c in cells}
     for b in thresholds:
         ws = workspace(scans, ClosureReading(b), fingers, only=cells)

@@ -91,12 +91,33 @@ def dominant_options(store: ResultStore, backend: str) -> str | None:
     return counts.most_common(1)[0][0] if counts else None
 
 
+def cut_at_first_success(scan: dict[float, StoredTrial],
+                         stop: tuple[ClosureReading, FingersOption]) -> dict[float, StoredTrial]:
+    """A streamed scan (xc [l] -> trial) cut at its first success under stop: the trials from the outside in,
+    down to and including the outermost xc whose trial succeeds under stop (the whole scan when none does).
+
+    A streaming sweep keeps a few xc values of a scan in flight and stores those still running when the scan
+    succeeds; which of them were stored depends on scheduling (the lookahead, where a killed sweep resumed),
+    never on the scan, so they do not belong to it.
+    """
+    for xc in sorted(scan, reverse=True):
+        t = scan[xc]
+        if t.trial().outcome_under(*stop)[0] is Outcome.SUCCESS:
+            return {x: v for x, v in scan.items() if x >= xc}
+    return scan
+
+
 def load_scans(store: ResultStore, backend: str, grid: SweepGrid, policy: Link1Policy = Link1Policy.PUSH,
-               options: dict | str | None = None, trials: list[StoredTrial] | None = None) -> Scans:
+               options: dict | str | None = None, trials: list[StoredTrial] | None = None,
+               cut: tuple[ClosureReading, FingersOption] | None = None, whole=()) -> Scans:
     """Group a backend's stored trials (current version, given options, grid's mu) by cell.
 
     options: a dict or stored text; None takes the options most rows share.
     trials: the backend's rows if already loaded (saves reading the store again).
+    cut: for a backend whose sweep streams (the engine), the (reading, fingers) whose first success ends a
+        scan (the runner's ``stop``): each scan is cut there (:func:`cut_at_first_success`), so the scans are
+        the same whatever the sweep's scheduling; None keeps every stored trial (scans solved whole).
+    whole: cells (phi1, phi2, k_ratio, r) whose scans were run whole (``stop=None``), kept uncut.
     """
     rows = trials if trials is not None else store.trials(backend)
     text = options if isinstance(options, str) else (options_text(options) if options is not None else None)
@@ -112,6 +133,9 @@ def load_scans(store: ResultStore, backend: str, grid: SweepGrid, policy: Link1P
         for t in wanted:
             if t.scenario.link1_policy is Link1Policy.PUSH and actuate_reusable(t):
                 cells[_cell(t)].setdefault(round(t.obj.xc, 9), t)
+    if cut is not None:
+        keep = set(whole)
+        cells = {c: (scan if c in keep else cut_at_first_success(scan, cut)) for c, scan in cells.items()}
     return Scans(backend, policy, text, grid, dict(cells))
 
 

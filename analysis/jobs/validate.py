@@ -17,7 +17,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
-from compliant_grasp.analysis.evaluation import NAMED_DESIGNS
+from compliant_grasp.analysis.evaluation import named_cells
 from compliant_grasp.analysis.report import build_report, gallery_examples
 from compliant_grasp.analysis.runs import SweepSummary, analytic_runner, engine_runner, run_sweep
 from compliant_grasp.analysis.store import ResultStore
@@ -59,12 +59,6 @@ def run_sweeps(grid: SweepGrid, backends: Sequence[str], policies: Sequence[str]
                         stream.write(f"  error: {m}\n")
                     out.append(s)
     return out
-
-
-def named_cells(grid: SweepGrid, r: float = 0.9) -> list[tuple[float, float, float, float]]:
-    """The paper's named designs at r/l = 0.9, every stiffness ratio: their scans run whole on every
-    backend, for the reading study's threshold curves."""
-    return [(p1, p2, k, r) for k in grid.k_ratios for p1, p2 in NAMED_DESIGNS]
 
 
 def write_report(store_path, out_dir, quick: bool = False, summaries: Sequence[SweepSummary] = (),

@@ -14,8 +14,9 @@ from pathlib import Path
 from compliant_grasp.analysis import solver
 from compliant_grasp.analysis.evaluation import (
     ClaimResult, Confusion, Scans, StudyRow, ThresholdCurve, Workspace, XcMaxAgreement, confusion, evaluate,
-    load_scans, non_degenerate, reading_study, threshold_curves, workspace, xc_max_agreement,
+    load_scans, named_cells, non_degenerate, reading_study, threshold_curves, workspace, xc_max_agreement,
 )
+from compliant_grasp.analysis.runs import STOP
 from compliant_grasp.analysis.store import ResultStore, StoredTrial
 from compliant_grasp.models import (
     QUICK_GRID, ClosureReading, ContactSite, Finger, FingerDesign, FingersOption, GraspObject, Link1Policy, Outcome,
@@ -23,6 +24,7 @@ from compliant_grasp.models import (
 )
 
 BACKENDS = ("analytic", "engine")
+STREAMED = ("engine",)  # backends whose sweeps stream, each scan stopping at its first success under runs.STOP
 
 
 OPTIMUM = (25.0, 45.0, 0.1, 0.9)
@@ -183,6 +185,16 @@ def _convergence(store: ResultStore) -> dict | None:
     return conv
 
 
+def _scans(store: ResultStore, backend: str, grid: SweepGrid, policy: Link1Policy, rows: list[StoredTrial]) -> Scans:
+    """A backend's scans as the report counts them: a streamed scan holds its trials up to and including its
+    first success under :data:`runs.STOP` (what the sweep stored beyond it depends on scheduling), except the
+    named designs' push scans, which the sweep runs whole (:func:`jobs.run_sweeps`)."""
+    if backend not in STREAMED:
+        return load_scans(store, backend, grid, policy, trials=rows)
+    whole = named_cells(grid) if policy is Link1Policy.PUSH else ()
+    return load_scans(store, backend, grid, policy, trials=rows, cut=STOP, whole=whole)
+
+
 def collect(store: ResultStore, grid: SweepGrid, rerun_overlays: bool = True) -> ReportData:
     """Load and evaluate everything the report needs from the store.
 
@@ -191,7 +203,7 @@ def collect(store: ResultStore, grid: SweepGrid, rerun_overlays: bool = True) ->
     """
     reading, fingers = ClosureReading(None), FingersOption.INDEPENDENT
     rows = {b: store.trials(b) for b in BACKENDS}
-    scans = {(b, p): load_scans(store, b, grid, p, trials=rows[b]) for b in BACKENDS if rows[b] for p in Link1Policy}
+    scans = {(b, p): _scans(store, b, grid, p, rows[b]) for b in BACKENDS if rows[b] for p in Link1Policy}
     push = {b: s for (b, p), s in scans.items() if p is Link1Policy.PUSH}
     default = {b: workspace(s, reading, fingers) for b, s in push.items()}
     conf = agreement = conf_nd = agreement_nd = None

@@ -15,6 +15,9 @@ from compliant_grasp.models import (
 
 from .pool import Unfinished, guarded_map
 
+# The (reading, fingers) whose first success ends a streamed scan by default: the paper's scan under the
+# default readings (problem.md section 5); every weaker reading succeeds there too.
+STOP = (TWO_POINT, FingersOption.INDEPENDENT)
 IN_FLIGHT = 3000  # trials in flight in a streaming sweep: the engine's 2048 slots stay full
 
 
@@ -36,7 +39,7 @@ class Runner:
     options: dict | None
     run: Callable[[list[Spec]], Iterator[list[TrialResult | Unfinished]]]
     chunk: int | None = None
-    stop: tuple[ClosureReading, FingersOption] = (TWO_POINT, FingersOption.INDEPENDENT)
+    stop: tuple[ClosureReading, FingersOption] = STOP
 
     @property
     def streaming(self) -> bool:
@@ -84,7 +87,7 @@ def analytic_runner(workers: int | None = None, step: int = 128, timeout_s: floa
 
 
 def engine_runner(engine_options: EngineOptions | None = None, chunk: int | None = None,
-                  stop: tuple[ClosureReading, FingersOption] = (TWO_POINT, FingersOption.INDEPENDENT)) -> Runner:
+                  stop: tuple[ClosureReading, FingersOption] = STOP) -> Runner:
     """The MuJoCo driver's streaming sweep: chunk xc values per cell in flight (None: enough to keep
     the batch full, see :func:`lookahead`), each scan ending at its first success under stop (the
     paper's scan, under the default reading)."""

@@ -1,0 +1,130 @@
+"""A killed and resumed engine sweep reports what an uninterrupted one reports.
+
+A streamed engine scan ends at its first success (problem.md section 5); the
+trials a sweep happens to store beyond it depend on scheduling and do not
+belong to the scan, so the evaluated scans, the comparison and the report's
+summary are the same however the sweep was interrupted.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import pytest
+
+from compliant_grasp.analysis.evaluation import load_scans
+from compliant_grasp.analysis.report.build import summary_json
+from compliant_grasp.analysis.report.collect import collect
+from compliant_grasp.analysis.runs import STOP, analytic_runner, run_sweep
+from compliant_grasp.analysis.store import ResultStore
+from compliant_grasp.models import Outcome, SweepGrid
+
+GRID = SweepGrid(30.0, (0.1,), (0.9,), 2.0, 0.05)
+CELLS = [(30.0, 30.0, 0.1, 0.9), (30.0, 60.0, 0.1, 0.9), (60.0, 30.0, 0.1, 0.9)]  # the grid's non-degenerate designs
+KILL_AT = 1  # successes stored before the kill: that scan stops there when the sweep resumes
+# the report's grid: only k1/k2 0.1 and r/l 0.9 are run, the other panels stay empty on both sides
+REPORT_GRID = SweepGrid(30.0, (0.1, 1.0, 10.0), (0.1, 0.5, 0.9), 2.0, 0.05)
+# The engine sweep of `compliant-grasp sweep`, with 4 xc values per scan in flight, as on the paper's grid
+# (IN_FLIGHT trials over about 1,700 scans); the CLI on a grid this small would keep whole scans in flight.
+SWEEP = """
+import os, sys
+from compliant_grasp.analysis.runs import engine_runner, run_sweep
+from compliant_grasp.analysis.store import ResultStore
+from compliant_grasp.models import SweepGrid
+with ResultStore(sys.argv[1]) as store:
+    run_sweep(SweepGrid(30.0, (0.1,), (0.9,), 2.0, 0.05), engine_runner(chunk=4), store,
+              stream=open(os.devnull, "w"), only=%r)
+""" % (CELLS,)
+
+
+def _engine_sweep(store) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-c", SWEEP, str(store)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+
+
+def _engine_rows(store, where: str = "") -> int:
+    try:
+        with sqlite3.connect(f"file:{store}?mode=ro", uri=True, timeout=1.0) as db:
+            return db.execute(f"SELECT COUNT(*) FROM trials WHERE backend = 'engine' {where}").fetchone()[0]
+    except sqlite3.OperationalError:  # not yet created, or locked by a commit
+        return 0
+
+
+def _summary(store_path) -> dict:
+    """summary.json's content less what describes the run or the file rather than the result: the time it was
+    generated and the store block (path, size in bytes, rows held)."""
+    with ResultStore(store_path) as store:
+        d = collect(store, REPORT_GRID, rerun_overlays=False)
+        out = summary_json(d, store, [], (), None, {}, "")
+    out.pop("generated")
+    return out | {"store": {"scan_trials": out["store"]["scan_trials"]}}
+
+
+@pytest.fixture(scope="module")
+def stores(tmp_path_factory):
+    """(clean, resumed) stores: the same analytic rows, the engine's from an uninterrupted sweep and from one
+    killed with SIGKILL while it ran, then resumed."""
+    tmp = tmp_path_factory.mktemp("resume")
+    base = tmp / "base.sqlite"
+    with ResultStore(base) as store:
+        summary = run_sweep(GRID, analytic_runner(workers=1), store, stream=open(os.devnull, "w"))
+    assert summary.trials_run > 0 and summary.errors == 0, summary.line()
+    clean, resumed = tmp / "clean.sqlite", tmp / "resumed.sqlite"
+    shutil.copy(base, clean)
+    shutil.copy(base, resumed)
+    first = _engine_sweep(clean)  # the uninterrupted sweep runs beside the one that is killed
+    t0 = time.monotonic()
+    proc = _engine_sweep(resumed)
+    while _engine_rows(resumed, "AND outcome = 'success'") < KILL_AT and proc.poll() is None and time.monotonic() - t0 < 60:
+        time.sleep(0.05)
+    running = proc.poll() is None
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert running, "the engine sweep ended before it could be killed"
+    killed_rows = _engine_rows(resumed)
+    assert _engine_sweep(resumed).wait(timeout=120) == 0
+    assert first.wait(timeout=120) == 0
+    return clean, resumed, killed_rows
+
+
+def test_killed_sweep_was_interrupted(stores):
+    """The kill left trials to run, and the resumed sweep stored another set of trials than the clean one
+    (fewer inside the first successes stored before the kill: their scans stop there on resuming)."""
+    clean, resumed, killed_rows = stores
+    assert 0 < killed_rows < _engine_rows(clean)
+    assert _engine_rows(resumed) < _engine_rows(clean)
+
+
+def test_resumed_report_equals_clean(stores):
+    clean, resumed, _ = stores
+    a, b = _summary(clean), _summary(resumed)
+    assert a["confusion"]["matched_trials"] > 0
+    text = lambda v: json.dumps(v, sort_keys=True, default=str)  # NaN (an empty panel's maximum) equals itself
+    assert set(a) == set(b)
+    assert [part for part in a if text(a[part]) != text(b[part])] == []
+
+
+def test_scans_end_at_first_success(stores):
+    """Every cut scan holds its xc values down to its first success under the stop reading and none inside it,
+    and the clean sweep stored trials beyond it (its whole scans were in flight), which the cut leaves out."""
+    clean, _, _ = stores
+    with ResultStore(clean) as store:
+        whole = load_scans(store, "engine", GRID)
+        cut = load_scans(store, "engine", GRID, cut=STOP)
+    assert set(cut.cells) == set(CELLS)
+    assert cut.n_trials < whole.n_trials
+    for cell, scan in cut.cells.items():
+        xcs = sorted(scan, reverse=True)
+        wins = [x for x in xcs if scan[x].trial().outcome_under(*STOP)[0] is Outcome.SUCCESS]
+        if wins:
+            assert wins == [xcs[-1]], cell
+            assert all(x < xcs[-1] for x in whole.cells[cell] if x not in scan), cell
+        else:
+            assert scan == whole.cells[cell], cell
