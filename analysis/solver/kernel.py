@@ -530,28 +530,8 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, snap, h_max, dth_max,
         info[I_MESSAGE] = MSG_FACE_FIRST if site != SITE_NONE else MSG_NO_CONTACT
         return 0
     p[P_YC0] = yc0
-    a2r = phi1 + phi2
-    jx = math.cos(phi1)
-    jy = math.sin(phi1)
-    if site == SITE_LINK1:
-        kind = LINK1_SLIDE
-        px, py = param * jx, param * jy
-    elif site == SITE_LINK2:
-        kind = LINK2_ROLL
-        px, py = jx + param * math.cos(a2r), jy + param * math.sin(a2r)
-        ref[R_S0] = param
-        ref[R_A0] = a2r
-    else:
-        kind = TIP_STICK
-        px, py = jx + math.cos(a2r), jy + math.sin(a2r)
-        ref[R_D0X] = px - xc
-        ref[R_D0Y] = py - yc0
-    sol[:] = 0.0
-    sol[Q] = phi1
-    sol[A1] = phi1
-    sol[A2] = a2r
-    sol[PX] = px
-    sol[PY] = py
+    kind = _touch(site, param, 0.0, p, ref, sol)
+    px, py = sol[PX], sol[PY]
     n = _record(0, 0.0, kind, sol, ys, th1s, th2s, states, pxs, pys, fns, fts)
     contacts[0, 0] = site
     contacts[0, 1] = px
