@@ -5,6 +5,11 @@ contact angle grows as xc shrinks, so stricter readings succeed further in),
 otherwise released while xc is within reach, else no contact. The left finger
 (the right one at -xc) touches only when xc < r, then ends at the deflection
 limit. ``shift`` moves the edge, to make a second backend that disagrees.
+
+Designs with phi1 >= 45 deg lose equilibrium on the right finger's two-point
+branch at travel ``SNAP_TRAVEL`` (+ ``snap_dt``): under ``jam_rule=snap`` the
+finger snaps there (one SnapEvent landing in tip_slide) and goes on as before;
+under ``stop`` that push ends ``jammed`` there.
 """
 
 from __future__ import annotations
@@ -15,7 +20,8 @@ import time
 import numpy as np
 
 from compliant_grasp.models import (
-    ContactPoint, ContactSite, ContactState, Ending, Finger, FingerPath, FingerResult, TrialResult, rest_reach,
+    ContactPoint, ContactSite, ContactState, Ending, Finger, FingerPath, FingerResult, JamRule, SnapEvent,
+    TrialResult, rest_reach,
 )
 from compliant_grasp.analysis.runs import Runner
 
@@ -26,7 +32,11 @@ def _path(n, states, th1_end, th2_end):
                       np.full(n, 0.5), np.full(n, 0.5), np.linspace(0, 1, n), np.linspace(0, 0.5, n))
 
 
-def fake_trial(design, obj, scenario, backend="fake", shift=0.0) -> TrialResult:
+SNAP_TRAVEL = 0.1  # travel of the fake's snap [l]
+JAM_MESSAGE = "jammed: no quasi-static state continues the path"
+
+
+def fake_trial(design, obj, scenario, backend="fake", shift=0.0, snap_dt=0.0) -> TrialResult:
     edge = 0.2 + 0.002 * design.phi2_deg + shift + (0.02 if design.k_ratio < 1 else 0.0)
     reach = rest_reach(design) + obj.r
     link1 = obj.xc < 0.1
@@ -36,8 +46,18 @@ def fake_trial(design, obj, scenario, backend="fake", shift=0.0) -> TrialResult:
         contacts = (ContactPoint(ContactSite.LINK1, 0.3, 0.2, math.radians(30)),
                     ContactPoint(ContactSite.TIP, 0.6, 0.8, beta_max))
         states = [ContactState.TIP_STICK] * 30 + [ContactState.TIP_SLIDE] * 40 + [ContactState.TWO_POINT]
-        right = FingerResult(Finger.RIGHT, Ending.TWO_POINT, ContactSite.LINK1 if link1 else ContactSite.TIP,
-                             1.5, 0.3, -0.2, -0.4, contacts, _path(len(states), states, -0.2, -0.4))
+        site = ContactSite.LINK1 if link1 else ContactSite.TIP
+        right = FingerResult(Finger.RIGHT, Ending.TWO_POINT, site, 1.5, 0.3, -0.2, -0.4, contacts,
+                             _path(len(states), states, -0.2, -0.4))
+        if design.phi1_deg >= 45:
+            y = SNAP_TRAVEL + snap_dt
+            if scenario.jam_rule is JamRule.SNAP:
+                snap = SnapEvent(y, -0.05, -0.1, -0.08, -0.2, ContactState.TIP_SLIDE)
+                right = FingerResult(Finger.RIGHT, Ending.TWO_POINT, site, 1.5, 0.3, -0.2, -0.4, contacts,
+                                     _path(len(states), states, -0.2, -0.4), snaps=(snap,))
+            else:
+                right = FingerResult(Finger.RIGHT, Ending.JAMMED, site, 1.5, y, -0.05, -0.1, (),
+                                     _path(30, states[:30], -0.05, -0.1), message=JAM_MESSAGE)
     elif obj.xc <= reach:
         states = [ContactState.TIP_SLIDE] * 20
         right = FingerResult(Finger.RIGHT, Ending.RELEASED, ContactSite.TIP, 1.4, 0.2, -0.1, -0.1, (),
@@ -53,11 +73,11 @@ def fake_trial(design, obj, scenario, backend="fake", shift=0.0) -> TrialResult:
     return TrialResult(backend, design, obj, scenario, right, left)
 
 
-def fake_runner(name="fake", options=None, chunk=None, delay=0.0, shift=0.0, stop=None) -> Runner:
+def fake_runner(name="fake", options=None, chunk=None, delay=0.0, shift=0.0, stop=None, snap_dt=0.0) -> Runner:
     def run(specs):
         for d, o, s in specs:
             if delay:
                 time.sleep(delay)
-            yield [fake_trial(d, o, s, name, shift)]
+            yield [fake_trial(d, o, s, name, shift, snap_dt)]
 
     return Runner(name, options, run, chunk) if stop is None else Runner(name, options, run, chunk, stop)

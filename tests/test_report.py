@@ -5,7 +5,7 @@ from html.parser import HTMLParser
 
 import pytest
 
-from compliant_grasp.models import Scenario, SweepGrid
+from compliant_grasp.models import JamRule, Scenario, SweepGrid
 from compliant_grasp.analysis.report.build import build_report
 from compliant_grasp.analysis.store import ResultStore
 from compliant_grasp.analysis.runs import run_sweep
@@ -41,7 +41,9 @@ def report(tmp_path_factory):
         null = open("/dev/null", "w")
         for policy in ("push", "actuate"):
             run_sweep(TINY, fake_runner("analytic"), store, Scenario(link1_policy=policy), stream=null)
-            run_sweep(TINY, fake_runner("engine", shift=0.03, chunk=4), store, Scenario(link1_policy=policy), stream=null)
+            run_sweep(TINY, fake_runner("engine", shift=0.03, chunk=4, snap_dt=0.002), store,
+                      Scenario(link1_policy=policy), stream=null)
+        run_sweep(TINY, fake_runner("analytic"), store, Scenario(jam_rule=JamRule.STOP), stream=null)
         index = build_report(store, TINY, tmp / "report", rerun_overlays=False)
     return index
 
@@ -87,3 +89,40 @@ def test_summary_json_matches_the_store(report):
     readings = {(r["backend"], r["closure"], r["link1_policy"], r["fingers"]) for r in summary["reading_study"]}
     assert ("analytic", "equator", "actuate", "common_stop") in readings
     assert all(f["caption"] for f in summary["figures"])
+
+
+def test_strata_snap_and_jam_sections_render(report):
+    parser = _Collect()
+    parser.feed(report.read_text())
+    ids = parser.ids
+    for section in ("strata", "snaps", "jammed"):
+        assert section in ids, section
+    assert ids.index("agreement") < ids.index("strata") < ids.index("figures") < ids.index("snaps")
+    for name in ("strata", "snap_decided_map", "snap_overlay"):
+        assert f"{name}.png" in parser.refs and (report.parent / f"{name}.svg").is_file(), name
+    text = " ".join(parser.text)
+    assert "jam_rule=stop" in text and "jam_rule=snap" in text
+    assert "jammed: no quasi-static state continues the path" in text  # the stand-in's stop-rule jam class
+
+
+def test_summary_json_carries_strata_snaps_and_jams(report):
+    summary = json.loads((report.parent / "summary.json").read_text())
+    st = summary["strata"]
+    assert [s["stratum"] for s in st["strata"]] == ["quasi_static", "snap", "degenerate"]
+    assert sum(s["matched_trials"] for s in st["strata"]) == summary["confusion"]["matched_trials"]
+    assert sum(s["designs_compared"] for s in st["strata"]) == summary["xc_max_agreement"]["designs_compared"]
+    assert summary["verdict"]["headline"].startswith("MuJoCo ")
+    snaps = summary["snaps"]
+    by = {(c["backend"], c["jam_rule"]): c for c in snaps["counts"]}
+    assert by[("analytic", "snap")]["snapped_pushes"] > 0 and by[("analytic", "stop")]["snapped_pushes"] == 0
+    assert by[("engine", "snap")]["snapped_pushes"] > 0
+    assert snaps["decided_by_a_snap"]["decided_by_a_snap"] > 0
+    m = snaps["matched_pushes"]
+    assert 0 < m["same_snap"] == m["snapped_both"]  # the stand-in engine snaps 0.002 l after the analytic one
+    assert snaps["overlay"]
+    jams = snaps["jammed_classes"]
+    assert jams and all(j["backend"] == "analytic" and j["jam_rule"] == "stop" for j in jams)
+    rules = {(r["backend"], r["jam_rule"]) for r in summary["reading_study"]}
+    assert rules == {("analytic", "snap"), ("analytic", "stop"), ("engine", "snap")}
+    assert all("xc_max_share_within_0.02" not in r for r in summary["reading_study"] if r["jam_rule"] == "stop")
+    assert all("jam_rule" in f["caption"] for f in summary["figures"] if f["name"] != "convergence")

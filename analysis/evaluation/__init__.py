@@ -5,7 +5,8 @@ design under any reading, from the store, without solving),
 :func:`confusion` and :func:`xc_max_agreement` (engine against analytic),
 :func:`evaluate` (the paper's claims on a workspace) and
 :func:`reading_study` / :func:`threshold_curves` (how the results depend on
-the named readings).
+the named readings); :func:`strata` (the agreement per stratum: quasi-static,
+snap, degenerate) and the snap statistics of :mod:`.snaps`.
 """
 
 from .claims import ClaimResult, evaluate
@@ -13,6 +14,12 @@ from .compare import LABELS, Confusion, Disagreement, XcMaxAgreement, confusion,
 from .reading_study import (
     NAMED_DESIGNS, PAPER_XC_MAX, READINGS, StudyRow, ThresholdCurve, reading_study, threshold_curves,
 )
+from .snaps import (
+    SNAP_TRAVEL_TOL, JamClass, SnapCounts, SnapDecided, SnapMatches, SnapReport, collect_snaps, jam_classes,
+    snap_counts, snap_decided,
+    snap_matches,
+)
+from .strata import STRATA, Strata, Stratum, strata, strata_headline
 from .workspace import CellWorkspace, Scans, Workspace, dominant_options, load_scans, workspace
 
 __all__ = [
@@ -20,4 +27,7 @@ __all__ = [
     "READINGS", "Scans", "StudyRow", "ThresholdCurve", "Workspace", "XcMaxAgreement", "confusion",
     "dominant_options", "evaluate", "load_scans", "non_degenerate", "reading_study", "threshold_curves",
     "workspace", "xc_max_agreement",
+    "SNAP_TRAVEL_TOL", "JamClass", "SnapCounts", "SnapDecided", "SnapMatches", "SnapReport", "collect_snaps",
+    "jam_classes", "snap_counts",
+    "snap_decided", "snap_matches", "STRATA", "Strata", "Stratum", "strata", "strata_headline",
 ]

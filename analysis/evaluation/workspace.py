@@ -18,7 +18,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from compliant_grasp.models import (
-    ClosureReading, ContactSite, Ending, FingersOption, Link1Policy, Outcome, SweepGrid, xc_max_from, xc_scan,
+    ClosureReading, ContactSite, Ending, FingersOption, JamRule, Link1Policy, Outcome, SweepGrid, xc_max_from,
+    xc_scan,
 )
 
 from compliant_grasp.analysis.store import ResultStore, StoredTrial, options_text
@@ -31,7 +32,7 @@ Cell = tuple[float, float, float, float]  # (phi1_deg, phi2_deg, k_ratio, r)
 class Scans:
     """One backend's stored trials as xc scans: cell -> {xc: trial}.
 
-    backend, policy: what was loaded; options: the backend options text the rows share.
+    backend, policy, jam_rule: what was loaded; options: the backend options text the rows share.
     grid: the grid the scans are checked against (xc step, radii, ratios, angles).
     """
 
@@ -40,6 +41,7 @@ class Scans:
     options: str
     grid: SweepGrid
     cells: dict[Cell, dict[float, StoredTrial]]
+    jam_rule: JamRule = JamRule.SNAP
     _fixed: dict = field(default_factory=dict, repr=False, compare=False)
     _ordered: dict = field(default_factory=dict, repr=False, compare=False)
 
@@ -92,10 +94,13 @@ def dominant_options(store: ResultStore, backend: str) -> str | None:
 
 
 def load_scans(store: ResultStore, backend: str, grid: SweepGrid, policy: Link1Policy = Link1Policy.PUSH,
-               options: dict | str | None = None, trials: list[StoredTrial] | None = None) -> Scans:
-    """Group a backend's stored trials (current version, given options, grid's mu) by cell.
+               options: dict | str | None = None, trials: list[StoredTrial] | None = None,
+               jam_rule: JamRule = JamRule.SNAP) -> Scans:
+    """Group a backend's stored trials (current version, given options, grid's mu, jam rule) by cell.
 
     options: a dict or stored text; None takes the options most rows share.
+    jam_rule: the scenario's jam rule the rows were run under (problem.md section 2, item 4); rows of the
+        other rule are left out, so a scan never mixes the two.
     trials: the backend's rows if already loaded (saves reading the store again).
     """
     rows = trials if trials is not None else store.trials(backend)
@@ -103,7 +108,10 @@ def load_scans(store: ResultStore, backend: str, grid: SweepGrid, policy: Link1P
     if text is None:
         counts = Counter(t.options for t in rows)
         text = counts.most_common(1)[0][0] if counts else ""
-    wanted = [t for t in rows if t.options == text and t.version == store.version_of(backend) and t.scenario.mu == grid.mu]
+    jam_rule = JamRule.parse(jam_rule)
+    version = store.version_of(backend)
+    wanted = [t for t in rows if t.options == text and t.version == version and t.scenario.mu == grid.mu
+              and t.scenario.jam_rule is jam_rule]
     cells: dict[Cell, dict[float, StoredTrial]] = defaultdict(dict)
     for t in wanted:
         if t.scenario.link1_policy is policy:
@@ -112,7 +120,7 @@ def load_scans(store: ResultStore, backend: str, grid: SweepGrid, policy: Link1P
         for t in wanted:
             if t.scenario.link1_policy is Link1Policy.PUSH and actuate_reusable(t):
                 cells[_cell(t)].setdefault(round(t.obj.xc, 9), t)
-    return Scans(backend, policy, text, grid, dict(cells))
+    return Scans(backend, policy, text, grid, dict(cells), jam_rule)
 
 
 @dataclass(frozen=True)
@@ -148,9 +156,11 @@ class Workspace:
     fingers: FingersOption
     grid: SweepGrid
     cells: dict[Cell, CellWorkspace]
+    jam_rule: JamRule = JamRule.SNAP
 
     def label(self) -> str:
-        return f"{self.backend}, closure={self.reading.name}, link1_policy={self.policy.value}, fingers={self.fingers.value}"
+        return (f"{self.backend}, closure={self.reading.name}, link1_policy={self.policy.value}, "
+                f"fingers={self.fingers.value}, jam_rule={self.jam_rule.value}")
 
     def panel(self, k_ratio: float, r: float) -> dict[tuple[float, float], CellWorkspace]:
         """(phi1, phi2) -> workspace for one panel of Figure 4."""
@@ -206,4 +216,4 @@ def workspace(scans: Scans, reading: ClosureReading = ClosureReading(None),
                 beyond_xc = xcs[i] if 0 <= i < len(xcs) else None
                 out[cell] = CellWorkspace(scan.xc_max, scan.outcome_beyond, beyond_xc,
                                           deciders[i] if beyond_xc is not None else None, complete)
-    return Workspace(scans.backend, scans.policy, reading, fingers, grid, out)
+    return Workspace(scans.backend, scans.policy, reading, fingers, grid, out, scans.jam_rule)

@@ -3,7 +3,10 @@
 ``validate`` runs only what the store lacks (a rerun after a finished run
 solves nothing), in this order: the ``push`` sweeps of both backends, then the
 ``actuate`` sweeps, which reuse every push trial without a link-1 first
-contact. ``--quick`` uses :data:`QUICK_GRID`, a coarser grid labelled as such
+contact, then the analytic ``push`` sweep once more under ``jam_rule=stop``
+(the push ends ``jammed`` where equilibrium is lost), so the report can set
+both jam rules side by side; the engine is swept once, under the default rule
+(its finger moves physically under either rule). ``--quick`` uses :data:`QUICK_GRID`, a coarser grid labelled as such
 in every output, and leaves out the convergence study (unless cached) and the
 videos, to stay within two minutes.
 """
@@ -52,8 +55,9 @@ def run_sweeps(grid: SweepGrid, backends: Sequence[str], policies: Sequence[str]
                     whole = replace(runner, chunk=None)
                     jobs.append((whole, named_cells(grid), "named designs at r/l 0.9, whole scans"))
                 for run, only, note in jobs:
-                    s = run_sweep(grid, run, store, Scenario(link1_policy=policy, jam_rule=jam_rule), stream=stream, only=only,
-                                  note=note)
+                    note = ", ".join(x for x in (f"jam_rule={jam_rule.value}", note) if x)
+                    s = run_sweep(grid, run, store, Scenario(link1_policy=policy, jam_rule=jam_rule), stream=stream,
+                                  only=only, note=note)
                     stream.write(s.line() + "\n")
                     for m in s.error_messages[:5]:
                         stream.write(f"  error: {m}\n")
@@ -147,6 +151,7 @@ def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool
     stream.write(f"validate on {grid_label(grid)}\n")
     t0 = time.monotonic()
     summaries = run_sweeps(grid, BACKENDS, ("push", "actuate"), store_path, stream)
+    summaries += run_sweeps(grid, ("analytic",), ("push",), store_path, stream, jam_rule=JamRule.STOP)
     stream.write(f"sweeps done in {time.monotonic() - t0:.1f} s\n")
     if quick:
         clips = {"status": "skipped", "message": "the quick run makes no videos"}

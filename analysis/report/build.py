@@ -11,6 +11,7 @@ the page (:mod:`.html_page`).
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -21,11 +22,13 @@ from . import figures
 from .beyond import beyond_sections
 from .collect import OPTIMUM, ReportData, collect
 from .html_page import render_page
+from .snaps import snap_figures
 
 
 def draw_figures(d: ReportData, out: Path) -> list:
     """Figures 4, 5, the difference map, the path overlays and Figure 6 (FigureFile list, None left out)."""
     figs = []
+    d = replace(d, label=f"{d.label}; jam_rule=snap (the engine swept once, under the default rule)")
     top = max((w.value for ws in d.default.values() for w in ws.cells.values() if w.complete), default=1.0)
     for b, ws in d.default.items():
         figs.append(figures.figure4(ws, out, f"figure4_{b}", d.label, vmax=top))
@@ -67,8 +70,11 @@ def summary_json(d: ReportData, store: ResultStore, figs: list, summaries, video
         "xc_max_agreement_non_degenerate": d.agreement_nd.to_json() if d.agreement_nd else None,
         "claims": {b: [c.to_json() for c in cs] for b, cs in d.claims.items()},
         "reading_study": [r.to_json() | ({"xc_max_share_within_0.02": d.study_agreement[k].share_002}
-                                         if (k := (r.policy, r.reading.name, r.fingers)) in d.study_agreement else {})
+                                         if (k := (r.policy, r.reading.name, r.fingers)) in d.study_agreement
+                                         and r.jam_rule.value == "snap" else {})
                           for r in d.study],
+        "strata": d.strata.to_json() if d.strata else None,
+        "snaps": d.snaps.to_json() if d.snaps else None,
         "threshold_curves": [c.to_json() for c in d.curves],
         "sweeps": [s.to_json() for s in summaries],
         "engine_options": d.engine_options,
@@ -90,7 +96,8 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, summaries=(), vid
     out.mkdir(parents=True, exist_ok=True)
     d = collect(store, grid, rerun_overlays)
     figs = draw_figures(d, out)
-    threshold_fig = figures.threshold_figure(d.curves, out, "threshold_curves", d.label)
+    snap_figs = snap_figures(d, out)
+    threshold_fig = figures.threshold_figure(d.curves, out, "threshold_curves", f"{d.label}; jam_rule=snap")
     conv_fig = None
     if d.convergence:
         figures.convergence_figure(d.convergence, out / "convergence.png")
@@ -98,11 +105,11 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, summaries=(), vid
     # the beyond-the-paper studies are run by their own commands and saved next to the store
     beyond_html, beyond_summary, beyond_figs = beyond_sections(store.path, out)
     generated = datetime.now(timezone.utc).isoformat(timespec="seconds")
-    all_figs = figs + ([threshold_fig] if threshold_fig else []) + beyond_figs
+    all_figs = figs + snap_figs + ([threshold_fig] if threshold_fig else []) + beyond_figs
     summary = summary_json(d, store, all_figs, summaries, videos, beyond_summary, generated)
     (out / "summary.json").write_text(json.dumps(summary, indent=1, default=str))
     page = render_page(d, figs, threshold_fig, conv_fig, beyond_html, summaries, videos, store.version, store.path,
-                       store.size_bytes(), generated)
+                       store.size_bytes(), generated, snap_figs)
     index = out / "index.html"
     index.write_text(page)
     return index

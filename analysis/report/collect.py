@@ -13,13 +13,14 @@ from pathlib import Path
 
 from compliant_grasp.analysis import solver
 from compliant_grasp.analysis.evaluation import (
-    ClaimResult, Confusion, Scans, StudyRow, ThresholdCurve, Workspace, XcMaxAgreement, confusion, evaluate,
-    load_scans, non_degenerate, reading_study, threshold_curves, workspace, xc_max_agreement,
+    ClaimResult, Confusion, Scans, SnapReport, Strata, StudyRow, ThresholdCurve, Workspace, XcMaxAgreement,
+    collect_snaps, confusion, evaluate, load_scans, non_degenerate, reading_study, strata, strata_headline,
+    threshold_curves, workspace, xc_max_agreement,
 )
 from compliant_grasp.analysis.store import ResultStore, StoredTrial
 from compliant_grasp.models import (
-    QUICK_GRID, ClosureReading, ContactSite, Finger, FingerDesign, FingersOption, GraspObject, Link1Policy, Outcome,
-    Scenario, SweepGrid, grid_label,
+    QUICK_GRID, ClosureReading, ContactSite, Finger, FingerDesign, FingersOption, GraspObject, JamRule, Link1Policy,
+    Outcome, Scenario, SweepGrid, grid_label,
 )
 
 BACKENDS = ("analytic", "engine")
@@ -31,8 +32,9 @@ OPTIMUM = (25.0, 45.0, 0.1, 0.9)
 @dataclass
 class ReportData:
     """Everything the report draws and writes, for one store and grid (default reading: two_point, push,
-    independent). ``conf``/``agreement`` and their ``_nd`` (non-degenerate designs only) twins are None unless
-    both backends have trials."""
+    independent, jam_rule=snap). ``conf``/``agreement`` and their ``_nd`` (non-degenerate designs only) twins
+    and ``strata`` are None unless both backends have trials; ``snaps``: the snap and jam statistics, with the
+    analytic push sweep under jam_rule=stop where stored."""
 
     grid: SweepGrid
     label: str
@@ -56,6 +58,8 @@ class ReportData:
     engine_options: dict | None
     convergence: dict | None
     overlays_rerun: bool = field(default=True)
+    strata: Strata | None = None
+    snaps: SnapReport | None = None
 
 
 def _verdict(agreement, conf, claims_by_backend) -> tuple[str, str]:
@@ -88,7 +92,7 @@ def _non_degenerate_sentence(conf_nd: Confusion, agreement_nd: XcMaxAgreement) -
 def _study_agreement(study: list[StudyRow]) -> dict:
     """(policy, reading name, fingers) -> the (xc)max agreement of the analytic and engine rows of the study."""
     out = {}
-    for r in (x for x in study if x.backend == "analytic"):
+    for r in (x for x in study if x.backend == "analytic" and x.jam_rule is JamRule.SNAP):
         partner = next((y for y in study if y.backend == "engine" and y.policy is r.policy
                         and y.reading == r.reading and y.fingers is r.fingers), None)
         if partner is not None:
@@ -192,6 +196,11 @@ def collect(store: ResultStore, grid: SweepGrid, rerun_overlays: bool = True) ->
     reading, fingers = ClosureReading(None), FingersOption.INDEPENDENT
     rows = {b: store.trials(b) for b in BACKENDS}
     scans = {(b, p): load_scans(store, b, grid, p, trials=rows[b]) for b in BACKENDS if rows[b] for p in Link1Policy}
+    by_rule = {(b, p, JamRule.SNAP): s for (b, p), s in scans.items()}
+    if rows["analytic"]:  # the analytic push sweep under jam_rule=stop, set beside the default rule
+        stop = load_scans(store, "analytic", grid, Link1Policy.PUSH, trials=rows["analytic"], jam_rule=JamRule.STOP)
+        if stop.n_trials:
+            by_rule[("analytic", Link1Policy.PUSH, JamRule.STOP)] = stop
     push = {b: s for (b, p), s in scans.items() if p is Link1Policy.PUSH}
     default = {b: workspace(s, reading, fingers) for b, s in push.items()}
     conf = agreement = conf_nd = agreement_nd = None
@@ -205,7 +214,11 @@ def collect(store: ResultStore, grid: SweepGrid, rerun_overlays: bool = True) ->
     head, explanation = _verdict(agreement, conf, claims)
     if agreement_nd is not None and agreement_nd.designs:
         explanation += _non_degenerate_sentence(conf_nd, agreement_nd)
-    study = reading_study([s for s in scans.values() if s.n_trials])
+    st = strata(push["analytic"], push["engine"], default["analytic"], default["engine"], reading, fingers) \
+        if both else None
+    if st is not None:  # the headline says where the engine reproduces the mechanics, stratum by stratum
+        head, explanation = strata_headline(st)[0], f"{head} {explanation} {strata_headline(st)[1]}"
+    study = reading_study([s for s in by_rule.values() if s.n_trials])
     engine = push.get("engine")
     return ReportData(
         grid=grid, label=grid_label(grid), quick=grid == QUICK_GRID, reading=reading, fingers=fingers, rows=rows,
@@ -216,4 +229,5 @@ def collect(store: ResultStore, grid: SweepGrid, rerun_overlays: bool = True) ->
         cases=_overlay_results(_overlay_cases(push, default), push, reading, rerun_overlays, store),
         engine_options=json.loads(engine.options) if engine is not None and engine.options else None,
         convergence=_convergence(store), overlays_rerun=rerun_overlays,
+        strata=st, snaps=collect_snaps(store, by_rule, reading, fingers),
     )

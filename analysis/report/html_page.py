@@ -8,6 +8,7 @@ from compliant_grasp.analysis.evaluation import LABELS
 from compliant_grasp.models import PAPER_GRID
 
 from .collect import BACKENDS, ReportData
+from .snaps import jams_html, snaps_html, strata_html
 from .sections import (
     best_reading_html, convergence_html, disagreements_table, esc, figure_html, study_html, table,
     verdict_cell, videos_html,
@@ -29,8 +30,11 @@ code{background:#f4f4f4;padding:0 .2em}
 
 
 def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, beyond_html: str, summaries,
-                videos, version: str, store_path: str, size_bytes: int, generated: str) -> str:
-    """The whole HTML page (a string); every number comes from ``d`` and the arguments."""
+                videos, version: str, store_path: str, size_bytes: int, generated: str, snap_figs=()) -> str:
+    """The whole HTML page (a string); every number comes from ``d`` and the arguments.
+
+    snap_figs: the figures of :mod:`.snaps` (strata, snap map, snap overlay).
+    """
     parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>compliant-grasp validation report"
              f"</title><style>{CSS}</style></head><body>"]
     parts.append("<h1>compliant-grasp: does MuJoCo reproduce the compliant grasper's quasi-static mechanics?</h1>")
@@ -76,7 +80,10 @@ def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, 
     else:
         parts.append("<p>Not available: the store holds the trials of one backend only.</p>")
 
+    parts.append(strata_html(d, snap_figs))
     parts.append("<h2 id='figures'>Figures</h2>" + "".join(figure_html(f) for f in figs))
+    parts.append(snaps_html(d, snap_figs))
+    parts.append(jams_html(d))
 
     parts.append("<h2 id='engine'>Engine options and convergence</h2>")
     if d.engine_options:
@@ -95,7 +102,10 @@ def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, 
                  "(phi1, phi2) where they lie, and the verdicts on the paper's claims. Rows whose scans are "
                  "incomplete under that reading (the engine scans stop at the default reading's first success) "
                  "show claims as not evaluable.</p>")
-    parts.append(study_html(d.study, d.study_agreement))
+    for rule in dict.fromkeys(r.jam_rule for r in d.study):  # one table per jam rule, each naming its rule
+        rows = [r for r in d.study if r.jam_rule is rule]
+        parts.append(f"<h3>jam_rule={esc(rule.value)} ({esc(', '.join(dict.fromkeys(r.backend for r in rows)))})</h3>")
+        parts.append(study_html(rows, d.study_agreement if rule.value == "snap" else {}))
     parts.append(figure_html(threshold_fig))
 
     parts.append("<h2 id='claims'>The paper's claims (problem.md section 6)</h2>")

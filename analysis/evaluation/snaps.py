@@ -1,0 +1,257 @@
+"""Snaps in the stored pushes (problem.md section 2, item 4), and the ``jammed`` pushes that remain.
+
+:func:`snap_counts` counts one backend's snapped pushes, where they landed and
+how those pushes ended; :func:`snap_decided` finds the analytic trials whose
+outcome the jump rule decides (their outcome differs between
+``jam_rule=snap`` and ``stop``); :func:`snap_matches` pairs the snaps of the two
+backends in matched pushes; :func:`jam_classes` groups the remaining
+``jammed`` pushes by their message; :func:`collect_snaps` gathers all of it
+for the report.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field
+
+from compliant_grasp.analysis.store import ResultStore
+from compliant_grasp.models import ClosureReading, Ending, Finger, FingersOption, JamRule, Link1Policy
+
+from .workspace import Cell, Scans
+
+SNAP_TRAVEL_TOL = 0.005  # two backends' snaps count as one where their travels differ by at most this [l]
+DEGENERATE_NOTE = " (degenerate design"  # the suffix both backends append to a degenerate design's message
+
+
+def _label(outcome) -> str:
+    return "error" if outcome is None else outcome.value
+
+
+@dataclass(frozen=True)
+class SnapCounts:
+    """One backend's snaps over its stored pushes (a push: one finger of one trial that touched the object).
+
+    landed: contact state -> snap events that came to rest in it.
+    ended: outcome (under the reading) -> snapped pushes that ended with it.
+    """
+
+    backend: str
+    jam_rule: str
+    pushes: int
+    snapped: int
+    events: int
+    landed: dict[str, int]
+    ended: dict[str, int]
+
+    def to_json(self) -> dict:
+        return {"backend": self.backend, "jam_rule": self.jam_rule, "pushes": self.pushes,
+                "snapped_pushes": self.snapped, "snap_events": self.events, "landed": self.landed,
+                "ended": self.ended}
+
+
+def snap_counts(scans: Scans, reading: ClosureReading = ClosureReading(None)) -> SnapCounts:
+    """Count the snapped pushes of every stored trial of the scans."""
+    pushes = snapped = events = 0
+    landed, ended = Counter(), Counter()
+    for trials in scans.cells.values():
+        for t in trials.values():
+            for f in (t.right, t.left):
+                if f.ending is Ending.NO_CONTACT:
+                    continue
+                pushes += 1
+                if f.snaps:
+                    snapped += 1
+                    events += len(f.snaps)
+                    landed.update(e.landed.value for e in f.snaps)
+                    ended[_label(f.outcome(reading))] += 1
+    return SnapCounts(scans.backend, scans.jam_rule.value, pushes, snapped, events, dict(sorted(landed.items())),
+                      dict(sorted(ended.items())))
+
+
+@dataclass(frozen=True)
+class SnapDecided:
+    """The analytic trials whose outcome differs between jam_rule=snap and stop (the trials a snap decides).
+
+    compared: trials stored under both rules; per_cell: design cell -> trials decided there;
+    changes: (outcome under stop, outcome under snap) -> trials.
+    """
+
+    compared: int
+    per_cell: dict[Cell, int]
+    changes: dict[tuple[str, str], int]
+
+    @property
+    def decided(self) -> int:
+        return sum(self.per_cell.values())
+
+    def to_json(self) -> dict:
+        return {"trials_under_both_rules": self.compared, "decided_by_a_snap": self.decided,
+                "changes": [{"stop": a, "snap": b, "trials": n} for (a, b), n in sorted(self.changes.items())],
+                "per_design": [{"phi1_deg": c[0], "phi2_deg": c[1], "k_ratio": c[2], "r": c[3], "trials": n}
+                               for c, n in sorted(self.per_cell.items())]}
+
+
+def snap_decided(snap: Scans, stop: Scans, reading: ClosureReading = ClosureReading(None),
+                 fingers: FingersOption = FingersOption.INDEPENDENT) -> SnapDecided:
+    """Compare one backend's trials under jam_rule=snap and stop, trial by trial, under one reading."""
+    compared = 0
+    per_cell, changes = Counter(), Counter()
+    for cell, trials in snap.cells.items():
+        other = stop.cells.get(cell, {})
+        for xc, ts in trials.items():
+            tt = other.get(xc)
+            if tt is None:
+                continue
+            compared += 1
+            a, b = _label(stop.outcome(tt, reading, fingers)[0]), _label(snap.outcome(ts, reading, fingers)[0])
+            if a != b:
+                per_cell[cell] += 1
+                changes[(a, b)] += 1
+    return SnapDecided(compared, dict(per_cell), dict(changes))
+
+
+@dataclass(frozen=True)
+class SnapMatches:
+    """Snaps of two backends in matched pushes (same trial, same finger).
+
+    both: pushes in which both backends snap; matched: those with a snap of each within SNAP_TRAVEL_TOL of
+    travel of each other that land in the same contact state; examples: (cell, xc, finger) of matched
+    pushes, else of pushes where both snap, in grid order (the overlay draws the first).
+    """
+
+    first: str
+    second: str
+    pushes: int
+    only_first: int
+    only_second: int
+    both: int
+    matched: int
+    examples: tuple[tuple[Cell, float, Finger], ...] = field(default=())
+
+    def to_json(self) -> dict:
+        return {"first": self.first, "second": self.second, "matched_pushes": self.pushes,
+                f"snapped_only_{self.first}": self.only_first, f"snapped_only_{self.second}": self.only_second,
+                "snapped_both": self.both, "same_snap": self.matched, "travel_tolerance": SNAP_TRAVEL_TOL}
+
+
+def _same_snap(fa, fb) -> bool:
+    return any(abs(ea.travel - eb.travel) <= SNAP_TRAVEL_TOL + 1e-12 and ea.landed is eb.landed
+               for ea in fa.snaps for eb in fb.snaps)
+
+
+def snap_matches(a: Scans, b: Scans, n_examples: int = 5) -> SnapMatches:
+    """Pair the snaps of two backends push by push over their matched trials."""
+    pushes = only_a = only_b = both = matched = 0
+    same, snapped_both = [], []
+    for cell in sorted(a.cells):
+        other = b.cells.get(cell, {})
+        for xc in sorted(a.cells[cell], reverse=True):
+            tb = other.get(xc)
+            if tb is None:
+                continue
+            ta = a.cells[cell][xc]
+            for fa, fb in ((ta.right, tb.right), (ta.left, tb.left)):
+                if Ending.NO_CONTACT in (fa.ending, fb.ending):
+                    continue
+                pushes += 1
+                if fa.snaps and fb.snaps:
+                    both += 1
+                    snapped_both.append((cell, xc, fa.finger))
+                    if _same_snap(fa, fb):
+                        matched += 1
+                        same.append((cell, xc, fa.finger))
+                elif fa.snaps:
+                    only_a += 1
+                elif fb.snaps:
+                    only_b += 1
+    examples = tuple((same or snapped_both)[:n_examples])
+    return SnapMatches(a.backend, b.backend, pushes, only_a, only_b, both, matched, examples)
+
+
+@dataclass(frozen=True)
+class JamClass:
+    """The jammed pushes of one backend and jam rule that share a message (degenerate-design note removed)."""
+
+    backend: str
+    jam_rule: str
+    policy: str
+    message: str
+    count: int
+    degenerate: int
+
+    def to_json(self) -> dict:
+        return {"backend": self.backend, "jam_rule": self.jam_rule, "link1_policy": self.policy,
+                "message": self.message, "pushes": self.count, "on_degenerate_designs": self.degenerate}
+
+
+def jam_classes(scans: Scans) -> list[JamClass]:
+    """The scans' jammed pushes (either finger) grouped by message, largest class first.
+
+    A push-policy scan of actuate trials includes the reused push trials, so pass the policy's own scans.
+    """
+    counts, degenerate = Counter(), Counter()
+    for cell, trials in scans.cells.items():
+        for t in trials.values():
+            if t.scenario.link1_policy is not scans.policy:
+                continue  # a reused push trial is counted with the push scans
+            for f in (t.right, t.left):
+                if f.ending is Ending.JAMMED:
+                    text = f.message.split(DEGENERATE_NOTE)[0]
+                    counts[text] += 1
+                    degenerate[text] += cell[0] == 0.0 or cell[1] == 0.0
+    return [JamClass(scans.backend, scans.jam_rule.value, scans.policy.value, m, n, degenerate[m])
+            for m, n in sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))]
+
+
+@dataclass(frozen=True)
+class SnapReport:
+    """Everything the report says about snaps and jams, from the scans of one store.
+
+    counts: per backend and jam rule (push policy); decided: the analytic trials a snap decides (None without
+    rows under both rules); matches: analytic (snap) against engine (None without both); overlay: the first
+    matched example's deciding pushes with their paths, label -> FingerResult, with 'title'; jams: every
+    scans' jammed classes.
+    """
+
+    counts: list[SnapCounts]
+    decided: SnapDecided | None
+    matches: SnapMatches | None
+    overlay: dict | None
+    jams: list[JamClass]
+
+    def to_json(self) -> dict:
+        return {"counts": [c.to_json() for c in self.counts],
+                "decided_by_a_snap": self.decided.to_json() if self.decided else None,
+                "matched_pushes": self.matches.to_json() if self.matches else None,
+                "overlay": self.overlay["title"] if self.overlay else None,
+                "jammed_classes": [j.to_json() for j in self.jams]}
+
+
+def _overlay(store: ResultStore, scans: dict, example) -> dict:
+    """The example push (cell, xc, finger) in analytic (both rules) and engine, with its stored paths."""
+    cell, xc, finger = example
+    out = {"title": f"({cell[0]:g}, {cell[1]:g}), k1/k2 {cell[2]:g}, r/l {cell[3]:g}, xc {xc:g}, "
+                    f"{finger.value} finger"}
+    for (backend, policy, rule), s in sorted(scans.items(), key=lambda kv: (kv[0][0], kv[0][2].value)):
+        if policy is not Link1Policy.PUSH:
+            continue
+        t = s.trial(cell, xc)
+        full = store.get(t.key) if t is not None else None
+        if full is not None:
+            out[f"{backend}, jam_rule={rule.value}"] = full.right if finger is Finger.RIGHT else full.left
+    return out
+
+
+def collect_snaps(store: ResultStore, scans: dict, reading: ClosureReading = ClosureReading(None),
+                  fingers: FingersOption = FingersOption.INDEPENDENT) -> SnapReport:
+    """The snap and jam statistics of the scans, keyed (backend, link-1 policy, jam rule)."""
+    push = {(b, rule): s for (b, p, rule), s in scans.items() if p is Link1Policy.PUSH}
+    counts = [snap_counts(s, reading) for _, s in sorted(push.items(), key=lambda kv: (kv[0][0], kv[0][1].value))]
+    snap, stop, engine = (push.get(("analytic", JamRule.SNAP)), push.get(("analytic", JamRule.STOP)),
+                          push.get(("engine", JamRule.SNAP)))
+    decided = snap_decided(snap, stop, reading, fingers) if snap is not None and stop is not None else None
+    matches = snap_matches(snap, engine) if snap is not None and engine is not None else None
+    overlay = _overlay(store, scans, matches.examples[0]) if matches is not None and matches.examples else None
+    jams = [j for _, s in sorted(scans.items(), key=lambda kv: (kv[0][0], kv[0][1].value, kv[0][2].value))
+            for j in jam_classes(s)]
+    return SnapReport(counts, decided, matches, overlay, jams)
