@@ -16,8 +16,7 @@ from .reading_study import (
 )
 from .snaps import (
     SNAP_TRAVEL_TOL, JamClass, SnapCounts, SnapDecided, SnapMatches, SnapReport, collect_snaps, jam_classes,
-    snap_counts, snap_decided,
-    snap_matches,
+    snap_counts, snap_decided, snap_matches,
 )
 from .strata import STRATA, Strata, Stratum, strata, strata_headline
 from .workspace import CellWorkspace, Scans, Workspace, dominant_options, load_scans, workspace
@@ -28,6 +27,6 @@ __all__ = [
     "dominant_options", "evaluate", "load_scans", "non_degenerate", "reading_study", "threshold_curves",
     "workspace", "xc_max_agreement",
     "SNAP_TRAVEL_TOL", "JamClass", "SnapCounts", "SnapDecided", "SnapMatches", "SnapReport", "collect_snaps",
-    "jam_classes", "snap_counts",
-    "snap_decided", "snap_matches", "STRATA", "Strata", "Stratum", "strata", "strata_headline",
+    "jam_classes", "snap_counts", "snap_decided", "snap_matches", "STRATA", "Strata", "Stratum", "strata",
+    "strata_headline",
 ]

@@ -20,11 +20,14 @@ from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
+from compliant_grasp.analysis import solver
 from compliant_grasp.analysis.evaluation import NAMED_DESIGNS
 from compliant_grasp.analysis.report import build_report, gallery_examples
 from compliant_grasp.analysis.runs import SweepSummary, analytic_runner, engine_runner, run_sweep
 from compliant_grasp.analysis.store import ResultStore
-from compliant_grasp.models import PAPER_GRID, QUICK_GRID, JamRule, Scenario, SweepGrid, grid_label
+from compliant_grasp.models import (
+    PAPER_GRID, QUICK_GRID, FingerDesign, GraspObject, JamRule, Scenario, SweepGrid, grid_label,
+)
 from compliant_grasp.sim import convergence as engine_convergence
 from compliant_grasp.videos import render_gallery
 
@@ -33,6 +36,18 @@ BACKENDS = ("analytic", "engine")
 
 def _runner(backend: str):
     return analytic_runner() if backend == "analytic" else engine_runner()
+
+
+def warm_solver() -> None:
+    """Compile (or load from numba's cache) the analytic kernel in this process, under both jam rules.
+
+    The analytic sweep's workers fork from this process and inherit the
+    compiled kernel; otherwise each fresh worker loads it itself, which on a
+    busy machine can outlast the pool's chunk timeout, and the chunk is
+    retried again and again.
+    """
+    for rule in JamRule:
+        solver.run_trial(FingerDesign(25.0, 45.0, 0.1), GraspObject(0.9, 0.3), Scenario(jam_rule=rule))
 
 
 def run_sweeps(grid: SweepGrid, backends: Sequence[str], policies: Sequence[str], store_path,
@@ -150,6 +165,7 @@ def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool
     grid = QUICK_GRID if quick else PAPER_GRID
     stream.write(f"validate on {grid_label(grid)}\n")
     t0 = time.monotonic()
+    warm_solver()
     summaries = run_sweeps(grid, BACKENDS, ("push", "actuate"), store_path, stream)
     summaries += run_sweeps(grid, ("analytic",), ("push",), store_path, stream, jam_rule=JamRule.STOP)
     stream.write(f"sweeps done in {time.monotonic() - t0:.1f} s\n")
