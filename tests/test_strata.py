@@ -115,7 +115,8 @@ def test_snap_counts_and_matches(store):
     far = snap_matches(a, load_scans(store, "engine_far", GRID))
     assert 0.002 < SNAP_TRAVEL_TOL < 0.02
     assert near.both > 0 and near.matched == near.both
-    assert far.both > 0 and far.matched == 0
+    assert far.both > 0 and far.matched == far.near == 0
+    assert near.near == near.both and near.landed_pairs == {("tip_slide", "tip_slide"): near.both}
     cell, xc, finger = near.examples[0]
     assert cell[0] >= 45 and finger.value == "right"
     t = a.trial(cell, xc)

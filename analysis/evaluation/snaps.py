@@ -115,8 +115,10 @@ class SnapMatches:
     """Snaps of two backends in matched pushes (same trial, same finger).
 
     both: pushes in which both backends snap; matched: those with a snap of each within SNAP_TRAVEL_TOL of
-    travel of each other that land in the same contact state; examples: (cell, xc, finger) of matched
-    pushes, else of pushes where both snap, in grid order (the overlay draws the first).
+    travel of each other that land in the same contact state; near: those with such a pair whatever the
+    landing; landed_pairs: (first's, second's) landed state of each push's first snap -> pushes; examples: (cell, xc, finger) of matched
+    pushes, else of pushes where both snap, designs that are not degenerate first, then in grid order (the
+    overlay draws the first).
     """
 
     first: str
@@ -126,23 +128,29 @@ class SnapMatches:
     only_second: int
     both: int
     matched: int
+    near: int = 0
+    landed_pairs: dict[tuple[str, str], int] = field(default_factory=dict)
     examples: tuple[tuple[Cell, float, Finger], ...] = field(default=())
 
     def to_json(self) -> dict:
         return {"first": self.first, "second": self.second, "matched_pushes": self.pushes,
                 f"snapped_only_{self.first}": self.only_first, f"snapped_only_{self.second}": self.only_second,
-                "snapped_both": self.both, "same_snap": self.matched, "travel_tolerance": SNAP_TRAVEL_TOL}
+                "snapped_both": self.both, "same_snap": self.matched, "within_travel_tolerance": self.near,
+                "travel_tolerance": SNAP_TRAVEL_TOL,
+                "first_snap_landed": [{self.first: a, self.second: b, "pushes": n}
+                                      for (a, b), n in sorted(self.landed_pairs.items(), key=lambda kv: -kv[1])]}
 
 
-def _same_snap(fa, fb) -> bool:
-    return any(abs(ea.travel - eb.travel) <= SNAP_TRAVEL_TOL + 1e-12 and ea.landed is eb.landed
+def _same_snap(fa, fb, landing: bool = True) -> bool:
+    """Whether a snap of each lies within SNAP_TRAVEL_TOL of travel (and, with landing, lands in one state)."""
+    return any(abs(ea.travel - eb.travel) <= SNAP_TRAVEL_TOL + 1e-12 and (ea.landed is eb.landed or not landing)
                for ea in fa.snaps for eb in fb.snaps)
 
 
 def snap_matches(a: Scans, b: Scans, n_examples: int = 5) -> SnapMatches:
     """Pair the snaps of two backends push by push over their matched trials."""
-    pushes = only_a = only_b = both = matched = 0
-    same, snapped_both = [], []
+    pushes = only_a = only_b = both = matched = near = 0
+    same, snapped_both, pairs = [], [], Counter()
     for cell in sorted(a.cells):
         other = b.cells.get(cell, {})
         for xc in sorted(a.cells[cell], reverse=True):
@@ -157,6 +165,8 @@ def snap_matches(a: Scans, b: Scans, n_examples: int = 5) -> SnapMatches:
                 if fa.snaps and fb.snaps:
                     both += 1
                     snapped_both.append((cell, xc, fa.finger))
+                    near += _same_snap(fa, fb, landing=False)
+                    pairs[(fa.snaps[0].landed.value, fb.snaps[0].landed.value)] += 1
                     if _same_snap(fa, fb):
                         matched += 1
                         same.append((cell, xc, fa.finger))
@@ -164,8 +174,9 @@ def snap_matches(a: Scans, b: Scans, n_examples: int = 5) -> SnapMatches:
                     only_a += 1
                 elif fb.snaps:
                     only_b += 1
-    examples = tuple((same or snapped_both)[:n_examples])
-    return SnapMatches(a.backend, b.backend, pushes, only_a, only_b, both, matched, examples)
+    picks = sorted(same or snapped_both, key=lambda e: (e[0][0] == 0.0 or e[0][1] == 0.0, e[0], -e[1]))
+    examples = tuple(picks[:n_examples])
+    return SnapMatches(a.backend, b.backend, pushes, only_a, only_b, both, matched, near, dict(pairs), examples)
 
 
 @dataclass(frozen=True)

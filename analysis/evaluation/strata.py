@@ -30,7 +30,7 @@ from .workspace import Scans, Workspace
 
 STRATA = ("quasi_static", "snap", "degenerate")
 # how the headline names each stratum ("MuJoCo reproduces the mechanics where ...")
-WHERE = {"quasi_static": "both backends stay quasi-static", "snap": "a snap decides the push",
+WHERE = {"quasi_static": "where both backends stay quasi-static", "snap": "where a snap decides the push",
          "degenerate": "on the degenerate designs (phi1 = 0 or phi2 = 0)"}
 DESCRIPTIONS = {
     "quasi_static": "both backends stay quasi-static (no snap in the deciding finger's push of either) on a "
@@ -168,6 +168,8 @@ def _pct(v: float) -> str:
 def strata_headline(st: Strata, good_outcomes: float = 0.95, good_xc: float = 0.9) -> tuple[str, str]:
     """(headline, explanation): where the engine reproduces the analytic mechanics and where not, per stratum.
 
+    The explanation gives each stratum's figures; the thresholds are those of the report's overall verdict.
+
     A stratum counts as reproduced where outcomes agree on at least good_outcomes of its matched trials and
     (xc)max within 0.02 for at least good_xc of its designs (a stratum without designs is judged on outcomes).
     """
@@ -179,16 +181,15 @@ def strata_headline(st: Strata, good_outcomes: float = 0.95, good_xc: float = 0.
              (s.designs == 0 or s.share_002 >= good_xc)
         (yes if ok else no).append(WHERE[s.name])
     if yes and no:
-        head = (f"MuJoCo reproduces the analytic mechanics where {' and where '.join(yes)}; "
-                f"it does not where {' and where '.join(no)}.")
+        head = f"MuJoCo reproduces the analytic mechanics {' and '.join(yes)}; it does not {' and '.join(no)}."
     elif yes:
-        head = f"MuJoCo reproduces the analytic mechanics in every stratum: {'; '.join(yes)}."
+        head = f"MuJoCo reproduces the analytic mechanics in every stratum: {', '.join(yes)}."
     elif no:
-        head = f"MuJoCo does not reproduce the analytic mechanics in any stratum: {'; '.join(no)}."
+        head = f"MuJoCo does not reproduce the analytic mechanics in any stratum: {', '.join(no)}."
     else:
         head = "No stratified verdict: no matched trials."
     text = " ".join(
-        f"{s.name.replace('_', '-')} ({s.description}): outcomes agree on {_pct(s.outcome_agreement)} of "
+        f"{s.name.replace('_', '-')}: outcomes agree on {_pct(s.outcome_agreement)} of "
         f"{s.matched} matched trials, (xc)max within 0.02 for {_pct(s.share_002)} of {s.designs} designs "
         f"(within 0.01: {_pct(s.share_001)})." for s in st.strata)
     return head, (f"Strata (closure={st.reading}, fingers={st.fingers}, analytic jam_rule={st.jam_rule}): {text}")

@@ -217,7 +217,8 @@ def collect(store: ResultStore, grid: SweepGrid, rerun_overlays: bool = True) ->
     st = strata(push["analytic"], push["engine"], default["analytic"], default["engine"], reading, fingers) \
         if both else None
     if st is not None:  # the headline says where the engine reproduces the mechanics, stratum by stratum
-        head, explanation = strata_headline(st)[0], f"{head} {explanation} {strata_headline(st)[1]}"
+        s_head, s_text = strata_headline(st)
+        head, explanation = s_head, f"{s_text} All strata together: {head[0].lower()}{head[1:]} {explanation}"
     study = reading_study([s for s in by_rule.values() if s.n_trials])
     engine = push.get("engine")
     return ReportData(

@@ -191,7 +191,11 @@ def snaps_html(d: ReportData, figs) -> str:
                      f"Both snap in {m.both}, only {esc(m.first)} in {m.only_first}, only {esc(m.second)} in "
                      f"{m.only_second}. Of the pushes where both snap, {m.matched} ({_pct(share)}) have a snap of "
                      f"each within {fmt(SNAP_TRAVEL_TOL, 3)} l of travel of each other landing in the same contact "
-                     "state.</p>")
+                     f"state; {m.near} have such a pair whatever the landing. The landed states of each "
+                     "push's first snap:</p>")
+        parts.append(table([f"{m.first} landed", f"{m.second} landed", "pushes"],
+                           [[esc(x), esc(y), n] for (x, y), n in sorted(m.landed_pairs.items(),
+                                                                        key=lambda kv: -kv[1])]))
     parts.append(_fig(figs, "snap_overlay"))
     return "\n".join(parts)
 
