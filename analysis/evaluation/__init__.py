@@ -5,7 +5,8 @@ design under any reading, from the store, without solving),
 :func:`confusion` and :func:`xc_max_agreement` (engine against analytic),
 :func:`evaluate` (the paper's claims on a workspace) and
 :func:`reading_study` / :func:`threshold_curves` (how the results depend on
-the named readings).
+the named readings); :func:`strata` (the agreement per stratum: quasi-static,
+snap, degenerate) and the snap statistics of :mod:`.snaps`.
 """
 
 from .claims import ClaimResult, evaluate
@@ -16,10 +17,18 @@ from .reading_study import (
 from .workspace import (
     CellWorkspace, Scans, Workspace, cut_at_first_success, dominant_options, load_scans, workspace,
 )
+from .snaps import (
+    SNAP_TRAVEL_TOL, JamClass, SnapCounts, SnapDecided, SnapMatches, SnapReport, collect_snaps, jam_classes,
+    snap_counts, snap_decided, snap_matches,
+)
+from .strata import STRATA, Strata, Stratum, strata, strata_headline
 
 __all__ = [
     "CellWorkspace", "ClaimResult", "Confusion", "Disagreement", "LABELS", "NAMED_DESIGNS", "PAPER_XC_MAX",
     "READINGS", "Scans", "StudyRow", "ThresholdCurve", "Workspace", "XcMaxAgreement", "confusion",
     "cut_at_first_success", "dominant_options", "evaluate", "load_scans", "named_cells", "non_degenerate", "reading_study", "threshold_curves",
     "workspace", "xc_max_agreement",
+    "SNAP_TRAVEL_TOL", "JamClass", "SnapCounts", "SnapDecided", "SnapMatches", "SnapReport", "collect_snaps",
+    "jam_classes", "snap_counts", "snap_decided", "snap_matches", "STRATA", "Strata", "Stratum", "strata",
+    "strata_headline",
 ]

@@ -3,7 +3,10 @@
 ``validate`` runs only what the store lacks (a rerun after a finished run
 solves nothing), in this order: the ``push`` sweeps of both backends, then the
 ``actuate`` sweeps, which reuse every push trial without a link-1 first
-contact. ``--quick`` uses :data:`QUICK_GRID`, a coarser grid labelled as such
+contact, then the analytic ``push`` sweep once more under ``jam_rule=stop``
+(the push ends ``jammed`` where equilibrium is lost), so the report can set
+both jam rules side by side; the engine is swept once, under the default rule
+(its finger moves physically under either rule). ``--quick`` uses :data:`QUICK_GRID`, a coarser grid labelled as such
 in every output, and leaves out the convergence study (unless cached) and the
 videos, to stay within two minutes.
 """
@@ -17,11 +20,14 @@ from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
+from compliant_grasp.analysis import solver
 from compliant_grasp.analysis.evaluation import named_cells
 from compliant_grasp.analysis.report import build_report, gallery_examples
 from compliant_grasp.analysis.runs import SweepSummary, analytic_runner, engine_runner, run_sweep
 from compliant_grasp.analysis.store import ResultStore
-from compliant_grasp.models import PAPER_GRID, QUICK_GRID, JamRule, Scenario, SweepGrid, grid_label
+from compliant_grasp.models import (
+    PAPER_GRID, QUICK_GRID, FingerDesign, GraspObject, JamRule, Scenario, SweepGrid, grid_label,
+)
 from compliant_grasp.sim import convergence as engine_convergence
 from compliant_grasp.videos import render_gallery
 
@@ -30,6 +36,18 @@ BACKENDS = ("analytic", "engine")
 
 def _runner(backend: str):
     return analytic_runner() if backend == "analytic" else engine_runner()
+
+
+def warm_solver() -> None:
+    """Compile (or load from numba's cache) the analytic kernel in this process, under both jam rules.
+
+    The analytic sweep's workers fork from this process and inherit the
+    compiled kernel; otherwise each fresh worker loads it itself, which on a
+    busy machine can outlast the pool's chunk timeout, and the chunk is
+    retried again and again.
+    """
+    for rule in JamRule:
+        solver.run_trial(FingerDesign(25.0, 45.0, 0.1), GraspObject(0.9, 0.3), Scenario(jam_rule=rule))
 
 
 def run_sweeps(grid: SweepGrid, backends: Sequence[str], policies: Sequence[str], store_path,
@@ -52,8 +70,9 @@ def run_sweeps(grid: SweepGrid, backends: Sequence[str], policies: Sequence[str]
                     whole = replace(runner, chunk=None)
                     jobs.append((whole, named_cells(grid), "named designs at r/l 0.9, whole scans"))
                 for run, only, note in jobs:
-                    s = run_sweep(grid, run, store, Scenario(link1_policy=policy, jam_rule=jam_rule), stream=stream, only=only,
-                                  note=note)
+                    note = ", ".join(x for x in (f"jam_rule={jam_rule.value}", note) if x)
+                    s = run_sweep(grid, run, store, Scenario(link1_policy=policy, jam_rule=jam_rule), stream=stream,
+                                  only=only, note=note)
                     stream.write(s.line() + "\n")
                     for m in s.error_messages[:5]:
                         stream.write(f"  error: {m}\n")
@@ -140,7 +159,9 @@ def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool
     grid = QUICK_GRID if quick else PAPER_GRID
     stream.write(f"validate on {grid_label(grid)}\n")
     t0 = time.monotonic()
+    warm_solver()
     summaries = run_sweeps(grid, BACKENDS, ("push", "actuate"), store_path, stream)
+    summaries += run_sweeps(grid, ("analytic",), ("push",), store_path, stream, jam_rule=JamRule.STOP)
     stream.write(f"sweeps done in {time.monotonic() - t0:.1f} s\n")
     if quick:
         clips = {"status": "skipped", "message": "the quick run makes no videos"}
