@@ -1,0 +1,219 @@
+"""What the report shows, collected from the store: workspaces, agreement, claims, the reading study, overlays.
+
+Nothing is solved again except the path-overlay trials, rerun on the analytic
+solver at full path resolution (the store keeps decimated paths; an engine push
+takes minutes on its own, so the engine's overlays are its stored paths).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from compliant_grasp.analysis import solver
+from compliant_grasp.analysis.evaluation import (
+    ClaimResult, Confusion, Scans, StudyRow, ThresholdCurve, Workspace, XcMaxAgreement, confusion, evaluate,
+    load_scans, non_degenerate, reading_study, threshold_curves, workspace, xc_max_agreement,
+)
+from compliant_grasp.analysis.store import ResultStore, StoredTrial
+from compliant_grasp.models import (
+    QUICK_GRID, ClosureReading, ContactSite, Finger, FingerDesign, FingersOption, GraspObject, Link1Policy, Outcome,
+    Scenario, SweepGrid, grid_label,
+)
+
+BACKENDS = ("analytic", "engine")
+
+
+OPTIMUM = (25.0, 45.0, 0.1, 0.9)
+
+
+@dataclass
+class ReportData:
+    """Everything the report draws and writes, for one store and grid (default reading: two_point, push,
+    independent). ``conf``/``agreement`` and their ``_nd`` (non-degenerate designs only) twins are None unless
+    both backends have trials."""
+
+    grid: SweepGrid
+    label: str
+    quick: bool
+    reading: ClosureReading
+    fingers: FingersOption
+    rows: dict[str, list[StoredTrial]]
+    push: dict[str, Scans]
+    default: dict[str, Workspace]
+    conf: Confusion | None
+    agreement: XcMaxAgreement | None
+    conf_nd: Confusion | None
+    agreement_nd: XcMaxAgreement | None
+    claims: dict[str, list[ClaimResult]]
+    head: str
+    explanation: str
+    study: list[StudyRow]
+    study_agreement: dict
+    curves: list[ThresholdCurve]
+    cases: list[dict]
+    engine_options: dict | None
+    convergence: dict | None
+    overlays_rerun: bool = field(default=True)
+
+
+def _verdict(agreement, conf, claims_by_backend) -> tuple[str, str]:
+    """(headline, explanation) of the whole run."""
+    if agreement is None or not agreement.designs:
+        return ("No verdict on the engine: the store holds no comparable trials of both backends.",
+                "Run `compliant-grasp validate` to sweep both backends.")
+    s2, s1, oa = agreement.share_002, agreement.share_001, conf.agreement
+    if s2 >= 0.9 and oa >= 0.95:
+        head = "The engine reproduces the analytic quasi-static mechanics on this grid."
+    elif s2 >= 0.6 and oa >= 0.8:
+        head = "The engine partly reproduces the analytic quasi-static mechanics on this grid."
+    else:
+        head = "The engine does not reproduce the analytic quasi-static mechanics on this grid."
+    held = "; ".join(f"{b}: {sum(c.verdict is True for c in cs)} of {len(cs)} of the paper's claims hold"
+                     for b, cs in claims_by_backend.items())
+    text = (f"(xc)max agrees within 0.02 for {100 * s2:.1f} % of {agreement.designs} designs (within 0.01: "
+            f"{100 * s1:.1f} %); trial outcomes agree on {100 * oa:.1f} % of {conf.total} matched trials "
+            f"(closure={conf.reading}, fingers={conf.fingers}). Under that default reading, {held}.")
+    return head, text
+
+
+def _non_degenerate_sentence(conf_nd: Confusion, agreement_nd: XcMaxAgreement) -> str:
+    return (f" Leaving out the degenerate designs (phi1 = 0 or phi2 = 0, problem.md section 2 item 5): "
+            f"(xc)max within 0.02 for {100 * agreement_nd.share_002:.1f} % of {agreement_nd.designs} "
+            f"designs (within 0.01: {100 * agreement_nd.share_001:.1f} %), outcomes agree on "
+            f"{100 * conf_nd.agreement:.1f} % of {conf_nd.total} trials.")
+
+
+def _study_agreement(study: list[StudyRow]) -> dict:
+    """(policy, reading name, fingers) -> the (xc)max agreement of the analytic and engine rows of the study."""
+    out = {}
+    for r in (x for x in study if x.backend == "analytic"):
+        partner = next((y for y in study if y.backend == "engine" and y.policy is r.policy
+                        and y.reading == r.reading and y.fingers is r.fingers), None)
+        if partner is not None:
+            out[(r.policy, r.reading.name, r.fingers)] = xc_max_agreement(r.workspace, partner.workspace, 0)
+    return out
+
+
+def _overlay_cases(scans: dict[str, Scans], default: dict) -> list[dict]:
+    """The six representative trials: (title, design cell, xc) picked from the analytic workspace."""
+    ws = default.get("analytic")
+    a = scans.get("analytic")
+    if ws is None or a is None:
+        return []
+    picks = []
+
+    def at(cell, where):
+        w = ws.cells.get(cell)
+        if w is None:
+            return None
+        xc = w.xc_max if where == "max" else w.xc_beyond
+        return None if xc is None else xc
+
+    for title, cell, where in (("paper optimum (25, 45), k1/k2 0.1, r/l 0.9, at (xc)max", OPTIMUM, "max"),
+                               ("Figure 5 example (10, 25), k1/k2 0.1, r/l 0.9, just outside", (10.0, 25.0, 0.1, 0.9), "beyond"),
+                               ("Figure 5 example (25, 40), k1/k2 0.1, r/l 0.9, just outside", (25.0, 40.0, 0.1, 0.9), "beyond"),
+                               ("tip-sticking region (35, 45), k1/k2 10, r/l 0.9, just outside", (35.0, 45.0, 10.0, 0.9), "beyond"),
+                               ("small object (25, 45), k1/k2 0.1, r/l 0.1, at (xc)max", (25.0, 45.0, 0.1, 0.1), "max")):
+        xc = at(cell, where)
+        if xc is not None:
+            picks.append((title, cell, xc))
+    link1 = [(c, xc, t) for c, trials in a.cells.items() if c[2] == 1.0 and c[3] == 0.5
+             for xc, t in trials.items() if t.right.first_contact is ContactSite.LINK1 and t.right.travel > 0.05]
+    if link1:
+        c, xc, _ = sorted(link1, key=lambda z: (z[0], -z[1]))[len(link1) // 2]
+        picks.append((f"link-1 first contact ({c[0]:g}, {c[1]:g}), k1/k2 1, r/l 0.5, xc {xc:g}", c, xc))
+    return [{"title": t, "cell": c, "xc": xc} for t, c, xc in picks]
+
+
+def _overlay_results(cases: list[dict], scans: dict[str, Scans], reading, rerun: bool,
+                     store: ResultStore) -> list[dict]:
+    """Fill each case with both backends' deciding finger: the analytic one rerun at full resolution when
+    asked, the engine's (and otherwise the analytic's) from the store."""
+    specs = [(FingerDesign(c["cell"][0], c["cell"][1], c["cell"][2]), GraspObject(c["cell"][3], c["xc"]), Scenario())
+             for c in cases]
+    runs = {"analytic": [solver.run_trial(*s) for s in specs]} if rerun else {}
+    out = []
+    for i, c in enumerate(cases):
+        case = {"title": c["title"]}
+        finger = None
+        for b in BACKENDS:
+            t = runs[b][i] if b in runs else None
+            if t is None and b in scans:
+                stored = scans[b].trial(c["cell"], c["xc"])
+                stored = store.get(stored.key) if stored is not None else None  # with its (decimated) paths
+                t = stored.trial() if stored is not None else None
+            if t is None:
+                continue
+            outcome, f = t.outcome_under(reading, FingersOption.INDEPENDENT)
+            finger = finger or f
+            case[b] = t.right if finger is Finger.RIGHT else t.left
+            case[b + "_outcome"] = "error" if outcome is None else outcome.value
+        out.append(case)
+    return out
+
+
+def gallery_examples(store: ResultStore, grid: SweepGrid) -> dict:
+    """{Outcome: (design, obj)} for the videos: per outcome, a trial of the analytic sweep at r/l = 0.9."""
+    scans = load_scans(store, "analytic", grid)
+    ws = workspace(scans)
+    out = {}
+    r = 0.9 if 0.9 in grid.radii else grid.radii[-1]
+    for (p1, p2, k, rr), w in sorted(ws.cells.items()):
+        if rr != r or not w.complete:
+            continue
+        design = FingerDesign(p1, p2, k)
+        if w.outcome_beyond is not None and w.outcome_beyond not in out and w.xc_beyond is not None:
+            out[w.outcome_beyond] = (design, GraspObject(r, w.xc_beyond))
+        if Outcome.SUCCESS not in out and w.xc_max is not None and p1 > 0 and p2 > 0:
+            out[Outcome.SUCCESS] = (design, GraspObject(r, w.xc_max))
+    return out
+
+
+def _convergence(store: ResultStore) -> dict | None:
+    """The engine's convergence study, cached next to the store (run once; a few dozen trials)."""
+    path = Path(store.path).with_name("convergence.json") if store.path != ":memory:" else None
+    if path is None or not path.exists():
+        return None
+    conv = json.loads(path.read_text())
+    cert = path.with_name("speed_certificate") / "certificate.json"
+    if cert.exists():
+        conv["speed_certificate"] = json.loads(cert.read_text())
+    return conv
+
+
+def collect(store: ResultStore, grid: SweepGrid, rerun_overlays: bool = True) -> ReportData:
+    """Load and evaluate everything the report needs from the store.
+
+    rerun_overlays: rerun the overlay trials on the analytic solver for full-resolution paths
+        (otherwise, and always for the engine, the stored decimated paths are drawn).
+    """
+    reading, fingers = ClosureReading(None), FingersOption.INDEPENDENT
+    rows = {b: store.trials(b) for b in BACKENDS}
+    scans = {(b, p): load_scans(store, b, grid, p, trials=rows[b]) for b in BACKENDS if rows[b] for p in Link1Policy}
+    push = {b: s for (b, p), s in scans.items() if p is Link1Policy.PUSH}
+    default = {b: workspace(s, reading, fingers) for b, s in push.items()}
+    conf = agreement = conf_nd = agreement_nd = None
+    both = len(push) == 2
+    if both:
+        conf = confusion(push["analytic"], push["engine"], reading, fingers)
+        agreement = xc_max_agreement(default["analytic"], default["engine"], n_largest=15)
+        conf_nd = confusion(push["analytic"], push["engine"], reading, fingers, keep=non_degenerate)
+        agreement_nd = xc_max_agreement(default["analytic"], default["engine"], n_largest=15, keep=non_degenerate)
+    claims = {b: evaluate(ws) for b, ws in default.items()}
+    head, explanation = _verdict(agreement, conf, claims)
+    if agreement_nd is not None and agreement_nd.designs:
+        explanation += _non_degenerate_sentence(conf_nd, agreement_nd)
+    study = reading_study([s for s in scans.values() if s.n_trials])
+    engine = push.get("engine")
+    return ReportData(
+        grid=grid, label=grid_label(grid), quick=grid == QUICK_GRID, reading=reading, fingers=fingers, rows=rows,
+        push=push, default=default, conf=conf, agreement=agreement, conf_nd=conf_nd, agreement_nd=agreement_nd,
+        claims=claims, head=head, explanation=explanation, study=study,
+        study_agreement=_study_agreement(study) if both else {},
+        curves=[c for s in push.values() for c in threshold_curves(s)],
+        cases=_overlay_results(_overlay_cases(push, default), push, reading, rerun_overlays, store),
+        engine_options=json.loads(engine.options) if engine is not None and engine.options else None,
+        convergence=_convergence(store), overlays_rerun=rerun_overlays,
+    )

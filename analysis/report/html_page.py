@@ -1,0 +1,119 @@
+"""The report page: ``index.html`` assembled from the collected data, the drawn figures and the sections."""
+
+from __future__ import annotations
+
+import json
+
+from compliant_grasp.analysis.evaluation import LABELS
+from compliant_grasp.models import PAPER_GRID
+
+from .collect import BACKENDS, ReportData
+from .sections import (
+    best_reading_html, convergence_html, disagreements_table, esc, figure_html, study_html, table,
+    verdict_cell, videos_html,
+)
+
+CSS = """
+body{font-family:system-ui,Segoe UI,Helvetica,Arial,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}
+h1{font-size:1.6em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:2em}
+.verdict{border:2px solid #0072B2;background:#eef5fb;padding:1em;border-radius:6px}
+.verdict p.head{font-size:1.25em;font-weight:bold;margin:0 0 .5em}
+.quick{background:#fff3cd;border:2px solid #E69F00;padding:.6em;font-weight:bold}
+table{border-collapse:collapse;margin:.8em 0;font-size:.85em}
+th,td{border:1px solid #bbb;padding:.25em .5em;text-align:left;vertical-align:top}
+th{background:#f0f0f0}td.num{text-align:right}
+.holds{color:#006d2c;font-weight:bold}.fails{color:#b30000;font-weight:bold}.na{color:#777}
+figure{margin:1.2em 0}figure img{max-width:100%;border:1px solid #ddd}figcaption{font-size:.85em;color:#444}
+code{background:#f4f4f4;padding:0 .2em}
+"""
+
+
+def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, beyond_html: str, summaries,
+                videos, version: str, store_path: str, size_bytes: int, generated: str) -> str:
+    """The whole HTML page (a string); every number comes from ``d`` and the arguments."""
+    parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>compliant-grasp validation report"
+             f"</title><style>{CSS}</style></head><body>"]
+    parts.append("<h1>compliant-grasp: does MuJoCo reproduce the compliant grasper's quasi-static mechanics?</h1>")
+    if d.grid != PAPER_GRID:
+        parts.append(f'<p class="quick">This report was made on a {esc(d.label)}.</p>')
+    parts.append(f'<div class="verdict" id="verdict"><p class="head">{esc(d.head)}</p><p>{esc(d.explanation)}</p>'
+                 f"<p>Claims of the paper under the default reading (closure=two_point, link1_policy=push, "
+                 f"fingers=independent): " + "; ".join(
+                     f"{esc(b)}: {sum(c.verdict is True for c in cs)} hold, {sum(c.verdict is False for c in cs)} do not, "
+                     f"{sum(c.verdict is None for c in cs)} not evaluable" for b, cs in d.claims.items()) + ".</p>"
+                 + best_reading_html(d.study) + "</div>")
+    parts.append(f"<p>Ran: {esc(d.label)}. Package version {esc(version)}; store <code>{esc(store_path)}</code> "
+                 f"({size_bytes / 1e6:.1f} MB; " + ", ".join(f"{esc(b)} {len(r)} trials" for b, r in d.rows.items())
+                 + f"). Generated {esc(generated)}.</p>")
+    if summaries:
+        parts.append("<h2>Sweeps of this run</h2>" + table(
+            ["backend", "link1_policy", "scans", "trials run", "skipped as stored", "reused from push", "errors", "wall [s]"],
+            [[esc(s.backend), esc(s.link1_policy + (f", {s.note}" if s.note else "")), s.cells, s.trials_run, s.skipped_stored, s.reused_push, s.errors,
+              f"{s.wall_s:.1f}"] for s in summaries]))
+
+    parts.append("<h2 id='agreement'>Agreement between the backends</h2>")
+    conf, agreement, conf_nd, agreement_nd = d.conf, d.agreement, d.conf_nd, d.agreement_nd
+    if conf:
+        parts.append(f"<p>Confusion matrix of outcomes over all {conf.total} trials both backends ran "
+                     f"(rows analytic, columns engine; closure={esc(conf.reading)}, link1_policy=push, "
+                     f"fingers={esc(conf.fingers)}); {conf.agreeing} agree ({100 * conf.agreement:.1f} %). The engine "
+                     "scans stop at their first success as the paper's scan does, so matched trials lie outside "
+                     "or at the engine's workspace edge.</p>")
+        parts.append(table(["analytic \\ engine"] + list(LABELS),
+                            [[f"<b>{esc(a)}</b>"] + [f'<span class="num">{conf.counts[a][b]}</span>' for b in LABELS]
+                             for a in LABELS]))
+        parts.append(f"<p>(xc)max agrees within 0.01 for {agreement.within_001} of {agreement.designs} designs "
+                     f"({100 * agreement.share_001:.1f} %) and within 0.02 for {agreement.within_002} "
+                     f"({100 * agreement.share_002:.1f} %); no success counts as 0.</p>")
+        parts.append("<p>Largest disagreements:</p>" + disagreements_table(agreement.largest))
+        if agreement_nd is not None and agreement_nd.designs:
+            parts.append(f"<p>Without the degenerate designs (phi1 = 0 or phi2 = 0): within 0.01 for "
+                         f"{agreement_nd.within_001} of {agreement_nd.designs} designs "
+                         f"({100 * agreement_nd.share_001:.1f} %), within 0.02 for {agreement_nd.within_002} "
+                         f"({100 * agreement_nd.share_002:.1f} %); outcomes agree on {conf_nd.agreeing} of "
+                         f"{conf_nd.total} trials ({100 * conf_nd.agreement:.1f} %). Their largest "
+                         "disagreements:</p>" + disagreements_table(agreement_nd.largest))
+    else:
+        parts.append("<p>Not available: the store holds the trials of one backend only.</p>")
+
+    parts.append("<h2 id='figures'>Figures</h2>" + "".join(figure_html(f) for f in figs))
+
+    parts.append("<h2 id='engine'>Engine options and convergence</h2>")
+    if d.engine_options:
+        parts.append(table(["option", "value"], [[esc(k), esc(v)] for k, v in sorted(d.engine_options.items())]))
+    else:
+        parts.append("<p>No engine trials in the store.</p>")
+    parts.append(convergence_html(d.convergence))
+    if conv_fig:
+        parts.append(f"<figure><img src='{conv_fig}' alt='convergence'><figcaption>Engine convergence: th1 (circles) "
+                     "and th2 (crosses) at the end of each convergence trial against each halving level of the push "
+                     "speed (left) and the time step (right), from the engine's convergence study.</figcaption></figure>")
+
+    parts.append("<h2 id='reading-study'>Reading study (problem.md section 3)</h2>")
+    parts.append("<p>Each row reclassifies the stored pushes under one closure reading and fingers option (the "
+                 "actuate policy is its own sweep). Maxima of (xc)max per panel (k1/k2, r/l), with the designs "
+                 "(phi1, phi2) where they lie, and the verdicts on the paper's claims. Rows whose scans are "
+                 "incomplete under that reading (the engine scans stop at the default reading's first success) "
+                 "show claims as not evaluable.</p>")
+    parts.append(study_html(d.study, d.study_agreement))
+    parts.append(figure_html(threshold_fig))
+
+    parts.append("<h2 id='claims'>The paper's claims (problem.md section 6)</h2>")
+    parts.append("<p>Default reading (closure=two_point, link1_policy=push, fingers=independent). The optimum region "
+                 "is the set of designs within 0.02 of a panel's maximum (xc)max.</p>")
+    claim_rows = []
+    for i, c in enumerate(next(iter(d.claims.values()), [])):
+        cells = [f"<b>{esc(c.claim)}</b><br><small>test: {esc(c.test)}</small>"]
+        for b in BACKENDS:
+            if b in d.claims:
+                cb = d.claims[b][i]
+                cells.append(f"{verdict_cell(cb.verdict)}<br><small>{esc(json.dumps(cb.numbers, default=str))}</small>")
+            else:
+                cells.append('<span class="na">no trials</span>')
+        claim_rows.append(cells)
+    parts.append(table(["claim", "analytic", "engine"], claim_rows))
+
+    parts.append(beyond_html)
+    parts.append("<h2 id='videos'>Sample videos</h2>" + videos_html(videos))
+    parts.append("</body></html>")
+    return "\n".join(parts)

@@ -1,0 +1,160 @@
+"""The report's HTML pieces: tables, figures and one function per section, from :class:`.collect.ReportData`."""
+
+from __future__ import annotations
+
+import html
+import math
+
+from .collect import BACKENDS
+
+def fmt(v, digits=2) -> str:
+    if v is None:
+        return "none"
+    if isinstance(v, float):
+        return "n/a" if math.isnan(v) else f"{v:.{digits}f}"
+    return str(v)
+
+
+def esc(text) -> str:
+    return html.escape(str(text))
+
+
+def table(headers, rows, cls="") -> str:
+    head = "".join(f"<th>{esc(h)}</th>" for h in headers)
+    body = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>" for row in rows)
+    return f'<table class="{cls}"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
+
+
+def figure_html(f) -> str:
+    if f is None:
+        return ""
+    return (f'<figure><img src="{esc(f.png)}" alt="{esc(f.name)}"><figcaption>{esc(f.caption)} '
+            f'(<a href="{esc(f.svg)}">SVG</a>)</figcaption></figure>')
+
+
+def disagreements_table(largest) -> str:
+    return table(
+        ["phi1 [deg]", "phi2 [deg]", "k1/k2", "r/l", "(xc)max analytic", "(xc)max engine", "difference",
+         "outcome beyond, analytic", "outcome beyond, engine"],
+        [[fmt(d.phi1_deg, 0), fmt(d.phi2_deg, 0), fmt(d.k_ratio, 1), fmt(d.r, 1), fmt(d.xc_max[0]),
+          fmt(d.xc_max[1]), fmt(d.difference), esc(d.outcome_beyond[0]), esc(d.outcome_beyond[1])]
+         for d in largest])
+
+
+def verdict_cell(v) -> str:
+    cls = {True: "holds", False: "fails", None: "na"}[v]
+    text = {True: "holds", False: "does not hold", None: "not evaluable"}[v]
+    return f'<span class="{cls}">{text}</span>'
+
+
+def best_reading_html(study) -> str:
+    if not study:
+        return ""
+    lines = []
+    for b in BACKENDS:
+        mine = [r for r in study if r.backend == b]
+        if not mine:
+            continue
+        best = max(r.holds for r in mine)
+        winners = [r for r in mine if r.holds == best]
+        names = ", ".join(f"{r.reading.name}/{r.policy.value}/{r.fingers.value}" for r in winners[:6])
+        lines.append(f"{esc(b)}: at most {best} of {len(mine[0].claims)} claims hold, under {esc(names)}"
+                     + (" and others" if len(winners) > 6 else ""))
+    return ("<p>Reading study (a reading chosen because it fits is a finding, not a default): "
+            + "; ".join(lines) + ".</p>")
+
+
+def study_html(study, agreement) -> str:
+    if not study:
+        return "<p>No stored trials.</p>"
+    panels = list(study[0].maxima)
+    claim_ids = [c.id for c in study[0].claims]
+    headers = ["backend", "link1_policy", "closure", "fingers"] + [f"k={k:g}, r={r:g}" for k, r in panels] + \
+        ["scans complete", "claims holding", "xc agreement within 0.02"] + claim_ids
+    rows = []
+    for r in study:
+        cells = [esc(r.backend), esc(r.policy.value), esc(r.reading.name), esc(r.fingers.value)]
+        for p in panels:
+            v, where = r.maxima[p]
+            at = ", ".join(f"({a:g},{b:g})" for a, b in where[:3]) + (" ..." if len(where) > 3 else "")
+            cells.append(f"{fmt(v)}<br><small>{esc(at)}</small>")
+        cells.append(f"{100 * r.complete_share:.0f} %")
+        cells.append(f"{r.holds}/{len(r.claims)}")
+        a = agreement.get((r.policy, r.reading.name, r.fingers))
+        cells.append(fmt(100 * a.share_002, 0) + " %" if a is not None and a.designs else "n/a")
+        cells += [verdict_cell(c.verdict) for c in r.claims]
+        rows.append(cells)
+    return table(headers, rows, "study")
+
+
+def convergence_html(conv) -> str:
+    if not conv:
+        return ("<p>Convergence evidence: not in this store (run <code>compliant-grasp validate</code>, which runs "
+                "the engine's convergence study once and caches it as <code>convergence.json</code> next to the "
+                "store).</p>")
+    rows = []
+    for key, steps in conv.get("verdict", {}).items():
+        for s in steps:
+            rows.append([esc(key), esc(s["from"]), esc(s["to"]), esc(s["outcomes_equal"]),
+                         fmt(s["max_angle_change_deg"], 3), esc(s["converged"])])
+    chosen, defaults = conv.get("chosen", {}), conv.get("defaults", {})
+    pick = (f"<p>Chosen by the rule (the coarsest level from which every further halving changes no outcome and "
+            f"moves th1, th2 by less than 0.5 deg): push speed {esc(chosen.get('push_speed'))} l/s, time step "
+            f"{esc(chosen.get('timestep'))} s (halved at {esc(chosen.get('timestep_at_push_speed'))} l/s). Defaults used by this run: push speed {esc(defaults.get('push_speed'))} "
+            f"l/s, time step {esc(defaults.get('timestep'))} s.</p>") if chosen else ""
+    return ("<p>Convergence: a fixed set of trials rerun while halving the push speed and, at the push speed in use "
+            f"(the default), the time step (trials phi1, phi2, k1/k2, r/l, xc: {esc(conv.get('trials'))}).</p>"
+            + table(["halving", "from", "to", "outcomes equal", "max angle change [deg]", "converged"], rows) + pick
+            + certificate_html(conv.get("speed_certificate")))
+
+
+def certificate_html(cert) -> str:
+    """The push-speed and time-step certificate on a sub-grid (whole xc scans per setting), when it was run."""
+    if not cert:
+        return ("<p>Push-speed and time-step certificate on a sub-grid: not run for this store (<code>compliant-grasp "
+                "convergence --grid-step 15</code>).</p>")
+    g = cert["grid"]
+    yes = lambda ok: esc("yes" if ok else "no")  # noqa: E731
+    rows = [[esc(p["halved"]), f"{p['from'][0]:g} l/s, {p['from'][1]:g} s", f"{p['to'][0]:g} l/s, {p['to'][1]:g} s",
+             p["cells"], p["changed"], p["changed_beyond_one_step"], fmt(p["max_change"], 2), yes(p["certified"]),
+             p.get("changed_beyond_one_step_off_degenerate_edge", "-"),
+             yes(p["certified_off_degenerate_edge"]) if "certified_off_degenerate_edge" in p else "-"]
+            for p in cert["pairs"]]
+    runs = "; ".join(f"{r['push_speed']:g} l/s at {r['timestep']:g} s: "
+                     f"{r.get('stored_trials', r['trials_run'])} trials, {r.get('stored_errors', r['errors'])} errors"
+                     for r in cert.get("runs", []))
+    return (f"<p>Push-speed and time-step certificate: every cell of the {g['phi_step_deg']:g}-degree sub-grid "
+            f"(k1/k2 {esc(g['k_ratios'])}, r/l {esc(g['radii'])}) scanned in the engine at each setting; a setting is "
+            f"certified when halving it moves no (xc)max by more than one xc step ({g['xc_step']:g} l). The speed is "
+            f"halved first, then the time step at the chosen speed, the coarsest from which every further halving is "
+            f"certified: {chosen(cert, 'certified', 'chosen_speed')} over every cell; off the degenerate edges "
+            f"(phi1 = 0 or phi2 = 0: the straight finger's knee bifurcation flips its branch with any perturbation, "
+            f"the speed among them) {chosen(cert, 'certified_off_degenerate_edge', 'chosen_speed_off_degenerate_edge')}."
+            f" Runs: {esc(runs)}.</p>"
+            + table(["halved", "from", "to", "cells", "(xc)max changed", "by more than one step",
+                      "largest change [l]", "certified", "by more than one step, off the degenerate edges",
+                      "certified off the degenerate edges"], rows))
+
+
+def chosen(cert: dict, verdict: str, key: str) -> str:
+    """The certificate's chosen speed under one verdict, saying so when no speed halving certified."""
+    if key not in cert:
+        return "-"
+    speed_pairs = [p for p in cert["pairs"] if p["halved"] == "push_speed"]
+    if any(p.get(verdict) for p in speed_pairs):
+        return f"{cert[key]:g} l/s"
+    return f"none (no speed halving is certified; the rule falls back to the slowest speed run, {cert[key]:g} l/s)"
+
+
+def videos_html(videos) -> str:
+    if not videos:
+        return "<p>No videos were made in this run (the report alone does not render them).</p>"
+    if videos.get("status") != "ok":
+        return f"<p>Videos: {esc(videos.get('status'))}: {esc(videos.get('message', ''))}</p>"
+    items = "".join(f"<li><a href='{esc(e['file'])}'>{esc(e['name'])}</a>: {esc(e['design'])}, {esc(e['object'])}</li>"
+                    for e in videos.get("entries", []) if e.get("file"))
+    sheet = (f"<figure><img src='{esc(videos['contact_sheet'])}' alt='contact sheet'><figcaption>Final frames of "
+             "the sample videos (engine finger, analytic ghost).</figcaption></figure>"
+             if videos.get("contact_sheet") else "")
+    missing = videos.get("missing_classes") or []
+    return f"<ul>{items}</ul>{sheet}" + (f"<p>No example found for: {esc(', '.join(missing))}.</p>" if missing else "")
