@@ -1,5 +1,6 @@
 """The report end to end on a tiny grid of two stand-in backends: HTML parsed, every referenced file present."""
 
+import html
 import json
 from html.parser import HTMLParser
 
@@ -87,3 +88,138 @@ def test_summary_json_matches_the_store(report):
     readings = {(r["backend"], r["closure"], r["link1_policy"], r["fingers"]) for r in summary["reading_study"]}
     assert ("analytic", "equator", "actuate", "common_stop") in readings
     assert all(f["caption"] for f in summary["figures"])
+
+
+def _tables(html_text):
+    """[(header cells, number of body rows)] of every table of the page."""
+    class T(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.tables, self.where, self.cell = [], None, None
+
+        def handle_starttag(self, tag, attrs):
+            if tag == "table":
+                self.tables.append([[], 0])
+            elif tag in ("thead", "tbody"):
+                self.where = tag
+            elif tag == "th":
+                self.cell = []
+            elif tag == "tr" and self.where == "tbody":
+                self.tables[-1][1] += 1
+
+        def handle_endtag(self, tag):
+            if tag == "th":
+                self.tables[-1][0].append("".join(self.cell).strip())
+                self.cell = None
+
+        def handle_data(self, data):
+            if self.cell is not None:
+                self.cell.append(data)
+
+    t = T()
+    t.feed(html_text)
+    return t.tables
+
+
+def test_reading_study_fits_the_page_with_short_claim_labels_and_a_legend(report):
+    page = report.read_text()
+    summary = json.loads((report.parent / "summary.json").read_text())
+    ids = [c["id"] for c in summary["claims"]["analytic"]]
+    tables = _tables(page)
+    for headers, _ in tables:
+        assert len(headers) <= 17, headers  # the widest table the 1200 px page body holds at its font size
+        assert not set(ids) & set(headers), headers
+    study = [h for h, _ in tables if "C1" in h]
+    assert len(study) == 1
+    assert [h for h in study[0] if h.startswith("C")] == [f"C{i + 1}" for i in range(len(ids))]
+    for i, c in enumerate(summary["claims"]["analytic"]):
+        assert f"<b>C{i + 1}</b> ({c['id']}): " in page  # the legend names each label's claim
+        assert f"title='{html.escape(c['claim'])}'" in page  # and on hover
+
+
+def test_claim_evidence_is_key_value_text_with_three_significant_digits():
+    from compliant_grasp.analysis.report.sections import evidence_text
+
+    text = evidence_text({"drop_percent": 0.09999999999999998, "k=0.1 (10, 25)": {"xc_max": 0.4000000001,
+                          "outcome": "deflection_limit"}, "at": [(25.0, 45.0), (30.0, 45.0)], "n": 3})
+    assert text.split("<br>") == ["drop_percent: 0.1", "k=0.1 (10, 25): xc_max 0.4; outcome deflection_limit",
+                                  "at: ((25, 45), (30, 45))", "n: 3"]
+    assert evidence_text({"x": 123456.0}) == "x: 1.23e+05"
+
+
+def test_claims_table_shows_no_json_or_float_noise(report):
+    page = report.read_text()
+    claims = page[page.index("id='claims'"):]
+    assert '{"' not in claims and "99999" not in claims and "00000000" not in claims
+
+
+def test_nearest_grid_design_to_each_named_design():
+    from compliant_grasp.analysis.report.collect import nearest_cell
+
+    quick = SweepGrid(phi_step_deg=15.0, xc_step=0.05)
+    assert nearest_cell(quick, (25.0, 45.0, 0.1, 0.9)) == (30.0, 45.0, 0.1, 0.9)
+    assert nearest_cell(quick, (10.0, 25.0, 0.1, 0.9)) == (15.0, 30.0, 0.1, 0.9)
+    assert nearest_cell(quick, (35.0, 45.0, 10.0, 0.9)) == (30.0, 45.0, 10.0, 0.9)
+    assert nearest_cell(quick, (25.0, 45.0, 0.3, 0.2)) == (30.0, 45.0, 0.1, 0.1)  # log-nearest k1/k2
+    assert nearest_cell(quick, (50.0, 45.0, 1.0, 0.5)) in {(45.0, 45.0, 1.0, 0.5), (45.0, 45.0, 1.0, 0.5)}
+    paper = SweepGrid()
+    for cell in ((25.0, 45.0, 0.1, 0.9), (10.0, 25.0, 0.1, 0.9), (35.0, 45.0, 10.0, 0.9)):
+        assert nearest_cell(paper, cell) == cell  # on the paper's grid the named designs are themselves
+
+
+def test_overlay_caption_counts_the_panels_drawn_and_engine_lines_sit_on_top(tmp_path):
+    from compliant_grasp.analysis.report import figures
+    from compliant_grasp.models import FingerDesign, GraspObject, Scenario
+    from compliant_grasp.analysis import solver
+
+    t = solver.run_trial(FingerDesign(30.0, 45.0, 0.1), GraspObject(0.9, 0.3), Scenario())
+    cases = [{"title": "a", "analytic": t.right, "engine": t.right, "analytic_outcome": "x", "engine_outcome": "x"},
+             {"title": "b", "analytic": t.right}, {"title": "empty"}]
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    captured = {}
+    save = figures._save
+
+    def keep(fig, folder, name, caption):
+        captured["axes"] = [ax for ax in fig.axes if ax.lines]
+        return save(fig, folder, name, caption)
+
+    figures._save = keep
+    try:
+        f = figures.path_overlays(cases, tmp_path, "overlays", "test")
+    finally:
+        figures._save = save
+    assert "for 2 trials representative" in f.caption and (tmp_path / "overlays.png").is_file()
+    assert len(captured["axes"]) == 2
+    lines = captured["axes"][0].lines
+    engine = [ln for ln in lines if "engine" in ln.get_label()]
+    analytic = [ln for ln in lines if "analytic" in ln.get_label()]
+    assert engine and analytic
+    assert min(ln.get_zorder() for ln in engine) > max(ln.get_zorder() for ln in analytic)
+    assert min(ln.get_linewidth() for ln in engine) > max(ln.get_linewidth() for ln in analytic)
+    assert all(ln.get_marker() not in (None, "None", "") for ln in engine)
+    plt.close("all")
+
+
+def test_coarse_xc_step_makes_both_thresholds_one_step_and_the_page_says_so(report):
+    from compliant_grasp.analysis.report.html_page import threshold_note
+
+    summary = json.loads((report.parent / "summary.json").read_text())
+    agree = summary["xc_max_agreement"]
+    # TINY's xc step 0.05: (xc)max values differ by whole steps, so within 0.01 and within 0.02 are one set
+    assert agree["within_0.01"] == agree["within_0.02"]
+    assert "both thresholds count the same designs" in report.read_text()
+    assert threshold_note(SweepGrid(xc_step=0.01)) == "" and threshold_note(SweepGrid(xc_step=0.02)) == ""
+    assert threshold_note(SweepGrid(xc_step=0.025))
+
+
+def test_figure6_caption_names_the_grid_design_it_draws(report):
+    summary = json.loads((report.parent / "summary.json").read_text())
+    fig6 = next(f for f in summary["figures"] if f["name"] == "figure6")
+    # TINY (phi step 45 deg) lacks (25, 45): the nearest grid design is (45, 45)
+    assert "nearest to the paper's near-optimum (25, 45)" in fig6["caption"]
+    assert "phi1 = 45, phi2 = 45" in fig6["caption"]
+    assert ("at its (xc)max" in fig6["caption"]) != ("rest pose only" in fig6["caption"])

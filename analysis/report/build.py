@@ -19,7 +19,7 @@ from compliant_grasp.models import FingerDesign, SweepGrid
 
 from . import figures
 from .beyond import beyond_sections
-from .collect import OPTIMUM, ReportData, collect
+from .collect import OPTIMUM, ReportData, collect, nearest_cell
 from .html_page import render_page
 
 
@@ -38,16 +38,18 @@ def draw_figures(d: ReportData, out: Path) -> list:
         how = ("analytic overlay paths rerun at full resolution, engine paths as stored (decimated to 12 steps)"
                if d.overlays_rerun else "overlay paths as stored (decimated to 12 steps per finger)")
         figs.append(figures.path_overlays(d.cases, out, "path_overlays", f"{d.label}; {how}"))
-    opt = d.default["analytic"].cells.get(OPTIMUM) if "analytic" in d.default else None
-    design = FingerDesign(OPTIMUM[0], OPTIMUM[1], OPTIMUM[2])
-    if opt is not None and opt.xc_max is not None:
-        t = d.push["analytic"].trial(OPTIMUM, opt.xc_max)
-        f = t.right if t is not None else None
-        figs.append(figures.figure6(design, OPTIMUM[3], opt.xc_max, (f.theta1, f.theta2) if f is not None else None,
-                                    out, "figure6", d.label, f.travel if f is not None else None,
-                                    f.first_contact_yc if f is not None else None))
+    # Figure 6 draws the grid's design nearest to the paper's optimum, at that design's analytic (xc)max
+    cell = nearest_cell(d.grid, OPTIMUM)
+    named = FingerDesign(OPTIMUM[0], OPTIMUM[1], OPTIMUM[2])
+    design = FingerDesign(cell[0], cell[1], cell[2])
+    opt = d.default["analytic"].cells.get(cell) if "analytic" in d.default else None
+    t = d.push["analytic"].trial(cell, opt.xc_max) if opt is not None and opt.xc_max is not None else None
+    f = t.right if t is not None else None
+    if f is not None:
+        figs.append(figures.figure6(design, cell[3], opt.xc_max, (f.theta1, f.theta2), out, "figure6", d.label,
+                                    f.travel, f.first_contact_yc, named=named))
     else:
-        figs.append(figures.figure6(design, OPTIMUM[3], 0.4, None, out, "figure6", d.label))
+        figs.append(figures.figure6(design, cell[3], 0.4, None, out, "figure6", d.label, named=named))
     return [f for f in figs if f is not None]
 
 

@@ -8,6 +8,7 @@ takes minutes on its own, so the engine's overlays are its stored paths).
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -96,29 +97,45 @@ def _study_agreement(study: list[StudyRow]) -> dict:
     return out
 
 
+def nearest_cell(grid: SweepGrid, cell: tuple) -> tuple:
+    """The grid's design cell (phi1 [deg], phi2 [deg], k1/k2, r/l) nearest to cell: the nearest valid (phi1, phi2)
+    pair (Euclidean in degrees), the nearest k1/k2 (in log) and r/l; ties go to the smaller value."""
+    p1, p2 = min(grid.angles(), key=lambda a: ((a[0] - cell[0]) ** 2 + (a[1] - cell[1]) ** 2, a))
+    k = min(grid.k_ratios, key=lambda v: (abs(math.log(v / cell[2])), v))
+    r = min(grid.radii, key=lambda v: (abs(v - cell[3]), v))
+    return (p1, p2, k, r)
+
+
+def _design_text(cell: tuple) -> str:
+    return f"({cell[0]:g}, {cell[1]:g}), k1/k2 {cell[2]:g}, r/l {cell[3]:g}"
+
+
+NAMED_OVERLAYS = (("paper optimum", OPTIMUM, "max"),
+                  ("Figure 5 example", (10.0, 25.0, 0.1, 0.9), "beyond"),
+                  ("Figure 5 example", (25.0, 40.0, 0.1, 0.9), "beyond"),
+                  ("tip-sticking region", (35.0, 45.0, 10.0, 0.9), "beyond"),
+                  ("small object", (25.0, 45.0, 0.1, 0.1), "max"))
+
+
 def _overlay_cases(scans: dict[str, Scans], default: dict) -> list[dict]:
-    """The six representative trials: (title, design cell, xc) picked from the analytic workspace."""
+    """Representative trials: (title, design cell, xc), each named design replaced by the nearest design of the
+    grid the store was swept on (the title says so), at its (xc)max or its first xc beyond; one case per
+    (cell, xc)."""
     ws = default.get("analytic")
     a = scans.get("analytic")
     if ws is None or a is None:
         return []
     picks = []
-
-    def at(cell, where):
+    for what, named, where in NAMED_OVERLAYS:
+        cell = nearest_cell(ws.grid, named)
         w = ws.cells.get(cell)
-        if w is None:
-            return None
-        xc = w.xc_max if where == "max" else w.xc_beyond
-        return None if xc is None else xc
-
-    for title, cell, where in (("paper optimum (25, 45), k1/k2 0.1, r/l 0.9, at (xc)max", OPTIMUM, "max"),
-                               ("Figure 5 example (10, 25), k1/k2 0.1, r/l 0.9, just outside", (10.0, 25.0, 0.1, 0.9), "beyond"),
-                               ("Figure 5 example (25, 40), k1/k2 0.1, r/l 0.9, just outside", (25.0, 40.0, 0.1, 0.9), "beyond"),
-                               ("tip-sticking region (35, 45), k1/k2 10, r/l 0.9, just outside", (35.0, 45.0, 10.0, 0.9), "beyond"),
-                               ("small object (25, 45), k1/k2 0.1, r/l 0.1, at (xc)max", (25.0, 45.0, 0.1, 0.1), "max")):
-        xc = at(cell, where)
-        if xc is not None:
-            picks.append((title, cell, xc))
+        xc = None if w is None else (w.xc_max if where == "max" else w.xc_beyond)
+        if xc is None or any(c == cell and x == xc for _, c, x in picks):
+            continue
+        name = f"{what} {_design_text(named)}"
+        if cell != named:
+            name += f",\nnearest grid design {_design_text(cell)}"
+        picks.append((f"{name}, {'at (xc)max' if where == 'max' else 'just outside'} xc {xc:g}", cell, xc))
     link1 = [(c, xc, t) for c, trials in a.cells.items() if c[2] == 1.0 and c[3] == 0.5
              for xc, t in trials.items() if t.right.first_contact is ContactSite.LINK1 and t.right.travel > 0.05]
     if link1:

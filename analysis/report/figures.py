@@ -99,7 +99,10 @@ def figure4(ws: Workspace, folder: Path, name: str, what_ran: str, vmax: float |
             if masked.count() >= 4:
                 mappable = ax.contourf(p1, p2, masked, levels=levels, cmap="viridis", extend="neither")
                 lines = ax.contour(p1, p2, masked, levels=levels, colors="k", linewidths=0.4)
-                ax.clabel(lines, lines.levels[::2], fontsize=6, fmt="%.2f")
+                # labels on every fourth level (0.2 l apart) and only where a line is long enough to carry one:
+                # near phi2 = 0 the levels crowd into a narrow band and every label there would overlap
+                ax.clabel(lines, lines.levels[::4], fontsize=6, fmt="%.1f", inline=True, inline_spacing=2,
+                          use_clabeltext=True)
             best, where = ws.maximum(k, r)
             if where:
                 ax.plot(*zip(*where), "w^", ms=4, mec="k", mew=0.5)
@@ -196,42 +199,55 @@ def figure5(ws: Workspace, folder: Path, name: str, what_ran: str, r: float = 0.
 
 
 def path_overlays(cases: list[dict], folder: Path, name: str, what_ran: str) -> FigureFile:
-    """th1(y), th2(y) [deg] of the deciding finger, analytic (solid) against engine (dashed).
+    """th1(y), th2(y) [deg] of the deciding finger, analytic (thin solid) against engine (thick dashed, with a
+    marker at each stored path point, drawn on top), one panel per case that has a path.
 
     cases: dicts with 'title' and, per backend name, a FingerResult (or None) under 'analytic' and 'engine'.
     """
     plt = _plt()
-    n = len(cases)
-    ncol = 3
+    drawn = [c for c in cases if any(c.get(b) is not None and len(c[b].path) for b in ("analytic", "engine"))]
+    n = len(drawn)
+    ncol = max(1, min(3, n))
     nrow = max(1, math.ceil(n / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.0 * nrow), squeeze=False)
-    styles = {"analytic": "-", "engine": "--"}
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.6 * ncol, 3.3 * nrow), squeeze=False)
+    styles = {"analytic": dict(ls="-", lw=1.0, zorder=2, alpha=0.9),
+              "engine": dict(ls="--", lw=2.0, zorder=3, marker="o", ms=3.5, mfc="white", dashes=(4, 2))}
     colours = {"th1": "#0072B2", "th2": "#D55E00"}
-    for ax, case in zip(axes.flat, cases):
-        for backend, ls in styles.items():
+    backends_drawn = set()
+    for ax, case in zip(axes.flat, drawn):
+        for backend, style in styles.items():
             f = case.get(backend)
             if f is None or len(f.path) == 0:
                 continue
+            backends_drawn.add(backend)
             for q in ("th1", "th2"):
-                ax.plot(f.path.y, np.degrees(getattr(f.path, q)), ls, color=colours[q], lw=1.2,
+                ax.plot(f.path.y, np.degrees(getattr(f.path, q)), color=colours[q], **style,
                         label=f"{q} {backend} ({case.get(backend + '_outcome', '?')})")
-        ax.set_title(case["title"], fontsize=8)
+        ax.set_title(case["title"], fontsize=7)
         ax.set_xlabel("travel y since first contact [l]")
         ax.set_ylabel("deflection [deg]")
-        if ax.lines:
-            ax.legend(fontsize=6)
+        ax.legend(fontsize=6)
         ax.grid(alpha=0.3)
     for ax in list(axes.flat)[n:]:
         ax.axis("off")
+    fig.tight_layout()
+    which = {"analytic": "analytic solver thin solid", "engine": "engine thick dashed with a marker per stored point"}
+    shown = ", ".join(which[b] for b in ("analytic", "engine") if b in backends_drawn) or "no paths stored"
+    panels = "one trial" if n == 1 else f"{n} trials"
     caption = ("Path overlays: joint deflections th1 (blue) and th2 (orange) of the deciding finger against travel "
-               "since its first contact, analytic solver solid, engine dashed, for six representative trials "
-               f"(outcomes in the legends). Ran: {what_ran}.")
+               f"since its first contact ({shown}), for {panels} representative of the paper's named designs "
+               "(each the grid design nearest to the named one, as its panel title says); outcomes in the legends. "
+               f"Ran: {what_ran}.")
     return _save(fig, folder, name, caption)
 
 
 def figure6(design: FingerDesign, r: float, xc: float, end_angles: tuple[float, float] | None, folder: Path,
-            name: str, what_ran: str, travel: float | None = None, first_yc: float | None = None) -> FigureFile:
-    """The optimum design drawn at rest (both fingers) and, when given, the right finger at the end of its push."""
+            name: str, what_ran: str, travel: float | None = None, first_yc: float | None = None,
+            named: FingerDesign | None = None) -> FigureFile:
+    """A design drawn at rest (both fingers) and, when given, the right finger at the end of its push.
+
+    named: the design the figure stands for when ``design`` is the grid's nearest to it (said in the caption).
+    """
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5.5, 4.8))
     for sign, label in ((1, "rest pose"), (-1, None)):
@@ -258,9 +274,18 @@ def figure6(design: FingerDesign, r: float, xc: float, end_angles: tuple[float, 
     ax.legend(fontsize=7, loc="upper left")
     ax.set_title(f"Figure 6: phi1={design.phi1_deg:g}, phi2={design.phi2_deg:g} deg, k1/k2={design.k_ratio:g}",
                  fontsize=9)
-    caption = (f"Figure 6: the paper's near-optimum design (phi1 = {design.phi1_deg:g}, phi2 = {design.phi2_deg:g} "
-               f"deg, k1/k2 = {design.k_ratio:g}) at rest, both fingers, and the right finger at the end of its "
-               f"analytic push against the object r/l = {r:g} at xc/l = {xc:g}. Ran: {what_ran}.")
+    pushed = end_angles is not None and first_yc is not None and travel is not None
+    if named is not None and named != design:
+        which = (f"the grid design nearest to the paper's near-optimum ({named.phi1_deg:g}, {named.phi2_deg:g}) deg, "
+                 f"k1/k2 = {named.k_ratio:g}: phi1 = {design.phi1_deg:g}, phi2 = {design.phi2_deg:g} deg, "
+                 f"k1/k2 = {design.k_ratio:g},")
+    else:
+        which = (f"the paper's near-optimum design (phi1 = {design.phi1_deg:g}, phi2 = {design.phi2_deg:g} deg, "
+                 f"k1/k2 = {design.k_ratio:g})")
+    end = (f", and the right finger at the end of its analytic push against the object r/l = {r:g} at its "
+           f"(xc)max, xc/l = {xc:g} (object at first contact solid, at the end dashed)" if pushed else
+           f", rest pose only (the store has no analytic success for it at r/l = {r:g})")
+    caption = f"Figure 6: {which} at rest, both fingers{end}. Ran: {what_ran}."
     return _save(fig, folder, name, caption)
 
 

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import json
-
 from compliant_grasp.analysis.evaluation import LABELS
 from compliant_grasp.models import PAPER_GRID
 
 from .collect import BACKENDS, ReportData
 from .sections import (
-    best_reading_html, convergence_html, disagreements_table, esc, figure_html, study_html, table,
+    best_reading_html, convergence_html, disagreements_table, esc, evidence_text, figure_html, study_html, table,
     verdict_cell, videos_html,
 )
 
@@ -19,13 +17,28 @@ h1{font-size:1.6em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-to
 .verdict{border:2px solid #0072B2;background:#eef5fb;padding:1em;border-radius:6px}
 .verdict p.head{font-size:1.25em;font-weight:bold;margin:0 0 .5em}
 .quick{background:#fff3cd;border:2px solid #E69F00;padding:.6em;font-weight:bold}
-table{border-collapse:collapse;margin:.8em 0;font-size:.85em}
+table{border-collapse:collapse;margin:.8em 0;font-size:.85em;max-width:100%}
+table.study{font-size:.78em}table.study small{white-space:nowrap}
+abbr{text-decoration:underline dotted;cursor:help}ol.legend{font-size:.85em;columns:2;column-gap:2em}
 th,td{border:1px solid #bbb;padding:.25em .5em;text-align:left;vertical-align:top}
 th{background:#f0f0f0}td.num{text-align:right}
 .holds{color:#006d2c;font-weight:bold}.fails{color:#b30000;font-weight:bold}.na{color:#777}
 figure{margin:1.2em 0}figure img{max-width:100%;border:1px solid #ddd}figcaption{font-size:.85em;color:#444}
 code{background:#f4f4f4;padding:0 .2em}
 """
+
+
+def threshold_note(grid) -> str:
+    """Why the 0.01 and 0.02 shares are equal on a coarse xc scan ('' on a scan finer than 0.02 l).
+
+    Both backends' (xc)max lie on the scan's grid, so two of them differ by a whole number of xc steps; with a
+    step above 0.02 l the only difference within either threshold is 0.
+    """
+    if grid.xc_step <= 0.02 + 1e-9:
+        return ""
+    return (f" With this grid's xc step of {grid.xc_step:g} l, (xc)max values differ by whole steps, so both "
+            "thresholds count the same designs (those with equal (xc)max): the two shares are equal by "
+            "construction.")
 
 
 def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, beyond_html: str, summaries,
@@ -41,7 +54,8 @@ def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, 
                  f"fingers=independent): " + "; ".join(
                      f"{esc(b)}: {sum(c.verdict is True for c in cs)} hold, {sum(c.verdict is False for c in cs)} do not, "
                      f"{sum(c.verdict is None for c in cs)} not evaluable" for b, cs in d.claims.items()) + ".</p>"
-                 + best_reading_html(d.study) + "</div>")
+                 + best_reading_html(d.study) + (f"<p>{threshold_note(d.grid).strip()}</p>" if threshold_note(d.grid)
+                                                 and d.agreement is not None else "") + "</div>")
     parts.append(f"<p>Ran: {esc(d.label)}. Package version {esc(version)}; store <code>{esc(store_path)}</code> "
                  f"({size_bytes / 1e6:.1f} MB; " + ", ".join(f"{esc(b)} {len(r)} trials" for b, r in d.rows.items())
                  + f"). Generated {esc(generated)}.</p>")
@@ -64,7 +78,7 @@ def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, 
                              for a in LABELS]))
         parts.append(f"<p>(xc)max agrees within 0.01 for {agreement.within_001} of {agreement.designs} designs "
                      f"({100 * agreement.share_001:.1f} %) and within 0.02 for {agreement.within_002} "
-                     f"({100 * agreement.share_002:.1f} %); no success counts as 0.</p>")
+                     f"({100 * agreement.share_002:.1f} %); no success counts as 0.{threshold_note(d.grid)}</p>")
         parts.append("<p>Largest disagreements:</p>" + disagreements_table(agreement.largest))
         if agreement_nd is not None and agreement_nd.designs:
             parts.append(f"<p>Without the degenerate designs (phi1 = 0 or phi2 = 0): within 0.01 for "
@@ -107,7 +121,7 @@ def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, 
         for b in BACKENDS:
             if b in d.claims:
                 cb = d.claims[b][i]
-                cells.append(f"{verdict_cell(cb.verdict)}<br><small>{esc(json.dumps(cb.numbers, default=str))}</small>")
+                cells.append(f"{verdict_cell(cb.verdict)}<br><small>{evidence_text(cb.numbers)}</small>")
             else:
                 cells.append('<span class="na">no trials</span>')
         claim_rows.append(cells)

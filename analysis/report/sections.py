@@ -19,8 +19,9 @@ def esc(text) -> str:
     return html.escape(str(text))
 
 
-def table(headers, rows, cls="") -> str:
-    head = "".join(f"<th>{esc(h)}</th>" for h in headers)
+def table(headers, rows, cls="", raw_headers: bool = False) -> str:
+    """An HTML table; cells are HTML already, headers are escaped unless raw_headers."""
+    head = "".join(f"<th>{h if raw_headers else esc(h)}</th>" for h in headers)
     body = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>" for row in rows)
     return f'<table class="{cls}"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
 
@@ -41,9 +42,10 @@ def disagreements_table(largest) -> str:
          for d in largest])
 
 
-def verdict_cell(v) -> str:
+def verdict_cell(v, short: bool = False) -> str:
     cls = {True: "holds", False: "fails", None: "na"}[v]
-    text = {True: "holds", False: "does not hold", None: "not evaluable"}[v]
+    text = ({True: "yes", False: "no", None: "n/e"} if short else
+            {True: "holds", False: "does not hold", None: "not evaluable"})[v]
     return f'<span class="{cls}">{text}</span>'
 
 
@@ -64,27 +66,79 @@ def best_reading_html(study) -> str:
             + "; ".join(lines) + ".</p>")
 
 
+def num(v) -> str:
+    """A number for reading: 3 significant digits (integers and non-numbers as they are)."""
+    if isinstance(v, bool) or v is None:
+        return str(v)
+    if isinstance(v, float):
+        return "n/a" if math.isnan(v) else f"{v:.3g}"
+    return str(v)
+
+
+def evidence_text(value) -> str:
+    """A claim's numbers as ``key: value`` text (HTML-escaped): dicts one entry per line, nested dicts as
+    ``key value`` pairs, sequences in parentheses, numbers to 3 significant digits."""
+
+    def flat(v) -> str:
+        if isinstance(v, dict):
+            return "; ".join(f"{k} {flat(x)}" for k, x in v.items())
+        if isinstance(v, (list, tuple)):
+            return "(" + ", ".join(flat(x) for x in v) + ")"
+        return num(v)
+
+    if isinstance(value, dict):
+        return "<br>".join(f"{esc(k)}: {esc(flat(v))}" for k, v in value.items())
+    return esc(flat(value))
+
+
+def claim_labels(claims) -> list[str]:
+    """Short column labels C1, C2, ... for the claims, in their order."""
+    return [f"C{i + 1}" for i in range(len(claims))]
+
+
+def claims_legend(claims) -> str:
+    """The legend of the short claim labels: label, the claim's text and its id."""
+    items = "".join(f"<li><b>{lab}</b> ({esc(c.id)}): {esc(c.claim)}</li>"
+                    for lab, c in zip(claim_labels(claims), claims))
+    return f"<ol class='legend'>{items}</ol>"
+
+
+def _reading_cells(r) -> list[str]:
+    return [esc(r.backend), esc(r.policy.value), esc(r.reading.name), esc(r.fingers.value.replace("_", " "))]
+
+
 def study_html(study, agreement) -> str:
+    """The reading study as two tables that fit the page: the per-panel maxima of (xc)max, then the claims
+    (short labels C1..Cn, the claim's text on hover and in the legend below)."""
     if not study:
         return "<p>No stored trials.</p>"
     panels = list(study[0].maxima)
-    claim_ids = [c.id for c in study[0].claims]
-    headers = ["backend", "link1_policy", "closure", "fingers"] + [f"k={k:g}, r={r:g}" for k, r in panels] + \
-        ["scans complete", "claims holding", "xc agreement within 0.02"] + claim_ids
-    rows = []
+    claims = study[0].claims
+    labels = claim_labels(claims)
+    reading = ["backend", "link 1", "closure", "fingers"]
+    max_rows = []
     for r in study:
-        cells = [esc(r.backend), esc(r.policy.value), esc(r.reading.name), esc(r.fingers.value)]
+        cells = _reading_cells(r)
         for p in panels:
             v, where = r.maxima[p]
-            at = ", ".join(f"({a:g},{b:g})" for a, b in where[:3]) + (" ..." if len(where) > 3 else "")
+            at = " ".join(f"({a:g},{b:g})" for a, b in where[:2]) + (" ..." if len(where) > 2 else "")
             cells.append(f"{fmt(v)}<br><small>{esc(at)}</small>")
-        cells.append(f"{100 * r.complete_share:.0f} %")
-        cells.append(f"{r.holds}/{len(r.claims)}")
+        max_rows.append(cells)
+    maxima = table(reading + [f"k1/k2 {k:g}<br>r/l {r:g}" for k, r in panels], max_rows, "study", raw_headers=True)
+    claim_rows = []
+    for r in study:
+        cells = _reading_cells(r) + [f"{100 * r.complete_share:.0f} %", f"{r.holds}/{len(r.claims)}"]
         a = agreement.get((r.policy, r.reading.name, r.fingers))
         cells.append(fmt(100 * a.share_002, 0) + " %" if a is not None and a.designs else "n/a")
-        cells += [verdict_cell(c.verdict) for c in r.claims]
-        rows.append(cells)
-    return table(headers, rows, "study")
+        cells += [verdict_cell(c.verdict, short=True) for c in r.claims]
+        claim_rows.append(cells)
+    heads = reading + ["scans complete", "claims holding", "(xc)max within 0.02"] + [
+        f"<abbr title='{esc(c.claim)}'>{lab}</abbr>" for lab, c in zip(labels, claims)]
+    verdicts = table(heads, claim_rows, "study", raw_headers=True)
+    return ("<p>Maxima of (xc)max [l] per panel, with up to two of the designs (phi1, phi2) [deg] where each "
+            "lies:</p>" + maxima + "<p>The paper's claims under each reading (columns C1 to "
+            f"C{len(claims)}, listed below; yes: holds, no: does not hold, n/e: not evaluable):</p>" + verdicts
+            + claims_legend(claims))
 
 
 def convergence_html(conv) -> str:
