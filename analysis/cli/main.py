@@ -10,7 +10,7 @@ import sys
 
 from compliant_grasp.models import CompliantGraspError, ParameterError
 
-from . import commands, study_commands
+from . import commands, sample_commands, study_commands
 from .parser import build_parser
 
 COMMANDS = {
@@ -27,6 +27,7 @@ COMMANDS = {
     "trial": commands.cmd_trial,
     "xcmax": commands.cmd_xcmax,
     "render": commands.cmd_render,
+    "samples": sample_commands.cmd_samples,
 }
 
 

@@ -12,6 +12,8 @@ import sys
 
 from compliant_grasp.models import ClosureReading, FingersOption, JamRule, Link1Policy, ParameterError
 
+from .sample_commands import add_parser as add_samples_parser
+
 BACKENDS = ("analytic", "engine")
 
 
@@ -254,4 +256,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--store-dir", default="results/speed_certificate",
                    help="with --grid-step: folder of the per-setting stores (reruns resume)")
     p.add_argument("--json", action="store_true")
+    add_samples_parser(sub)
     return parser
+
