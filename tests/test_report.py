@@ -141,9 +141,11 @@ def test_claim_evidence_is_key_value_text_with_three_significant_digits():
     from compliant_grasp.analysis.report.sections import evidence_text
 
     text = evidence_text({"drop_percent": 0.09999999999999998, "k=0.1 (10, 25)": {"xc_max": 0.4000000001,
-                          "outcome": "deflection_limit"}, "at": [(25.0, 45.0), (30.0, 45.0)], "n": 3})
-    assert text.split("<br>") == ["drop_percent: 0.1", "k=0.1 (10, 25): xc_max 0.4; outcome deflection_limit",
-                                  "at: ((25, 45), (30, 45))", "n: 3"]
+                          "outcome": "deflection_limit"}, "at": [(25.0, 45.0), (30.0, 45.0)], "n": 3,
+                          "maxima": {0.1: {0.5: 0.9500000000000001, 0.9: 0.85}, 1.0: {0.5: 0.9}}})
+    assert text.split("<br>") == ["drop_percent: 0.1", "k=0.1 (10, 25): xc_max: 0.4; outcome: deflection_limit",
+                                  "at: ((25, 45), (30, 45))", "n: 3",
+                                  "maxima: 0.1 (0.5: 0.95, 0.9: 0.85); 1.0 (0.5: 0.9)"]
     assert evidence_text({"x": 123456.0}) == "x: 1.23e+05"
 
 

@@ -76,18 +76,18 @@ def num(v) -> str:
 
 
 def evidence_text(value) -> str:
-    """A claim's numbers as ``key: value`` text (HTML-escaped): dicts one entry per line, nested dicts as
-    ``key value`` pairs, sequences in parentheses, numbers to 3 significant digits."""
+    """A claim's numbers as ``key: value`` text (HTML-escaped): a dict one entry per line, a nested dict as
+    ``key (inner key: value, ...)``, sequences in parentheses, numbers to 3 significant digits."""
 
-    def flat(v) -> str:
+    def flat(v, sep=", ") -> str:
         if isinstance(v, dict):
-            return "; ".join(f"{k} {flat(x)}" for k, x in v.items())
+            return sep.join(f"{k} ({flat(x)})" if isinstance(x, dict) else f"{k}: {flat(x)}" for k, x in v.items())
         if isinstance(v, (list, tuple)):
             return "(" + ", ".join(flat(x) for x in v) + ")"
         return num(v)
 
     if isinstance(value, dict):
-        return "<br>".join(f"{esc(k)}: {esc(flat(v))}" for k, v in value.items())
+        return "<br>".join(f"{esc(k)}: {esc(flat(v, '; '))}" for k, v in value.items())
     return esc(flat(value))
 
 
