@@ -19,7 +19,7 @@ h1{font-size:1.6em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-to
 .quick{background:#fff3cd;border:2px solid #E69F00;padding:.6em;font-weight:bold}
 table{border-collapse:collapse;margin:.8em 0;font-size:.85em;max-width:100%}
 table.study{font-size:.78em}table.study small{white-space:nowrap}
-abbr{text-decoration:underline dotted;cursor:help}ol.legend{font-size:.85em;columns:2;column-gap:2em}
+abbr{text-decoration:underline dotted;cursor:help}ol.legend{font-size:.85em;columns:2;column-gap:2em}ol.legend li{break-inside:avoid}
 th,td{border:1px solid #bbb;padding:.25em .5em;text-align:left;vertical-align:top}
 th{background:#f0f0f0}td.num{text-align:right}
 .holds{color:#006d2c;font-weight:bold}.fails{color:#b30000;font-weight:bold}.na{color:#777}
