@@ -14,7 +14,7 @@ import sys
 from compliant_grasp.analysis.store import StoreError
 from compliant_grasp.models import CompliantGraspError, ParameterError
 
-from . import commands, study_commands
+from . import commands, sample_commands, study_commands
 from .parser import build_parser
 
 COMMANDS = {
@@ -31,6 +31,7 @@ COMMANDS = {
     "trial": commands.cmd_trial,
     "xcmax": commands.cmd_xcmax,
     "render": commands.cmd_render,
+    "samples": sample_commands.cmd_samples,
 }
 
 

@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from compliant_grasp.models import ClosureReading, FingersOption, Outcome
+from compliant_grasp.models import ClosureReading, FingersOption
 
 from .workspace import Scans, Workspace
 
