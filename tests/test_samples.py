@@ -18,8 +18,6 @@ _FIGURE4 = ("drawn from a store of the full 5-deg grid of both backends: rerun `
             "figure4 --figure4-store STORE` after a full-grid validate run")
 KNOWN_STALE = {
     "figure4_analytic_5deg.png": _FIGURE4, "figure4_engine_5deg.png": _FIGURE4, "figure4_difference_5deg.png": _FIGURE4,
-    "paper_optimum.gif": ("the renderer's orthographic camera frames only the object on MuJoCo 4.1: rerun "
-                          "`compliant-grasp samples --only gif` once the camera is fixed"),
 }
 
 
