@@ -25,14 +25,13 @@ def _fixture_trials():
 # The one named change of the stop rule since the fixture was recorded (problem.md section 2.5): an object that
 # reaches the face touching only link 1 lying on it (phi1 = 0) is no_contact, no longer deflection_limit.
 FACE_ONLY_BEFORE = "the object touches the finger only at the robot face"
+FACE_ONLY_NOW = solver.MESSAGES[kernel.MSG_FACE_AT_CONTACT]
 
 
-def _expected(want: dict, message_now: str) -> dict:
+def _expected(want: dict) -> dict:
     """The fixture's record of a finger, with the named phi1 = 0 change applied."""
     if want["message"].startswith(FACE_ONLY_BEFORE):
-        return {**want, "ending": "no_contact",
-                "message": message_now if message_now.startswith("the object reaches the robot face touching only link 1")
-                else "(the new phi1 = 0 message)"}
+        return {**want, "ending": "no_contact", "message": FACE_ONLY_NOW}
     return want
 
 
@@ -43,7 +42,7 @@ def test_stop_reproduces_the_fixture_exactly():
         t = solver.run_trial(d, GraspObject(row["r"], row["xc"]),
                              Scenario(link1_policy=row["link1_policy"], jam_rule="stop"))
         for f in (t.right, t.left):
-            want = _expected(row["fingers"][f.finger.value], f.message)
+            want = _expected(row["fingers"][f.finger.value])
             where = f"{row} {f.finger.value}"
             assert f.ending.value == want["ending"], where
             assert f.message == want["message"], where
@@ -58,7 +57,7 @@ def test_snap_changes_only_the_pushes_that_stop_jams():
         d = FingerDesign(row["phi1_deg"], row["phi2_deg"], row["k_ratio"])
         t = solver.run_trial(d, GraspObject(row["r"], row["xc"]), Scenario(link1_policy=row["link1_policy"]))
         for f in (t.right, t.left):
-            want = _expected(row["fingers"][f.finger.value], f.message)
+            want = _expected(row["fingers"][f.finger.value])
             where = f"{row} {f.finger.value}"
             if want["ending"] != "jammed":
                 assert f.snaps == () and f.ending.value == want["ending"] and f.message == want["message"], where
