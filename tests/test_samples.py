@@ -14,11 +14,7 @@ SAMPLES_DIR = ROOT / "videos" / "samples"
 
 # Samples known to be older than their drawing code, with what regenerates them. Once one is regenerated its
 # xfail turns into a pass, which strict=True reports as a failure until its entry is removed here.
-_FIGURE4 = ("drawn from a store of the full 5-deg grid of both backends: rerun `compliant-grasp samples --only "
-            "figure4 --figure4-store STORE` after a full-grid validate run")
-KNOWN_STALE = {
-    "figure4_analytic_5deg.png": _FIGURE4, "figure4_engine_5deg.png": _FIGURE4, "figure4_difference_5deg.png": _FIGURE4,
-}
+KNOWN_STALE: dict[str, str] = {}  # a sample listed here (file -> how to remake it) is expected to be stale
 
 
 def _params():
