@@ -12,7 +12,7 @@ def test_a_failing_video_step_is_reported_from_the_child(tmp_path):
     stream = io.StringIO()
     clips = report_videos(broken, tmp_path / "report", QUICK_GRID, stream)
     assert clips["status"] == "failed"
-    assert "not a database" in clips["message"]
+    assert "is not an SQLite database" in clips["message"]  # the store refuses the file with one line
     assert stream.getvalue().startswith("videos failed: ")
     assert not (tmp_path / "report" / "videos").exists()
 
