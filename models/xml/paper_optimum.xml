@@ -5,31 +5,17 @@
 
  Why each physics option has its value:
  gravity 0 0 0: the paper's grasp is planar and quasi-static; only springs and contacts act.
- timestep=0.0025 s, push_speed=0.1 l/s: 0.00025 l of
-   travel per step. compliant-grasp convergence: on its six trials a further halving of
-   the speed changes no outcome and moves th1, th2 by < 0.5 deg from 0.4 l/s down. Whole xc
-   scans of the 15-deg sub-grid (convergence --grid-step 15) certify 0.1 l/s off the
-   degenerate edges: halving the speed moves (xc)max by more than one xc step in 15 of 252
-   cells from 0.2 l/s (3 of the 135 with phi1, phi2 > 0) and in 9 from 0.1 l/s, all of them
-   straight fingers (phi2 = 0), the knee bifurcation whose branch flips with any
-   perturbation, the speed among them (results/speed_certificate/certificate.json, in the
-   report). timestep 0.005 s is not certified, not even off those edges: halving the speed
-   at it moves 21 and 3 of those 135 cells beyond one step, halving the time step at
-   0.05 l/s moves 6, and it gives 4-13x the penetration errors; it passes on the six trials.
- Why the contacts chatter: MuJoCo's convex friction model can only slide by moving apart
-   in the normal direction (about mu x the slip), so with mu = 2 a sliding link lifts off by
-   ~1e-4..1e-3 l every few steps and the joint springs press it back; without friction
-   the push is smooth. The mean path is unaffected (the engine tracks the analytic
-   deflections to ~0.1 deg), so contact is detected within touch_margin (pair gap) and
-   classified every step (check_every) rather than damped away by unphysical settings.
+ timestep=0.0025 s, push_speed=0.1 l/s (0.00025 l of travel per step):
+   the speed and time step chosen by the convergence certificate (compliant-grasp convergence).
+ Contacts chatter by design: MuJoCo's convex friction slides only by moving apart in the normal
+   direction (about mu x the slip), so a sliding link lifts off and is pressed back; contact is
+   therefore detected within touch_margin (pair gap) and classified every step (check_every).
  integrator=implicitfast: joint damping and the base drive's velocity gain are integrated
    implicitly, so the light, heavily damped fingers stay stable at this step.
  cone=elliptic, impratio=10: an elliptic cone with friction impedance 10x the
    normal one keeps a sticking tip from creeping (MuJoCo's advice for contact without slip).
  noslip_iterations=3: the noslip post-solver removes the soft contact's creep of
-   a sticking tip: without it, each halving of the push speed grew (xc)max by 0.02-0.05 l on
-   soft-base designs (more creep per unit travel), away from the analytic value; 3, 10 and 30
-   iterations give identical scans.
+   a sticking tip, which would otherwise grow with the travel at any push speed.
  solver=newton, iterations=100, tolerance=1e-10: contact forces converged
    to far below the k2 force scale, so fn and ft are quasi-static equilibrium forces.
  contact solref=[0.01, 1.0], solimp=[0.99, 0.9999, 0.001, 0.5, 2.0]: solref[0] >= 2 timesteps for
