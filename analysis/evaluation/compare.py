@@ -61,17 +61,12 @@ def confusion(a: Scans, b: Scans, reading: ClosureReading = ClosureReading(None)
               fingers: FingersOption = FingersOption.INDEPENDENT, keep: Callable[[Cell], bool] | None = None) -> Confusion:
     """The outcome confusion matrix over every trial stored for both backends (of the cells keep accepts)."""
     counts = {x: {y: 0 for y in LABELS} for x in LABELS}
-    for cell, trials in a.cells.items():
+    for cell, _, ta, tb in a.matched(b):
         if keep is not None and not keep(cell):
             continue
-        other = b.cells.get(cell, {})
-        for xc, ta in trials.items():
-            tb = other.get(xc)
-            if tb is None:
-                continue
-            oa = ta.trial().outcome_under(reading, fingers)[0]
-            ob = tb.trial().outcome_under(reading, fingers)[0]
-            counts[_label(oa)][_label(ob)] += 1
+        oa = ta.trial().outcome_under(reading, fingers)[0]
+        ob = tb.trial().outcome_under(reading, fingers)[0]
+        counts[_label(oa)][_label(ob)] += 1
     return Confusion(a.backend, b.backend, reading.name, fingers.value, counts)
 
 

@@ -96,17 +96,12 @@ def snap_decided(snap: Scans, stop: Scans, reading: ClosureReading = ClosureRead
     """Compare one backend's trials under jam_rule=snap and stop, trial by trial, under one reading."""
     compared = 0
     per_cell, changes = Counter(), Counter()
-    for cell, trials in snap.cells.items():
-        other = stop.cells.get(cell, {})
-        for xc, ts in trials.items():
-            tt = other.get(xc)
-            if tt is None:
-                continue
-            compared += 1
-            a, b = _label(stop.outcome(tt, reading, fingers)[0]), _label(snap.outcome(ts, reading, fingers)[0])
-            if a != b:
-                per_cell[cell] += 1
-                changes[(a, b)] += 1
+    for cell, _, ts, tt in snap.matched(stop):
+        compared += 1
+        a, b = _label(stop.outcome(tt, reading, fingers)[0]), _label(snap.outcome(ts, reading, fingers)[0])
+        if a != b:
+            per_cell[cell] += 1
+            changes[(a, b)] += 1
     return SnapDecided(compared, dict(per_cell), dict(changes))
 
 
@@ -151,29 +146,23 @@ def snap_matches(a: Scans, b: Scans, n_examples: int = 5) -> SnapMatches:
     """Pair the snaps of two backends push by push over their matched trials."""
     pushes = only_a = only_b = both = matched = near = 0
     same, snapped_both, pairs = [], [], Counter()
-    for cell in sorted(a.cells):
-        other = b.cells.get(cell, {})
-        for xc in sorted(a.cells[cell], reverse=True):
-            tb = other.get(xc)
-            if tb is None:
+    for cell, xc, ta, tb in a.matched(b, ordered=True):
+        for fa, fb in ((ta.right, tb.right), (ta.left, tb.left)):
+            if Ending.NO_CONTACT in (fa.ending, fb.ending):
                 continue
-            ta = a.cells[cell][xc]
-            for fa, fb in ((ta.right, tb.right), (ta.left, tb.left)):
-                if Ending.NO_CONTACT in (fa.ending, fb.ending):
-                    continue
-                pushes += 1
-                if fa.snaps and fb.snaps:
-                    both += 1
-                    snapped_both.append((cell, xc, fa.finger))
-                    near += _same_snap(fa, fb, landing=False)
-                    pairs[(fa.snaps[0].landed.value, fb.snaps[0].landed.value)] += 1
-                    if _same_snap(fa, fb):
-                        matched += 1
-                        same.append((cell, xc, fa.finger))
-                elif fa.snaps:
-                    only_a += 1
-                elif fb.snaps:
-                    only_b += 1
+            pushes += 1
+            if fa.snaps and fb.snaps:
+                both += 1
+                snapped_both.append((cell, xc, fa.finger))
+                near += _same_snap(fa, fb, landing=False)
+                pairs[(fa.snaps[0].landed.value, fb.snaps[0].landed.value)] += 1
+                if _same_snap(fa, fb):
+                    matched += 1
+                    same.append((cell, xc, fa.finger))
+            elif fa.snaps:
+                only_a += 1
+            elif fb.snaps:
+                only_b += 1
     picks = sorted(same or snapped_both, key=lambda e: (e[0][0] == 0.0 or e[0][1] == 0.0, e[0], -e[1]))
     examples = tuple(picks[:n_examples])
     return SnapMatches(a.backend, b.backend, pushes, only_a, only_b, both, matched, near, dict(pairs), examples)

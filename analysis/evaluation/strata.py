@@ -131,18 +131,13 @@ def strata(a: Scans, b: Scans, wa: Workspace, wb: Workspace, reading: ClosureRea
     """
     matched = {s: 0 for s in STRATA}
     agreeing = {s: 0 for s in STRATA}
-    for cell, trials in a.cells.items():
-        other = b.cells.get(cell, {})
-        for xc, ta in trials.items():
-            tb = other.get(xc)
-            if tb is None:
-                continue
-            oa, _ = a.outcome(ta, reading, fingers)
-            ob, _ = b.outcome(tb, reading, fingers)
-            snapped = _deciding_snapped(a, ta, reading, fingers) or _deciding_snapped(b, tb, reading, fingers)
-            s = trial_stratum(cell, snapped)
-            matched[s] += 1
-            agreeing[s] += oa == ob
+    for cell, _, ta, tb in a.matched(b):
+        oa, _ = a.outcome(ta, reading, fingers)
+        ob, _ = b.outcome(tb, reading, fingers)
+        snapped = _deciding_snapped(a, ta, reading, fingers) or _deciding_snapped(b, tb, reading, fingers)
+        s = trial_stratum(cell, snapped)
+        matched[s] += 1
+        agreeing[s] += oa == ob
     designs = {s: 0 for s in STRATA}
     w1 = {s: 0 for s in STRATA}
     w2 = {s: 0 for s in STRATA}

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter, defaultdict
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -51,6 +52,16 @@ class Scans:
 
     def trial(self, cell: Cell, xc: float) -> StoredTrial | None:
         return self.cells.get(cell, {}).get(round(xc, 9))
+
+    def matched(self, other: "Scans", ordered: bool = False) -> Iterator[tuple[Cell, float, StoredTrial, StoredTrial]]:
+        """(cell, xc, this trial, other's trial) for every trial both scans hold; with ordered, the cells sorted
+        and each scan from outside in, else in storage order."""
+        for cell in (sorted(self.cells) if ordered else self.cells):
+            mine, theirs = self.cells[cell], other.cells.get(cell, {})
+            for xc in (sorted(mine, reverse=True) if ordered else mine):
+                t = theirs.get(xc)
+                if t is not None:
+                    yield cell, xc, mine[xc], t
 
     def ordered(self, cell: Cell, design) -> tuple[list[tuple[float, StoredTrial]], bool]:
         """The cell's stored trials along its xc scan from outside in, up to the first missing value,
