@@ -641,16 +641,12 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, snap, h_max, dth_max,
             info[I_MESSAGE] = MSG_FN_ZERO if ev == EV_FN else MSG_PASSED
             break
         if ev == EV_NO_SOLUTION:
-            if snap:  # jam_rule 'snap': the equilibrium branch has ended, the finger jumps
-                go_on, n, kind, y = _after_loss(kind, sol, y, n, p, ref, trial, mid, work, jout, trace, snaps, book,
-                                                ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, info)
-                if go_on:
-                    y_prev = -1.0
-                    h = 1e-8
-                    continue
-                break
-            info[I_ENDING] = END_JAMMED
-            info[I_MESSAGE] = MSG_NO_CONTINUATION
+            go_on, n, kind, y = _lost(snap, MSG_NO_CONTINUATION, kind, sol, y, n, p, ref, trial, mid, work, jout, trace, snaps,
+                                       book, ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, info)
+            if go_on:
+                y_prev = -1.0
+                h = 1e-8
+                continue
             break
         if ev == EV_CONE:
             # leave the cone on the side the force is heading: the one sliding direction through this point
@@ -675,44 +671,32 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, snap, h_max, dth_max,
         last_switch = y
         switches += 1
         if chatter >= CHATTER:
-            if snap:  # jam_rule 'snap': the equilibrium branch has ended, the finger jumps
-                go_on, n, kind, y = _after_loss(kind, sol, y, n, p, ref, trial, mid, work, jout, trace, snaps, book,
-                                                ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, info)
-                if go_on:
-                    y_prev = -1.0
-                    h = 1e-8
-                    continue
-                break
-            info[I_ENDING] = END_JAMMED
-            info[I_MESSAGE] = MSG_CHATTER
+            go_on, n, kind, y = _lost(snap, MSG_CHATTER, kind, sol, y, n, p, ref, trial, mid, work, jout, trace, snaps,
+                                       book, ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, info)
+            if go_on:
+                y_prev = -1.0
+                h = 1e-8
+                continue
             break
         q0 = _enter(new, sol, y, p, ref, work)
         if not solve(new, q0, y, p, ref, trial, work):
-            if snap:  # jam_rule 'snap': the equilibrium branch has ended, the finger jumps
-                go_on, n, kind, y = _after_loss(kind, sol, y, n, p, ref, trial, mid, work, jout, trace, snaps, book,
-                                                ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, info)
-                if go_on:
-                    y_prev = -1.0
-                    h = 1e-8
-                    continue
-                break
-            info[I_ENDING] = END_JAMMED
-            info[I_MESSAGE] = MSG_NO_CONTINUATION
+            go_on, n, kind, y = _lost(snap, MSG_NO_CONTINUATION, kind, sol, y, n, p, ref, trial, mid, work, jout, trace, snaps,
+                                       book, ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, info)
+            if go_on:
+                y_prev = -1.0
+                h = 1e-8
+                continue
             break
         if ev == EV_SLIP:
             # decide the graze: the stick must be inside the cone a little further on
             if not reach(new, trial, y, y + REVERSAL_PROBE, 0.0, p, ref, mid, work, dth_max) or \
                     p[P_MU] * mid[FN] - abs(mid[FT]) < 0.0:
-                if snap:  # jam_rule 'snap': the equilibrium branch has ended, the finger jumps
-                    go_on, n, kind, y = _after_loss(kind, sol, y, n, p, ref, trial, mid, work, jout, trace, snaps, book,
-                                                    ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, info)
-                    if go_on:
-                        y_prev = -1.0
-                        h = 1e-8
-                        continue
-                    break
-                info[I_ENDING] = END_JAMMED
-                info[I_MESSAGE] = MSG_REVERSAL
+                go_on, n, kind, y = _lost(snap, MSG_REVERSAL, kind, sol, y, n, p, ref, trial, mid, work, jout, trace, snaps,
+                                           book, ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, info)
+                if go_on:
+                    y_prev = -1.0
+                    h = 1e-8
+                    continue
                 break
             ref[R_GRACE] = y + REVERSAL_PROBE
         kind = new
@@ -730,6 +714,19 @@ def push(phi1, phi2, kr, r, xc, mu, actuate, snap, h_max, dth_max,
     info[I_TRIED] = tried
     info[I_SNAPS] = book[0]
     return n
+
+
+@njit(cache=True)
+def _lost(snap, stop_message, kind, sol, y, n, p, ref, trial, mid, work, jout, trace, snaps, book,
+          ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, info):
+    """Equilibrium lost in state kind at travel y: under jam_rule 'snap' the finger jumps (:func:`_after_loss`),
+    under 'stop' the push ends jammed with stop_message. Returns (go_on, n, kind, y) as _after_loss does."""
+    if snap:
+        return _after_loss(kind, sol, y, n, p, ref, trial, mid, work, jout, trace, snaps, book,
+                           ys, th1s, th2s, states, pxs, pys, fns, fts, contacts, info)
+    info[I_ENDING] = END_JAMMED
+    info[I_MESSAGE] = stop_message
+    return False, n, kind, y
 
 
 @njit(cache=True)
