@@ -11,6 +11,7 @@ from .options import EQUATOR, TWO_POINT, ClosureReading, FingersOption, JamRule,
 from .outcomes import ContactSite, ContactState, Finger, Outcome, Status
 from .params import EngineOptions, FingerDesign, GraspObject, Scenario
 from .queue import TrialQueue
+from .scan_plan import SCAN_KINDS, EngineScan, Replay, replay
 from .versioning import package_version, source_version
 from .results import ContactPoint, Ending, FingerPath, FingerResult, SnapEvent, TrialResult, actuate_reusable, combine_fingers
 
@@ -19,6 +20,6 @@ __all__ = [
     "ClosureReading", "CompliantGraspError", "ContactPoint", "ContactSite", "ContactState",
     "EQUATOR", "Ending", "EngineOptions", "Finger", "FingerDesign", "FingerPath", "FingerResult",
     "FingersOption", "GraspObject", "JamRule", "Link1Policy", "MissingDependencyError", "Outcome", "ParameterError",
-    "Scenario", "SnapEvent", "Status", "SweepGrid", "TrialQueue", "XcMax", "xc_max_from", "xc_scan", "TWO_POINT", "TrialResult", "actuate_reusable", "closure_holds", "combine_fingers",
+    "EngineScan", "Replay", "SCAN_KINDS", "replay", "Scenario", "SnapEvent", "Status", "SweepGrid", "TrialQueue", "XcMax", "xc_max_from", "xc_scan", "TWO_POINT", "TrialResult", "actuate_reusable", "closure_holds", "combine_fingers",
     "contact_beta", "package_version", "source_version", "link_angles", "mirror_x", "rest_reach", "right_finger_points",
 ]

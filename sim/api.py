@@ -23,9 +23,11 @@ def run_trial(design: FingerDesign, obj: GraspObject, scenario: Scenario, readin
     return replace(result, reading=ClosureReading.parse(reading), fingers=FingersOption.parse(fingers))
 
 
-def run_trials(specs: Iterable[Spec], options: EngineOptions | None = None) -> Iterator[list[TrialResult]]:
-    """Many trials on one batch on every CPU (see :func:`.driver.run_trials`), each group as it finishes."""
-    return driver.run_trials(specs, options)
+def run_trials(specs: Iterable[Spec], options: EngineOptions | None = None,
+               stats: dict | None = None) -> Iterator[list[TrialResult]]:
+    """Many trials on one batch on every CPU (see :func:`.driver.run_trials`), each group as it finishes;
+    ``stats['steps']`` accumulates the substeps simulated when stats is given."""
+    return driver.run_trials(specs, options, stats=stats)
 
 
 def xc_max(design: FingerDesign, r: float, scenario: Scenario, reading: ClosureReading = TWO_POINT,

@@ -4,7 +4,10 @@ The right finger at xc: two-point contact for xc below ``edge`` (its larger
 contact angle grows as xc shrinks, so stricter readings succeed further in),
 otherwise released while xc is within reach, else no contact. The left finger
 (the right one at -xc) touches only when xc < r, then ends at the deflection
-limit. ``shift`` moves the edge, to make a second backend that disagrees.
+limit. ``shift`` moves the edge, to make a second backend that disagrees;
+``speed_shift`` moves it with the push speed (by speed_shift per 0.3 l/s above
+0.1 l/s, outwards where phi2 is a multiple of 10 deg, inwards elsewhere), to
+stand for a speed-dependent engine.
 
 Designs with phi1 >= 45 deg lose equilibrium on the right finger's two-point
 branch at travel ``SNAP_TRAVEL`` (+ ``snap_dt``): under ``jam_rule=snap`` the
@@ -36,8 +39,9 @@ SNAP_TRAVEL = 0.1  # travel of the fake's snap [l]
 JAM_MESSAGE = "jammed: no quasi-static state continues the path"
 
 
-def fake_trial(design, obj, scenario, backend="fake", shift=0.0, snap_dt=0.0) -> TrialResult:
+def fake_trial(design, obj, scenario, backend="fake", shift=0.0, snap_dt=0.0, speed_shift=0.0) -> TrialResult:
     edge = 0.2 + 0.002 * design.phi2_deg + shift + (0.02 if design.k_ratio < 1 else 0.0)
+    edge += speed_shift * (scenario.push_speed - 0.1) / 0.3 * (1 if design.phi2_deg % 10 == 0 else -1)
     reach = rest_reach(design) + obj.r
     link1 = obj.xc < 0.1
     actuated = link1 and scenario.link1_policy.value == "actuate"
@@ -73,11 +77,12 @@ def fake_trial(design, obj, scenario, backend="fake", shift=0.0, snap_dt=0.0) ->
     return TrialResult(backend, design, obj, scenario, right, left)
 
 
-def fake_runner(name="fake", options=None, chunk=None, delay=0.0, shift=0.0, stop=None, snap_dt=0.0) -> Runner:
+def fake_runner(name="fake", options=None, chunk=None, delay=0.0, shift=0.0, stop=None, snap_dt=0.0,
+                speed_shift=0.0) -> Runner:
     def run(specs):
         for d, o, s in specs:
             if delay:
                 time.sleep(delay)
-            yield [fake_trial(d, o, s, name, shift, snap_dt)]
+            yield [fake_trial(d, o, s, name, shift, snap_dt, speed_shift)]
 
     return Runner(name, options, run, chunk) if stop is None else Runner(name, options, run, chunk, stop)

@@ -1,9 +1,11 @@
-"""A killed and resumed engine sweep reports what an uninterrupted one reports.
+"""A killed and resumed engine sweep reports what an uninterrupted one reports, under either engine scan.
 
 A streamed engine scan ends at its first success (problem.md section 5); the
 trials a sweep happens to store beyond it depend on scheduling and do not
-belong to the scan, so the evaluated scans, the comparison and the report's
-summary are the same however the sweep was interrupted.
+belong to the scan. A multi-fidelity scan (problem.md section 7.7) is made of
+the trials its plan asks for, whatever else ran. So the evaluated scans, the
+comparison and the report's summary are the same however the sweep was
+interrupted.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from compliant_grasp.analysis.report.build import summary_json
 from compliant_grasp.analysis.report.collect import collect
 from compliant_grasp.analysis.runs import STOP, analytic_runner, run_sweep
 from compliant_grasp.analysis.store import ResultStore
-from compliant_grasp.models import Outcome, SweepGrid
+from compliant_grasp.models import EngineScan, Outcome, SweepGrid
 
 GRID = SweepGrid(30.0, (0.1,), (0.9,), 2.0, 0.05)
 CELLS = [(30.0, 30.0, 0.1, 0.9), (30.0, 60.0, 0.1, 0.9), (60.0, 30.0, 0.1, 0.9)]  # the grid's non-degenerate designs
@@ -37,15 +39,15 @@ SWEEP = """
 import os, sys
 from compliant_grasp.analysis.runs import engine_runner, run_sweep
 from compliant_grasp.analysis.store import ResultStore
-from compliant_grasp.models import SweepGrid
+from compliant_grasp.models import EngineScan, SweepGrid
 with ResultStore(sys.argv[1]) as store:
     run_sweep(SweepGrid(30.0, (0.1,), (0.9,), 2.0, 0.05), engine_runner(chunk=4), store,
-              stream=open(os.devnull, "w"), only=%r)
+              stream=open(os.devnull, "w"), only=%r, plan=EngineScan(sys.argv[2]))
 """ % (CELLS,)
 
 
-def _engine_sweep(store) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-c", SWEEP, str(store)], stdout=subprocess.DEVNULL,
+def _engine_sweep(store, kind) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-c", SWEEP, str(store), kind], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
 
 
@@ -57,21 +59,23 @@ def _engine_rows(store, where: str = "") -> int:
         return 0
 
 
-def _summary(store_path) -> dict:
+def _summary(store_path, kind) -> dict:
     """summary.json's content less what describes the run or the file rather than the result: the time it was
-    generated and the store block (path, size in bytes, rows held)."""
+    generated, the store block (path, size in bytes, rows held) and the count of stored engine rows."""
     with ResultStore(store_path) as store:
-        d = collect(store, REPORT_GRID, rerun_overlays=False)
+        d = collect(store, REPORT_GRID, rerun_overlays=False, engine_scan=EngineScan(kind))
         out = summary_json(d, store, [], (), None, {}, "")
     out.pop("generated")
+    out["engine_scan"]["trials_by_push_speed"].pop("stored")
     return out | {"store": {"scan_trials": out["store"]["scan_trials"]}}
 
 
-@pytest.fixture(scope="module")
-def stores(tmp_path_factory):
+@pytest.fixture(scope="module", params=["single", "multi"])
+def stores(request, tmp_path_factory):
     """(clean, resumed) stores: the same analytic rows, the engine's from an uninterrupted sweep and from one
     killed with SIGKILL while it ran, then resumed."""
-    tmp = tmp_path_factory.mktemp("resume")
+    kind = request.param
+    tmp = tmp_path_factory.mktemp(f"resume-{kind}")
     base = tmp / "base.sqlite"
     with ResultStore(base) as store:
         summary = run_sweep(GRID, analytic_runner(workers=1), store, stream=open(os.devnull, "w"))
@@ -79,9 +83,9 @@ def stores(tmp_path_factory):
     clean, resumed = tmp / "clean.sqlite", tmp / "resumed.sqlite"
     shutil.copy(base, clean)
     shutil.copy(base, resumed)
-    first = _engine_sweep(clean)  # the uninterrupted sweep runs beside the one that is killed
+    first = _engine_sweep(clean, kind)  # the uninterrupted sweep runs beside the one that is killed
     t0 = time.monotonic()
-    proc = _engine_sweep(resumed)
+    proc = _engine_sweep(resumed, kind)
     while _engine_rows(resumed, "AND outcome = 'success'") < KILL_AT and proc.poll() is None and time.monotonic() - t0 < 60:
         time.sleep(0.05)
     running = proc.poll() is None
@@ -89,22 +93,22 @@ def stores(tmp_path_factory):
     proc.wait()
     assert running, "the engine sweep ended before it could be killed"
     killed_rows = _engine_rows(resumed)
-    assert _engine_sweep(resumed).wait(timeout=120) == 0
+    assert _engine_sweep(resumed, kind).wait(timeout=120) == 0
     assert first.wait(timeout=120) == 0
-    return clean, resumed, killed_rows
+    return clean, resumed, killed_rows, kind
 
 
 def test_killed_sweep_was_interrupted(stores):
     """The kill left trials to run, and the resumed sweep stored another set of trials than the clean one
     (fewer inside the first successes stored before the kill: their scans stop there on resuming)."""
-    clean, resumed, killed_rows = stores
+    clean, resumed, killed_rows, _ = stores
     assert 0 < killed_rows < _engine_rows(clean)
     assert _engine_rows(resumed) < _engine_rows(clean)
 
 
 def test_resumed_report_equals_clean(stores):
-    clean, resumed, _ = stores
-    a, b = _summary(clean), _summary(resumed)
+    clean, resumed, _, kind = stores
+    a, b = _summary(clean, kind), _summary(resumed, kind)
     assert a["confusion"]["matched_trials"] > 0
     text = lambda v: json.dumps(v, sort_keys=True, default=str)  # NaN (an empty panel's maximum) equals itself
     assert set(a) == set(b)
@@ -113,11 +117,21 @@ def test_resumed_report_equals_clean(stores):
 
 def test_scans_end_at_first_success(stores):
     """Every cut scan holds its xc values down to its first success under the stop reading and none inside it,
-    and the clean sweep stored trials beyond it (its whole scans were in flight), which the cut leaves out."""
-    clean, _, _ = stores
+    and the clean sweep stored trials beyond it (its whole scans were in flight), which the cut leaves out; a
+    multi-fidelity scan's trials come from both speeds, its first success from the certified one."""
+    clean, _, _, kind = stores
+    plan = EngineScan(kind)
     with ResultStore(clean) as store:
         whole = load_scans(store, "engine", GRID)
-        cut = load_scans(store, "engine", GRID, cut=STOP)
+        cut = load_scans(store, "engine", GRID, cut=STOP, push_speed=0.1, plan=plan)
+    if plan.multi:
+        speeds = {t.scenario.push_speed for scan in cut.cells.values() for t in scan.values()}
+        assert speeds == {0.1, plan.fast_speed}
+        for scan in cut.cells.values():
+            last = scan[min(scan)]
+            assert last.trial().outcome_under(*STOP)[0] is not Outcome.SUCCESS or last.scenario.push_speed == 0.1
+        assert cut.n_trials < _engine_rows(clean)
+        return
     assert set(cut.cells) == set(CELLS)
     assert cut.n_trials < whole.n_trials
     for cell, scan in cut.cells.items():

@@ -14,8 +14,8 @@ from compliant_grasp.analysis.report import build_report
 from compliant_grasp.analysis.runs import make_executor
 from compliant_grasp.analysis.store import ResultStore, StoreError, atomic_output
 from compliant_grasp.models import (
-    PAPER_GRID, QUICK_GRID, FingerDesign, GraspObject, JamRule, Link1Policy, ParameterError, Scenario, Status,
-    SweepGrid,
+    PAPER_GRID, QUICK_GRID, EngineScan, FingerDesign, GraspObject, JamRule, Link1Policy, ParameterError, Scenario,
+    Status, SweepGrid,
 )
 from compliant_grasp.models.mjcf import write_model
 from compliant_grasp.videos import render_gallery, render_trial
@@ -27,6 +27,10 @@ def _params(args):
     scenario = Scenario(mu=args.mu, link1_policy=getattr(args, "link1_policy", Link1Policy.PUSH),
                         jam_rule=getattr(args, "jam_rule", JamRule.SNAP))
     return design, scenario
+
+
+def _engine_scan(args) -> EngineScan:
+    return EngineScan(args.engine_scan, args.fast_speed)
 
 
 def _print(obj, as_json):
@@ -122,7 +126,8 @@ def cmd_sweep(args):
     policies = ("push", "actuate") if args.link1_policy == "both" else (args.link1_policy,)
     with make_executor(args.executor, args.ray_address, args.ray_cpus, args.ray_task_trials,
                        args.ray_task_cpus) as executor:
-        summaries = run_sweeps(grid, backends, policies, args.store, executor=executor, jam_rule=args.jam_rule)
+        summaries = run_sweeps(grid, backends, policies, args.store, executor=executor, jam_rule=args.jam_rule,
+                               engine_scan=_engine_scan(args))
         sys.stderr.write(executor.line() + "\n")
     return 1 if any(s.errors for s in summaries) else 0
 
@@ -135,14 +140,14 @@ def cmd_report(args):
     output_folder(args.output)
     videos = report_videos(args.store, args.output, grid, sys.stderr) if args.videos else None
     with ResultStore(args.store, readonly=True) as store:
-        print(build_report(store, grid, args.output, summaries=(), videos=videos))
+        print(build_report(store, grid, args.output, summaries=(), videos=videos, engine_scan=_engine_scan(args)))
 
 
 def cmd_validate(args):
 
     writable_store(args.store)
     output_folder(args.output)
-    print(validate(args.store, args.output, quick=args.quick))
+    print(validate(args.store, args.output, quick=args.quick, engine_scan=_engine_scan(args)))
 
 
 def cmd_export(args):

@@ -11,7 +11,9 @@ import math
 import re
 import sys
 
-from compliant_grasp.models import ClosureReading, FingersOption, JamRule, Link1Policy, ParameterError
+from compliant_grasp.models import (
+    SCAN_KINDS, ClosureReading, EngineScan, FingersOption, JamRule, Link1Policy, ParameterError,
+)
 
 from .sample_commands import add_parser as add_samples_parser
 
@@ -189,6 +191,13 @@ timesteps = _list_of(0.0, 0.1, " s", name="timesteps")
 
 
 def _add_sweep_grid(p):
+    _add_grid(p)
+    p.add_argument("--link1-policy", choices=("push", "actuate", "both"), default="push",
+                   help="push (default) | actuate | both (actuate runs only the trials with a link-1 first contact)")
+    _add_jam_rule(p)
+
+
+def _add_grid(p):
     p.add_argument("--phi-step", type=phi_step, default=5.0,
                    help="phi1, phi2 grid step [deg], >= 1, dividing 90 (default 5)")
     p.add_argument("--k-ratio", type=k_ratios, default=(0.1, 1.0, 10.0),
@@ -196,9 +205,19 @@ def _add_sweep_grid(p):
     p.add_argument("--r", type=radii, default=(0.1, 0.5, 0.9), help="object radii [l], each 0 < r <= 4 (default 0.1,0.5,0.9)")
     p.add_argument("--mu", type=friction, default=2.0, help="friction coefficient, 0..10 (default 2)")
     p.add_argument("--xc-step", type=xc_step, default=0.01, help="xc scan step [l], 0.001..0.5 (default 0.01)")
-    p.add_argument("--link1-policy", choices=("push", "actuate", "both"), default="push",
-                   help="push (default) | actuate | both (actuate runs only the trials with a link-1 first contact)")
-    _add_jam_rule(p)
+
+
+def _add_engine_scan(p):
+    p.add_argument("--engine-scan", choices=SCAN_KINDS, default=EngineScan().kind,
+                   help="the engine's xc scans: 'multi' runs each at --fast-speed, then again at the certified push "
+                        "speed (0.1 l/s) where it decides (problem.md section 7.7); 'single' runs every trial at "
+                        "0.1 l/s (default multi)")
+    _add_fast_speed(p)
+
+
+def _add_fast_speed(p):
+    p.add_argument("--fast-speed", type=_between(0.0, 2.0, " l/s", open_low=True), default=EngineScan().fast_speed,
+                   help=f"the multi-fidelity scan's fast push speed [l/s], 0 < v <= 2 (default {EngineScan().fast_speed:g})")
 
 
 def _add_executor(p):
@@ -239,6 +258,7 @@ def build_parser() -> argparse.ArgumentParser:
             _add_sweep_grid(p)
             _add_executor(p)
         p.add_argument("--store", default="results/results.sqlite", help="SQLite result store")
+        _add_engine_scan(p)
         if name != "sweep":
             p.add_argument("-o", "--output", default="report", help="output directory")
             p.add_argument("--quick", action="store_true", help="a coarser grid, labelled as such")
@@ -313,8 +333,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", default=None, help="JSON output (default results/<which>.json)")
 
     p = sub.add_parser("bench", help="print performance figures")
-    p.add_argument("--what", choices=("analytic", "engine"), required=True)
+    p.add_argument("--what", choices=("analytic", "engine", "scan"), required=True,
+                   help="analytic: the solver's speed; engine: simulation steps per second; scan: the engine's "
+                        "single-speed and multi-fidelity scans over the grid given by the sweep's grid flags")
     p.add_argument("--json", action="store_true")
+    _add_grid(p)
+    _add_fast_speed(p)
     p.add_argument("--workers", type=count(1, 256), default=None, help="analytic: processes, 1..256 (default: the CPU count)")
     p.add_argument("--certify", action="store_true",
                    help="analytic: also rerun the grid at half the step and report what changes")

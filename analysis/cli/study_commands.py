@@ -10,10 +10,10 @@ from compliant_grasp.analysis.solver.bench import bench as analytic_bench
 from compliant_grasp.analysis.store import ResultStore, write_text_atomic
 from compliant_grasp.analysis.studies.engine_settings import settings as sensitivity_settings
 from compliant_grasp.analysis.studies import (
-    DEFAULT_READINGS, SUBSETS, OptimumSettings, certify_settings, friction_study, optimum_study, sensitivity,
-    width_study, write_json, write_studies,
+    DEFAULT_READINGS, SUBSETS, OptimumSettings, bench_scan, certify_settings, friction_study, optimum_study,
+    sensitivity, width_study, write_json, write_studies,
 )
-from compliant_grasp.models import ParameterError, Scenario, SweepGrid
+from compliant_grasp.models import EngineScan, ParameterError, Scenario, SweepGrid
 from compliant_grasp.sim import convergence as engine_convergence
 from compliant_grasp.sim.bench import bench as engine_bench
 
@@ -29,9 +29,21 @@ def _bench_analytic(args):
     _print(analytic_bench(workers=args.workers, certify=args.certify), args.json)
 
 
+def _bench_scan(args):
+    grid = SweepGrid(args.phi_step, args.k_ratio, args.r, args.mu, args.xc_step)
+    result = bench_scan(grid, EngineScan(fast_speed=args.fast_speed))
+    if not args.json:
+        differ = result.pop("cells_differing")
+        _print(result, False)
+        for d in differ:
+            print(f"  differs: {d}")
+        return
+    _print(result, True)
+
+
 def cmd_bench(args):
-    """Dispatch on --what; each backend's bench prints its own figures."""
-    handlers = {"engine": _bench_engine, "analytic": _bench_analytic}
+    """Dispatch on --what; each bench prints its own figures."""
+    handlers = {"engine": _bench_engine, "analytic": _bench_analytic, "scan": _bench_scan}
     return handlers[args.what](args)
 
 

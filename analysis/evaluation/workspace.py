@@ -19,12 +19,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from compliant_grasp.models import (
-    ClosureReading, ContactSite, Ending, FingersOption, JamRule, Link1Policy, Outcome, SweepGrid, xc_max_from,
-    xc_scan,
+    ClosureReading, ContactSite, EngineScan, Ending, FingerDesign, FingersOption, JamRule, Link1Policy, Outcome,
+    Scenario, SweepGrid, xc_max_from, xc_scan,
 )
 
 from compliant_grasp.analysis.store import ResultStore, StoredTrial, options_text
 from compliant_grasp.models import actuate_reusable
+
+from .fidelity import merge_scan
 
 Cell = tuple[float, float, float, float]  # (phi1_deg, phi2_deg, k_ratio, r)
 
@@ -123,7 +125,8 @@ def cut_at_first_success(scan: dict[float, StoredTrial],
 def load_scans(store: ResultStore, backend: str, grid: SweepGrid, policy: Link1Policy = Link1Policy.PUSH,
                options: dict | str | None = None, trials: list[StoredTrial] | None = None,
                cut: tuple[ClosureReading, FingersOption] | None = None, whole=(),
-               jam_rule: JamRule = JamRule.SNAP) -> Scans:
+               jam_rule: JamRule = JamRule.SNAP, push_speed: float | None = None,
+               plan: EngineScan | None = None) -> Scans:
     """Group a backend's stored trials (current version, given options, grid's mu, jam rule) by cell.
 
     options: a dict or stored text; None takes the options most rows share.
@@ -134,6 +137,10 @@ def load_scans(store: ResultStore, backend: str, grid: SweepGrid, policy: Link1P
         scan (the runner's ``stop``): each scan is cut there (:func:`cut_at_first_success`), so the scans are
         the same whatever the sweep's scheduling; None keeps every stored trial (scans solved whole).
     whole: cells (phi1, phi2, k_ratio, r) whose scans were run whole (``stop=None``), kept uncut.
+    push_speed: only rows of this push speed [l/s] (None: every speed; a study's store holds one); with a
+        multi-fidelity plan, the certified speed.
+    plan: with cut, a multi-fidelity engine scan (:class:`models.EngineScan`): each scan is its plan's merge of
+        the fast and the certified rows (:func:`.fidelity.merge_scan`); the whole cells are certified rows.
     """
     rows = trials if trials is not None else store.trials(backend)
     text = options if isinstance(options, str) else (options_text(options) if options is not None else None)
@@ -142,20 +149,39 @@ def load_scans(store: ResultStore, backend: str, grid: SweepGrid, policy: Link1P
         text = counts.most_common(1)[0][0] if counts else ""
     jam_rule = JamRule.parse(jam_rule)
     version = store.version_of(backend)
+    multi = plan is not None and plan.multi and cut is not None
+    if multi and push_speed is None:
+        push_speed = Scenario().push_speed
+    speeds = None if push_speed is None else {push_speed} | ({plan.fast_speed} if multi else set())
     wanted = [t for t in rows if t.options == text and t.version == version and t.scenario.mu == grid.mu
-              and t.scenario.jam_rule is jam_rule]
-    cells: dict[Cell, dict[float, StoredTrial]] = defaultdict(dict)
+              and t.scenario.jam_rule is jam_rule and (speeds is None or t.scenario.push_speed in speeds)]
+    by_speed: dict[float, dict[Cell, dict[float, StoredTrial]]] = defaultdict(lambda: defaultdict(dict))
     for t in wanted:
         if t.scenario.link1_policy is policy:
-            cells[_cell(t)][round(t.obj.xc, 9)] = t
+            by_speed[t.scenario.push_speed][_cell(t)][round(t.obj.xc, 9)] = t
     if policy is Link1Policy.ACTUATE:
         for t in wanted:
             if t.scenario.link1_policy is Link1Policy.PUSH and actuate_reusable(t):
-                cells[_cell(t)].setdefault(round(t.obj.xc, 9), t)
-    if cut is not None:
-        keep = set(whole)
-        cells = {c: (scan if c in keep else cut_at_first_success(scan, cut)) for c, scan in cells.items()}
-    return Scans(backend, policy, text, grid, dict(cells), jam_rule)
+                by_speed[t.scenario.push_speed][_cell(t)].setdefault(round(t.obj.xc, 9), t)
+    if not multi:
+        cells: dict[Cell, dict[float, StoredTrial]] = defaultdict(dict)
+        for scans in by_speed.values():
+            for c, scan in scans.items():
+                cells[c].update(scan)
+        if cut is not None:
+            keep = set(whole)
+            cells = {c: (scan if c in keep else cut_at_first_success(scan, cut)) for c, scan in cells.items()}
+        return Scans(backend, policy, text, grid, dict(cells), jam_rule)
+    fast, certified = by_speed.get(plan.fast_speed, {}), by_speed.get(push_speed, {})
+    keep = set(whole)
+    cells = {}
+    for c in set(fast) | set(certified):
+        if c in keep:
+            cells[c] = dict(certified.get(c, {}))
+        else:
+            design = FingerDesign(c[0], c[1], c[2])
+            cells[c] = merge_scan(design, c[3], grid.xc_step, fast.get(c, {}), certified.get(c, {}), plan, cut)
+    return Scans(backend, policy, text, grid, {c: s for c, s in cells.items() if s}, jam_rule)
 
 
 @dataclass(frozen=True)

@@ -18,11 +18,12 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from compliant_grasp.analysis.evaluation import load_scans, workspace
-from compliant_grasp.analysis.report import figures
+from compliant_grasp.analysis.evaluation import workspace
+from compliant_grasp.analysis.report import figures, report_scans
 from compliant_grasp.analysis.store import ResultStore
 from compliant_grasp.models import (
-    PAPER_GRID, ClosureReading, FingerDesign, FingersOption, GraspObject, ParameterError, Scenario, grid_label,
+    PAPER_GRID, ClosureReading, FingerDesign, FingersOption, GraspObject, Link1Policy, ParameterError, Scenario,
+    grid_label,
 )
 from compliant_grasp.models.mjcf import write_model
 from compliant_grasp.videos import render_trial
@@ -94,7 +95,7 @@ def make_figure4(folder: Path, store_path) -> list[Path]:
     with ResultStore(store_path) as store:
         ws = {}
         for b in ("analytic", "engine"):
-            scans = load_scans(store, b, PAPER_GRID)
+            scans = report_scans(store, b, PAPER_GRID, Link1Policy.PUSH)
             if not scans.n_trials:
                 raise ParameterError(f"--figure4-store={store_path!s} holds no {b} trials on the full 5-deg grid; "
                                      "valid: a store swept by both backends (compliant-grasp validate)")

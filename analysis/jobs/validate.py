@@ -26,7 +26,7 @@ from compliant_grasp.analysis.report import build_report, gallery_examples
 from compliant_grasp.analysis.runs import SweepSummary, analytic_runner, engine_runner, run_sweep
 from compliant_grasp.analysis.store import ResultStore
 from compliant_grasp.models import (
-    PAPER_GRID, QUICK_GRID, FingerDesign, GraspObject, JamRule, Scenario, SweepGrid, grid_label,
+    PAPER_GRID, QUICK_GRID, EngineScan, FingerDesign, GraspObject, JamRule, Scenario, SweepGrid, grid_label,
 )
 from compliant_grasp.sim import convergence as engine_convergence
 from compliant_grasp.videos import render_gallery
@@ -51,11 +51,14 @@ def warm_solver() -> None:
 
 
 def run_sweeps(grid: SweepGrid, backends: Sequence[str], policies: Sequence[str], store_path,
-               stream=None, executor=None, jam_rule: JamRule = JamRule.SNAP) -> list[SweepSummary]:
+               stream=None, executor=None, jam_rule: JamRule = JamRule.SNAP,
+               engine_scan: EngineScan = EngineScan()) -> list[SweepSummary]:
     """Run the grid for each backend and link-1 policy (push first); print and return the summaries.
 
     jam_rule: the scenario's jam rule (the engine's finger behaves physically under either; the rule is in
         every row's key).
+    engine_scan: how the engine's streamed scans run (single speed, or multi-fidelity: problem.md section 7.7);
+        the named designs' whole scans always run at the scenario's speed.
     executor: an entered executor of :mod:`.executors` whose ``wrap`` spreads
         each runner's solving (None: solve in this process).
     """
@@ -70,9 +73,10 @@ def run_sweeps(grid: SweepGrid, backends: Sequence[str], policies: Sequence[str]
                     whole = replace(runner, chunk=None)
                     jobs.append((whole, named_cells(grid), "named designs at r/l 0.9, whole scans"))
                 for run, only, note in jobs:
-                    note = ", ".join(x for x in (f"jam_rule={jam_rule.value}", note) if x)
+                    scan = engine_scan.label() if run.streaming else ""
+                    note = ", ".join(x for x in (f"jam_rule={jam_rule.value}", scan, note) if x)
                     s = run_sweep(grid, run, store, Scenario(link1_policy=policy, jam_rule=jam_rule), stream=stream,
-                                  only=only, note=note)
+                                  only=only, note=note, plan=engine_scan)
                     stream.write(s.line() + "\n")
                     for m in s.error_messages[:5]:
                         stream.write(f"  error: {m}\n")
@@ -81,7 +85,8 @@ def run_sweeps(grid: SweepGrid, backends: Sequence[str], policies: Sequence[str]
 
 
 def write_report(store_path, out_dir, quick: bool = False, summaries: Sequence[SweepSummary] = (),
-                 videos: dict | None = None, grid: SweepGrid | None = None) -> Path:
+                 videos: dict | None = None, grid: SweepGrid | None = None,
+                 engine_scan: EngineScan = EngineScan()) -> Path:
     """Write report/index.html, summary.json and the figures from the store; returns the index path.
 
     grid: the grid the report covers (default: the paper's, or the quick one); a
@@ -90,7 +95,7 @@ def write_report(store_path, out_dir, quick: bool = False, summaries: Sequence[S
     """
     grid = grid or (QUICK_GRID if quick else PAPER_GRID)
     with ResultStore(store_path) as store:
-        return build_report(store, grid, out_dir, summaries=summaries, videos=videos)
+        return build_report(store, grid, out_dir, summaries=summaries, videos=videos, engine_scan=engine_scan)
 
 
 def report_videos(store_path, out_dir, grid: SweepGrid, stream) -> dict:
@@ -153,14 +158,15 @@ def convergence(store_path, stream) -> dict | None:
     return result
 
 
-def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool = True) -> Path:
+def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool = True,
+             engine_scan: EngineScan = EngineScan()) -> Path:
     """Sweep what is missing for both backends and both link-1 policies, then report and videos."""
     stream = stream if stream is not None else sys.stderr
     grid = QUICK_GRID if quick else PAPER_GRID
     stream.write(f"validate on {grid_label(grid)}\n")
     t0 = time.monotonic()
     warm_solver()
-    summaries = run_sweeps(grid, BACKENDS, ("push", "actuate"), store_path, stream)
+    summaries = run_sweeps(grid, BACKENDS, ("push", "actuate"), store_path, stream, engine_scan=engine_scan)
     summaries += run_sweeps(grid, ("analytic",), ("push",), store_path, stream, jam_rule=JamRule.STOP)
     stream.write(f"sweeps done in {time.monotonic() - t0:.1f} s\n")
     if quick:
@@ -169,6 +175,6 @@ def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool
         convergence(store_path, stream)
         clips = report_videos(store_path, out_dir, grid, stream) if videos else {"status": "skipped",
                                                                           "message": "videos not requested"}
-    index = write_report(store_path, out_dir, quick, summaries, clips)
+    index = write_report(store_path, out_dir, quick, summaries, clips, engine_scan=engine_scan)
     stream.write(f"validate done in {time.monotonic() - t0:.1f} s\n")
     return index

@@ -6,6 +6,6 @@ and :class:`ReportData` (what the report shows, without writing anything), and
 """
 
 from .build import build_report, draw_figures, summary_json
-from .collect import ReportData, collect, gallery_examples
+from .collect import ReportData, collect, gallery_examples, report_scans
 
-__all__ = ["ReportData", "build_report", "collect", "draw_figures", "gallery_examples", "summary_json"]
+__all__ = ["ReportData", "build_report", "collect", "draw_figures", "gallery_examples", "report_scans", "summary_json"]

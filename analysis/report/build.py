@@ -16,7 +16,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from compliant_grasp.analysis.store import ResultStore, write_text_atomic
-from compliant_grasp.models import FingerDesign, SweepGrid
+from compliant_grasp.models import EngineScan, FingerDesign, SweepGrid
 
 from . import figures
 from .beyond import beyond_sections
@@ -81,6 +81,9 @@ def summary_json(d: ReportData, store: ResultStore, figs: list, summaries, video
         "threshold_curves": [c.to_json() for c in d.curves],
         "sweeps": [s.to_json() for s in summaries],
         "engine_options": d.engine_options,
+        "engine_scan": {**d.engine_scan.__dict__, "label": d.engine_scan.label(),
+                        "trials_by_push_speed": {k: {f"{v:g}": n for v, n in c.items()}
+                                                 for k, c in d.engine_speeds.items()}},
         "convergence": d.convergence,
         "videos": videos,
         "figures": [f.to_json() for f in figs],
@@ -89,7 +92,7 @@ def summary_json(d: ReportData, store: ResultStore, figs: list, summaries, video
 
 
 def build_report(store: ResultStore, grid: SweepGrid, out_dir, summaries=(), videos=None,
-                 rerun_overlays: bool = True) -> Path:
+                 rerun_overlays: bool = True, engine_scan: EngineScan = EngineScan()) -> Path:
     """Write index.html, summary.json and the figures into out_dir; returns index.html's path.
 
     rerun_overlays: rerun the overlay trials on the analytic solver for full-resolution paths
@@ -97,7 +100,7 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, summaries=(), vid
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    d = collect(store, grid, rerun_overlays)
+    d = collect(store, grid, rerun_overlays, engine_scan)
     figs = draw_figures(d, out)
     snap_figs = snap_figures(d, out)
     threshold_fig = figures.threshold_figure(d.curves, out, "threshold_curves", f"{d.label}; jam_rule=snap")

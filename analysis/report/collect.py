@@ -21,8 +21,8 @@ from compliant_grasp.analysis.evaluation import (
 from compliant_grasp.analysis.runs import STOP
 from compliant_grasp.analysis.store import ResultStore, StoredTrial
 from compliant_grasp.models import (
-    QUICK_GRID, ClosureReading, ContactSite, Finger, FingerDesign, FingersOption, GraspObject, JamRule, Link1Policy,
-    Outcome, Scenario, SweepGrid, grid_label,
+    QUICK_GRID, ClosureReading, ContactSite, EngineScan, Finger, FingerDesign, FingersOption, GraspObject, JamRule,
+    Link1Policy, Outcome, Scenario, SweepGrid, grid_label,
 )
 
 BACKENDS = ("analytic", "engine")
@@ -63,6 +63,21 @@ class ReportData:
     overlays_rerun: bool = field(default=True)
     strata: Strata | None = None
     snaps: SnapReport | None = None
+    engine_scan: EngineScan = field(default_factory=EngineScan)
+    engine_speeds: dict = field(default_factory=dict)
+
+
+def engine_speeds(rows: list[StoredTrial], scans: Scans | None) -> dict:
+    """How many engine trials each push speed produced [l/s -> count]: every stored row, and the trials the
+    report's push scans are made of (a multi-fidelity scan holds both speeds)."""
+    def count(trials) -> dict:
+        out: dict[float, int] = {}
+        for t in trials:
+            out[t.scenario.push_speed] = out.get(t.scenario.push_speed, 0) + 1
+        return dict(sorted(out.items()))
+
+    in_scans = [t for scan in scans.cells.values() for t in scan.values()] if scans is not None else []
+    return {"stored": count(rows), "in_push_scans": count(in_scans)}
 
 
 def _verdict(agreement, conf, claims_by_backend) -> tuple[str, str]:
@@ -206,29 +221,40 @@ def _convergence(store: ResultStore) -> dict | None:
     return conv
 
 
-def _scans(store: ResultStore, backend: str, grid: SweepGrid, policy: Link1Policy, rows: list[StoredTrial],
-           jam_rule: JamRule = JamRule.SNAP) -> Scans:
-    """A backend's scans as the report counts them: a streamed scan holds its trials up to and including its
-    first success under :data:`runs.STOP` (what the sweep stored beyond it depends on scheduling), except the
-    named designs' push scans, which the sweep runs whole (:func:`jobs.run_sweeps`)."""
+def report_scans(store: ResultStore, backend: str, grid: SweepGrid, policy: Link1Policy,
+                 rows: list[StoredTrial] | None = None, jam_rule: JamRule = JamRule.SNAP,
+                 engine_scan: EngineScan = EngineScan()) -> Scans:
+    """A backend's scans as the report counts them, at the scenario's push speed.
+
+    A streamed scan holds its trials up to and including its first success under :data:`runs.STOP` (what
+    the sweep stored beyond it depends on scheduling); a multi-fidelity engine scan holds what its plan is
+    made of (:func:`evaluation.load_scans` with ``plan``). The named designs' push scans are whole, at the
+    scenario's speed (:func:`jobs.run_sweeps`).
+    """
+    speed = Scenario().push_speed
     if backend not in STREAMED:
-        return load_scans(store, backend, grid, policy, trials=rows, jam_rule=jam_rule)
+        return load_scans(store, backend, grid, policy, trials=rows, jam_rule=jam_rule, push_speed=speed)
     whole = named_cells(grid) if policy is Link1Policy.PUSH else ()
-    return load_scans(store, backend, grid, policy, trials=rows, cut=STOP, whole=whole, jam_rule=jam_rule)
+    return load_scans(store, backend, grid, policy, trials=rows, cut=STOP, whole=whole, jam_rule=jam_rule,
+                      push_speed=speed, plan=engine_scan)
 
 
-def collect(store: ResultStore, grid: SweepGrid, rerun_overlays: bool = True) -> ReportData:
+def collect(store: ResultStore, grid: SweepGrid, rerun_overlays: bool = True,
+            engine_scan: EngineScan = EngineScan()) -> ReportData:
     """Load and evaluate everything the report needs from the store.
+
+    engine_scan: how the engine's sweep scanned (a multi-fidelity scan is read as its plan makes it up).
 
     rerun_overlays: rerun the overlay trials on the analytic solver for full-resolution paths
         (otherwise, and always for the engine, the stored decimated paths are drawn).
     """
     reading, fingers = ClosureReading(None), FingersOption.INDEPENDENT
     rows = {b: store.trials(b) for b in BACKENDS}
-    scans = {(b, p): _scans(store, b, grid, p, rows[b]) for b in BACKENDS if rows[b] for p in Link1Policy}
+    scans = {(b, p): report_scans(store, b, grid, p, rows[b], engine_scan=engine_scan)
+             for b in BACKENDS if rows[b] for p in Link1Policy}
     by_rule = {(b, p, JamRule.SNAP): s for (b, p), s in scans.items()}
     if rows["analytic"]:  # the analytic push sweep under jam_rule=stop, set beside the default rule
-        stop = _scans(store, "analytic", grid, Link1Policy.PUSH, rows["analytic"], JamRule.STOP)
+        stop = report_scans(store, "analytic", grid, Link1Policy.PUSH, rows["analytic"], JamRule.STOP)
         if stop.n_trials:
             by_rule[("analytic", Link1Policy.PUSH, JamRule.STOP)] = stop
     push = {b: s for (b, p), s in scans.items() if p is Link1Policy.PUSH}
@@ -261,4 +287,5 @@ def collect(store: ResultStore, grid: SweepGrid, rerun_overlays: bool = True) ->
         engine_options=json.loads(engine.options) if engine is not None and engine.options else None,
         convergence=_convergence(store), overlays_rerun=rerun_overlays,
         strata=st, snaps=collect_snaps(store, by_rule, reading, fingers),
+        engine_scan=engine_scan, engine_speeds=engine_speeds(rows["engine"], engine) if rows["engine"] else {},
     )

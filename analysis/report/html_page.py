@@ -42,6 +42,11 @@ def threshold_note(grid) -> str:
             "construction.")
 
 
+def _by_speed(counts: dict) -> str:
+    """'n at v l/s' for each push speed of a count."""
+    return ", ".join(f"{n} at {v:g} l/s" for v, n in counts.items()) or "no"
+
+
 def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, beyond_html: str, summaries,
                 videos, version: str, store_path: str, size_bytes: int, generated: str, snap_figs=()) -> str:
     """The whole HTML page (a string); every number comes from ``d`` and the arguments.
@@ -63,6 +68,10 @@ def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, 
     parts.append(f"<p>Ran: {esc(d.label)}. Package version {esc(version)}; store <code>{esc(store_path)}</code> "
                  f"({size_bytes / 1e6:.1f} MB; " + ", ".join(f"{esc(b)} {len(r)} trials" for b, r in d.rows.items())
                  + f"). Generated {esc(generated)}.</p>")
+    if d.engine_speeds:
+        parts.append(f"<p id='engine-scan'>The engine's scans: {esc(d.engine_scan.label())} (problem.md section 7.7). "
+                     f"Its push scans in this report are made of {_by_speed(d.engine_speeds['in_push_scans'])} "
+                     f"trials; the store holds {_by_speed(d.engine_speeds['stored'])} engine trials in all.</p>")
     if summaries:
         parts.append("<h2>Sweeps of this run</h2>" + table(
             ["backend", "link1_policy", "scans", "trials run", "skipped as stored", "reused from push", "errors", "wall [s]"],

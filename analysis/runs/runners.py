@@ -87,13 +87,14 @@ def analytic_runner(workers: int | None = None, step: int = 128, timeout_s: floa
 
 
 def engine_runner(engine_options: EngineOptions | None = None, chunk: int | None = None,
-                  stop: tuple[ClosureReading, FingersOption] = STOP) -> Runner:
+                  stop: tuple[ClosureReading, FingersOption] = STOP, stats: dict | None = None) -> Runner:
     """The MuJoCo driver's streaming sweep: chunk xc values per cell in flight (None: enough to keep
     the batch full, see :func:`lookahead`), each scan ending at its first success under stop (the
-    paper's scan, under the default reading)."""
+    paper's scan, under the default reading). stats: if given, ``stats['steps']`` accumulates the
+    substeps simulated."""
     opts = engine_options or sim.DEFAULT_OPTIONS
 
     def run(specs) -> Iterator[list[TrialResult]]:
-        yield from sim.run_trials(specs, opts)
+        yield from sim.run_trials(specs, opts, stats=stats)
 
     return Runner(sim.BACKEND, opts.as_dict(), run, chunk or 0, stop)

@@ -27,19 +27,25 @@ from dataclasses import dataclass, field
 
 from compliant_grasp.analysis.store import ResultStore, StoredTrial
 from compliant_grasp.models import (
-    ClosureReading, FingerDesign, FingersOption, GraspObject, Link1Policy, Outcome, Scenario, Status, SweepGrid,
-    TrialQueue, TrialResult, actuate_reusable, xc_scan,
+    ClosureReading, EngineScan, FingerDesign, FingersOption, GraspObject, Link1Policy, Outcome, Scenario, Status,
+    SweepGrid, TrialQueue, TrialResult, actuate_reusable, replay, xc_scan,
 )
+from compliant_grasp.models.scan_plan import MISSING
 
 from .pool import Unfinished
 from .progress import Progress
 from .runners import Runner, lookahead
 
 
-def succeeds(trial: StoredTrial | TrialResult, stop: tuple[ClosureReading, FingersOption]) -> bool:
-    """Success under a (reading, fingers) pair; judging success never needs the path."""
+def outcome_under(trial: StoredTrial | TrialResult, stop: tuple[ClosureReading, FingersOption]) -> Outcome | None:
+    """The outcome under a (reading, fingers) pair (None for an engine error); judging it never needs the path."""
     t = trial.trial() if isinstance(trial, StoredTrial) else trial
-    return t.outcome_under(*stop)[0] is Outcome.SUCCESS
+    return t.outcome_under(*stop)[0]
+
+
+def succeeds(trial: StoredTrial | TrialResult, stop: tuple[ClosureReading, FingersOption]) -> bool:
+    """Success under a (reading, fingers) pair."""
+    return outcome_under(trial, stop) is Outcome.SUCCESS
 
 
 @dataclass
@@ -52,6 +58,7 @@ class SweepSummary:
     trials_run: int = 0
     skipped_stored: int = 0
     reused_push: int = 0
+    certified_run: int = 0
     errors: int = 0
     wall_s: float = 0.0
     error_messages: list[str] = field(default_factory=list)
@@ -59,7 +66,8 @@ class SweepSummary:
 
     def line(self) -> str:
         note = f", {self.note}" if self.note else ""
-        return (f"{self.backend} ({self.link1_policy}{note}): {self.cells} scans, {self.trials_run} trials run, "
+        certified = f" ({self.certified_run} at the certified speed)" if self.certified_run else ""
+        return (f"{self.backend} ({self.link1_policy}{note}): {self.cells} scans, {self.trials_run} trials run{certified}, "
                 f"{self.skipped_stored} skipped as stored, {self.reused_push} reused from push, "
                 f"{self.errors} errors, wall time {self.wall_s:.1f} s")
 
@@ -79,8 +87,12 @@ class _Scan:
 
     xcs: the xc values to visit [l]; pos: how many of them were visited;
     flying: trials of this scan queued and not yet finished; finished: it
-    found its first success (a streaming scan stops there); closed: it no
-    longer counts towards the lookahead.
+    found its first success (a streaming scan stops there; a multi-fidelity
+    scan's fast pass); closed: it no longer counts towards the lookahead.
+    Multi-fidelity only: fast, certified: index -> outcome under the stop
+    reading (None: an engine error) of the values known at each speed;
+    probed: certified values looked up in the store or queued; planned: the
+    plan asks for nothing more.
     """
 
     design: FingerDesign
@@ -90,8 +102,14 @@ class _Scan:
     flying: int = 0
     finished: bool = False
     closed: bool = False
+    fast: dict[int, Outcome | None] = field(default_factory=dict)
+    certified: dict[int, Outcome | None] = field(default_factory=dict)
+    probed: set[int] = field(default_factory=set)
+    planned: bool = False
 
-    def exhausted(self) -> bool:
+    def exhausted(self, multi: bool) -> bool:
+        if multi:
+            return self.planned
         return self.finished or (self.pos >= len(self.xcs) and self.flying == 0)
 
 
@@ -99,10 +117,12 @@ class _Sweep:
     """The state of one :func:`run_sweep`: what the store held, each scan's progress, the queue."""
 
     def __init__(self, grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Scenario, only, xcs,
-                 progress_stream, every_s: float, note: str):
+                 progress_stream, every_s: float, note: str, plan: EngineScan | None = None):
         self.runner, self.store, self.scenario = runner, store, scenario
+        self.plan = plan if plan is not None and plan.multi and runner.streaming else None
+        # the scenario of the scan's first pass: the fast speed in a multi-fidelity scan
+        self.first = scenario.replace(push_speed=self.plan.fast_speed) if self.plan else scenario
         self.policy = scenario.link1_policy
-        self.push_scenario = scenario.replace(link1_policy=Link1Policy.PUSH)
         wanted = None if only is None else set(only)
         self.scans = [_Scan(d, r, [float(x) for x in (xc_scan(d, r, grid.xc_step) if xcs is None else xcs(d, r))])
                       for d, r in cells(grid) if wanted is None or (d.phi1_deg, d.phi2_deg, d.k_ratio, r) in wanted]
@@ -112,55 +132,106 @@ class _Sweep:
         self.progress = Progress(f"{runner.name} ({self.policy.value})", sum(len(s.xcs) for s in self.scans),
                                  progress_stream, every_s)
         self.queue = TrialQueue()
-        self.owner: dict[str, int] = {}  # streaming only: the scan each queued trial belongs to
+        self.owner: dict[str, tuple[int, int]] = {}  # streaming only: (scan, value) of each queued trial
         self.running = len(self.scans)  # scans not closed, for the lookahead
 
     def key(self, design: FingerDesign, obj: GraspObject, scenario: Scenario) -> str:
         return self.store.key(self.runner.name, design, obj, scenario, self.runner.options)
 
-    def known(self, design: FingerDesign, obj: GraspObject) -> tuple[StoredTrial | None, bool]:
+    def known(self, design: FingerDesign, obj: GraspObject, scenario: Scenario) -> tuple[StoredTrial | None, bool]:
         """The stored trial (or the reusable push trial, flagged True), or None."""
-        hit = self.stored.get(self.key(design, obj, self.scenario))
+        hit = self.stored.get(self.key(design, obj, scenario))
         if hit is not None or self.policy is Link1Policy.PUSH:
             return hit, False
-        push = self.stored.get(self.key(design, obj, self.push_scenario))
+        push = self.stored.get(self.key(design, obj, scenario.replace(link1_policy=Link1Policy.PUSH)))
         if push is not None and actuate_reusable(push):
             return push, True
         return None, False
 
+    def _skipped(self, reused: bool) -> None:
+        if reused:
+            self.summary.reused_push += 1
+        else:
+            self.summary.skipped_stored += 1
+        self.progress.advance(1)
+
+    def _queue(self, i: int, j: int, scenario: Scenario) -> None:
+        scan = self.scans[i]
+        obj = GraspObject(scan.r, scan.xcs[j])
+        self.queue.put((scan.design, obj, scenario))
+        if self.runner.streaming:
+            self.owner[self.key(scan.design, obj, scenario)] = (i, j)
+        scan.flying += 1
+
     def fill(self, i: int) -> None:
-        """Queue scan i's next xc values (up to its share in flight), skipping what the store holds."""
+        """Queue scan i's next xc values (up to its share in flight), skipping what the store holds; in a
+        multi-fidelity scan, then queue what its plan asks for at the certified speed."""
         scan, streaming = self.scans[i], self.runner.streaming
         ahead = lookahead(self.runner, self.running) if streaming else None
         while not scan.finished and scan.pos < len(scan.xcs) and (ahead is None or scan.flying < ahead):
-            obj = GraspObject(scan.r, scan.xcs[scan.pos])
+            j = scan.pos
             scan.pos += 1
-            hit, reused = self.known(scan.design, obj)
+            hit, reused = self.known(scan.design, GraspObject(scan.r, scan.xcs[j]), self.first)
             if hit is None:
-                self.queue.put((scan.design, obj, self.scenario))
-                if streaming:
-                    self.owner[self.key(scan.design, obj, self.scenario)] = i
-                scan.flying += 1
+                self._queue(i, j, self.first)
                 continue
-            if reused:
-                self.summary.reused_push += 1
-            else:
-                self.summary.skipped_stored += 1
-            self.progress.advance(1)
+            self._skipped(reused)
+            if self.plan is not None:
+                scan.fast[j] = outcome_under(hit, self.runner.stop)
             if streaming and succeeds(hit, self.runner.stop):
                 scan.finished = True
-        if not scan.closed and scan.exhausted():
+        if self.plan is not None and not scan.planned and (scan.finished or scan.pos >= len(scan.xcs)):
+            self._certify(i)  # the fast pass has queued its last value: the plan may ask for more
+        if not scan.closed and scan.exhausted(self.plan is not None):
             scan.closed = True
             self.running -= 1
 
+    def _certified(self, i: int, j: int):
+        """Scan i's value j at the certified speed: its outcome, looked up in the store once, or MISSING."""
+        scan = self.scans[i]
+        if j in scan.certified:
+            return scan.certified[j]
+        if j in scan.probed:
+            return MISSING  # queued
+        scan.probed.add(j)
+        hit, reused = self.known(scan.design, GraspObject(scan.r, scan.xcs[j]), self.scenario)
+        if hit is None:
+            return MISSING
+        self._skipped(reused)
+        label = scan.certified[j] = outcome_under(hit, self.runner.stop)
+        return label
+
+    def _certify(self, i: int) -> None:
+        """Replay scan i's plan (:func:`models.replay`); queue the certified values it lacks."""
+        scan = self.scans[i]
+        queued = set(scan.probed) - set(scan.certified)
+        state = replay(len(scan.xcs), lambda j: scan.fast.get(j, MISSING), lambda j: self._certified(i, j), self.plan)
+        if state.fast_missing is not None:
+            return
+        for j in state.missing:
+            if j not in queued:
+                self.progress.total += 1
+                self._queue(i, j, self.scenario)
+        scan.planned = state.done
+
     def finished(self, t: TrialResult) -> None:
         """A streaming trial has ended: its scan may stop, or queue its next xc."""
-        i = self.owner.pop(self.key(t.design, t.obj, t.scenario), None)
-        if i is not None:
-            scan = self.scans[i]
-            scan.flying -= 1
-            scan.finished = scan.finished or succeeds(t, self.runner.stop)
-            self.fill(i)
+        owner = self.owner.pop(self.key(t.design, t.obj, t.scenario), None)
+        if owner is None:
+            return
+        i, j = owner
+        scan = self.scans[i]
+        scan.flying -= 1
+        fast_pass = t.scenario == self.first
+        if self.plan is not None:
+            label = outcome_under(t, self.runner.stop)
+            if fast_pass:
+                scan.fast[j] = label
+            if t.scenario == self.scenario:
+                scan.certified[j] = label
+                self.summary.certified_run += 1
+        scan.finished = scan.finished or (fast_pass and succeeds(t, self.runner.stop))
+        self.fill(i)
 
     def results(self) -> Iterator[list[TrialResult | Unfinished]]:
         """The runner's result groups until the queue stays empty (a lazy backend drains it in one run)."""
@@ -170,7 +241,7 @@ class _Sweep:
 
 def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Scenario | None = None,
               stream=None, every_s: float = 10.0, commit_s: float = 0.2, only=None, xcs=None,
-              note: str = "") -> SweepSummary:
+              note: str = "", plan: EngineScan | None = None) -> SweepSummary:
     """Run every trial of the grid the store lacks; commit finished results at least every commit_s seconds.
 
     A kill loses at most the trials in flight and those finished in the last
@@ -184,10 +255,12 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
     note: what this sweep is, for its summary line (e.g. which cells).
     xcs: a function (design, r) -> the xc values to scan (descending, a subset of
         ``xc_scan``'s), or None for the whole scan (the sensitivity study's window).
+    plan: for a streaming runner, the engine scan (:class:`models.EngineScan`); a multi-fidelity plan runs
+        each scan first at its fast speed, then at the scenario's speed where :func:`models.replay` asks.
     """
     t0 = time.monotonic()
     sweep = _Sweep(grid, runner, store, (scenario or Scenario()).replace(mu=grid.mu), only, xcs, stream, every_s,
-                   note)
+                   note, plan)
     summary = sweep.summary
     for i in range(len(sweep.scans)):
         sweep.fill(i)

@@ -1,0 +1,88 @@
+"""The engine's two scans side by side on one grid: ``compliant-grasp bench --what scan``.
+
+Both scans run over the same cells in one process, one after the other, each
+into its own empty temporary store: the single-speed scan (every trial at the
+scenario's push speed, to the first success) and the multi-fidelity scan
+(problem.md section 7.7). Each is read back as the report reads it
+(:func:`evaluation.load_scans`) and reduced to ``(xc)max`` under the default
+reading. A cell is equal when both its ``(xc)max`` and the outcome just
+outside it are; a trial is compared wherever both scans hold the same xc
+value, and equal when its outcome is. Substeps are the driver's count of
+simulation steps, all slots together; wall times include the sweep's
+bookkeeping.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+from compliant_grasp.analysis.evaluation import load_scans, workspace
+from compliant_grasp.analysis.runs import STOP, engine_runner, run_sweep
+from compliant_grasp.analysis.store import ResultStore
+from compliant_grasp.models import EngineScan, FingerDesign, GraspObject, Scenario, SweepGrid
+from compliant_grasp.models.scan_plan import MULTI, SINGLE
+from compliant_grasp import sim
+
+
+def _warm_up() -> None:
+    """Compile (or load from numba's cache) the driver's detection before anything is timed."""
+    list(sim.run_trials([(FingerDesign(25.0, 45.0, 0.1), GraspObject(0.9, 0.5), Scenario())]))
+
+
+def _run(grid: SweepGrid, plan: EngineScan, folder: Path, stream) -> dict:
+    stats: dict = {}
+    scenario = Scenario()
+    with ResultStore(folder / f"{plan.kind}.sqlite") as store:
+        t0 = time.monotonic()
+        summary = run_sweep(grid, engine_runner(stats=stats), store, scenario, stream=stream, plan=plan)
+        wall = time.monotonic() - t0
+        scans = load_scans(store, "engine", grid, cut=STOP, push_speed=scenario.push_speed, plan=plan)
+    speeds: dict[str, int] = {}
+    for scan in scans.cells.values():
+        for t in scan.values():
+            speeds[f"{t.scenario.push_speed:g}"] = speeds.get(f"{t.scenario.push_speed:g}", 0) + 1
+    return {"scans": scans, "workspace": workspace(scans), "wall_s": wall, "substeps": int(stats.get("steps", 0)),
+            "trials_run": summary.trials_run, "certified_run": summary.certified_run, "errors": summary.errors,
+            "scan_trials_by_speed": speeds}
+
+
+def bench_scan(grid: SweepGrid, plan: EngineScan = EngineScan(), stream=None) -> dict:
+    """Run both engine scans over the grid's cells and compare them (figures as the module docstring says)."""
+    _warm_up()
+    with tempfile.TemporaryDirectory(prefix="scan-bench-") as tmp:
+        single = _run(grid, EngineScan(SINGLE, plan.fast_speed, plan.margin, plan.chunk), Path(tmp), stream)
+        multi = _run(grid, EngineScan(MULTI, plan.fast_speed, plan.margin, plan.chunk), Path(tmp), stream)
+    ws_single, ws_multi = single["workspace"], multi["workspace"]
+    differ = []
+    for cell, a in sorted(ws_single.cells.items()):
+        b = ws_multi.cells.get(cell)
+        if b is None or (a.xc_max, a.outcome_beyond, a.complete) != (b.xc_max, b.outcome_beyond, b.complete):
+            differ.append({"cell": list(cell), "degenerate": cell[0] == 0.0 or cell[1] == 0.0,
+                           "single": [a.xc_max, a.outcome_beyond.value if a.outcome_beyond else None],
+                           "multi": [b.xc_max, b.outcome_beyond.value if b and b.outcome_beyond else None]
+                           if b is not None else None})
+    compared = equal = 0
+    for _, _, t_multi, t_single in multi["scans"].matched(single["scans"]):
+        compared += 1
+        equal += t_multi.trial().outcome_under(*STOP)[0] == t_single.trial().outcome_under(*STOP)[0]
+    cells = len(ws_single.cells)
+    return {
+        "grid": {"phi_step_deg": grid.phi_step_deg, "k_ratios": list(grid.k_ratios), "radii": list(grid.radii),
+                 "xc_step": grid.xc_step, "mu": grid.mu},
+        "plan": plan.label(),
+        "cells": cells, "cells_equal": cells - len(differ),
+        "non_degenerate_cells": sum(1 for c in ws_single.cells if c[0] > 0 and c[1] > 0),
+        "non_degenerate_cells_equal": sum(1 for c in ws_single.cells if c[0] > 0 and c[1] > 0)
+        - sum(1 for d in differ if not d["degenerate"]),
+        "trials_compared": compared, "trials_equal": equal,
+        "substeps_single": single["substeps"], "substeps_multi": multi["substeps"],
+        "substeps_ratio": multi["substeps"] / single["substeps"] if single["substeps"] else None,
+        "wall_s_single": single["wall_s"], "wall_s_multi": multi["wall_s"],
+        "trials_run_single": single["trials_run"], "trials_run_multi": multi["trials_run"],
+        "certified_run_multi": multi["certified_run"],
+        "scan_trials_by_speed_multi": multi["scan_trials_by_speed"],
+        "errors_single": single["errors"], "errors_multi": multi["errors"],
+        "cells_differing": differ,
+    }

@@ -1,0 +1,170 @@
+"""The engine's multi-fidelity xc scan (problem.md section 7.7): a fast scan, certified where it decides.
+
+A scan's values x_0 > x_1 > ... (outside in, :func:`.grid.xc_scan`) first run
+at a fast push speed, from the outside in down to the first fast success ``f``
+(or through the whole scan when none succeeds). The certified push speed (the
+scenario's) then re-runs every value that can decide a reported result:
+
+- the merged scan's first success ``m`` and the ``margin`` values just
+  outside it: they give ``(xc)max`` and the outcome beyond it;
+- where no value succeeds, the ``margin + 1`` innermost values (the outcome
+  beyond is the innermost one's);
+- both values of every change of fast outcome outside ``m``: where an outcome
+  is about to change, a speed-dependent transient can move the change;
+- every fast trial that ended in an engine error (an error is never an
+  outcome, and the certified speed may run cleanly);
+- where the certified trials leave no success at or outside ``f``, the scan
+  goes on inward at the certified speed, ``chunk`` values at a time (fast
+  values inside ``f`` are never used: which of them ran depends on scheduling).
+
+Each value's merged outcome is the certified one where the certified trial is
+part of the plan, else the fast one. The plan is replayed in rounds: a round's
+requests depend only on the outcomes of earlier rounds, so the set of trials
+that make up a scan is a function of trial outcomes alone, never of
+scheduling, of what else a store holds, or of where a killed sweep resumed.
+The sweep (which runs the requests) and the evaluation (which reads the merged
+scan from a store) both call :func:`replay`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from .errors import ParameterError
+from .outcomes import Outcome
+
+MISSING = "missing"  # a lookup's answer for a trial that has not run (or is not stored)
+
+SINGLE, MULTI = "single", "multi"
+SCAN_KINDS = (SINGLE, MULTI)
+
+Label = Outcome | None | str  # an outcome, None for an engine error, or MISSING
+
+
+@dataclass(frozen=True)
+class EngineScan:
+    """How the engine scans xc.
+
+    Attributes:
+        kind: 'single' (every value at the scenario's push speed, to the first success) or 'multi'
+            (a fast scan, re-run at the scenario's speed where it decides; see the module docstring).
+        fast_speed: the fast scan's push speed [l/s], 0 < fast_speed <= 2; above the scenario's speed.
+        margin: certified values just outside the first success, 1 <= margin <= 10.
+        chunk: certified values queued at a time where the scan goes on inward, 1 <= chunk <= 32.
+    """
+
+    kind: str = MULTI
+    fast_speed: float = 0.4
+    margin: int = 2
+    chunk: int = 4
+
+    def __post_init__(self):
+        if self.kind not in SCAN_KINDS:
+            raise ParameterError(f"EngineScan.kind={self.kind!r} is out of range; valid: {', '.join(SCAN_KINDS)}")
+        v = self.fast_speed
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and 0 < v <= 2):
+            raise ParameterError(f"EngineScan.fast_speed={v!r} is out of range; valid: 0 < fast_speed <= 2 l/s")
+        for name, low, high in (("margin", 1, 10), ("chunk", 1, 32)):
+            n = getattr(self, name)
+            if isinstance(n, bool) or not isinstance(n, int) or not low <= n <= high:
+                raise ParameterError(f"EngineScan.{name}={n!r} is out of range; valid: integer {low} <= {name} <= {high}")
+
+    @property
+    def multi(self) -> bool:
+        return self.kind == MULTI
+
+    def label(self) -> str:
+        if not self.multi:
+            return "single-speed scan"
+        return f"multi-fidelity scan (fast {self.fast_speed:g} l/s, margin {self.margin}, chunk {self.chunk})"
+
+
+@dataclass(frozen=True)
+class Replay:
+    """Where a multi-fidelity scan stands.
+
+    fast_missing: the first fast value the fast scan still needs (None once it reached its first success or
+        its end); nothing certified is requested before.
+    missing: certified values the current round needs and the lookup lacks (empty when the plan is done).
+    merged: (index, 'fast' | 'certified') from the outside in, down to and including the first merged
+        success, or to the first value not yet known.
+    done: the plan asks for nothing more.
+    """
+
+    fast_missing: int | None
+    missing: tuple[int, ...]
+    merged: tuple[tuple[int, str], ...]
+    done: bool
+
+
+FAST, CERTIFIED = "fast", "certified"
+
+
+def _merged(n: int, fast: list, certified: dict) -> tuple[list[tuple[int, str]], int | None, bool]:
+    """The merged walk from the outside in: (index, source) pairs, the first success's index (or None), and
+    whether the walk stopped at a value not yet known (beyond the fast scan, not certified)."""
+    out = []
+    for i in range(n):
+        if i in certified:
+            label, source = certified[i], CERTIFIED
+        elif i < len(fast):
+            label, source = fast[i], FAST
+        else:
+            return out, None, True
+        out.append((i, source))
+        if label is Outcome.SUCCESS:
+            return out, i, False
+    return out, None, False
+
+
+def _requests(n: int, fast: list, certified: dict, plan: EngineScan) -> set[int]:
+    """The certified values the plan asks for, given the fast scan and the certified outcomes so far."""
+    walk, m, unknown = _merged(n, fast, certified)
+    if unknown:  # the certified trials left no success at or outside the fast one: go on inward
+        i = len(walk)
+        return {j for j in range(i, min(n, i + plan.chunk))}
+    want: set[int] = set()
+    end = m if m is not None else n - 1
+    want.update(range(max(0, end - plan.margin), end + 1))
+    last = min(end, len(fast) - 1)
+    for i in range(last + 1):
+        if fast[i] is None:
+            want.add(i)
+        if i < last and fast[i] != fast[i + 1]:
+            want.update((i, i + 1))
+    return want
+
+
+def replay(n: int, fast: Callable[[int], Label], certified: Callable[[int], Label], plan: EngineScan) -> Replay:
+    """Replay the plan of a scan of n values on looked-up outcomes.
+
+    fast, certified: index -> the stored trial's outcome at that speed under the scan's stop reading (None
+        for an engine error), or MISSING.
+    """
+    fast_labels: list = []
+    for i in range(n):
+        label = fast(i)
+        if label == MISSING:
+            return Replay(i, (), tuple((j, FAST) for j in range(len(fast_labels))), False)
+        fast_labels.append(label)
+        if label is Outcome.SUCCESS:
+            break
+    known: dict[int, Label] = {}
+    while True:
+        new = sorted(i for i in _requests(n, fast_labels, known, plan) if i not in known)
+        if not new:
+            break
+        missing = []
+        for i in new:
+            label = certified(i)
+            if label == MISSING:
+                missing.append(i)
+            else:
+                known[i] = label
+        if missing:  # the scan as far as the rounds before this one decide it
+            walk, _, _ = _merged(n, fast_labels, {i: v for i, v in known.items() if i not in new})
+            return Replay(None, tuple(missing), tuple(walk), False)
+    walk, _, _ = _merged(n, fast_labels, known)
+    return Replay(None, (), tuple(walk), True)

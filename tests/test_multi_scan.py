@@ -1,0 +1,101 @@
+"""The multi-fidelity sweep (problem.md section 7.7) on a stand-in backend whose workspace edge moves with the
+push speed: the sweep stores both speeds' trials, each with its speed; the scans it makes up give the
+single-speed scan's (xc)max and outcome beyond; and a sweep killed at any point and resumed makes up the same
+scans as an uninterrupted one."""
+
+import os
+
+import pytest
+
+from compliant_grasp.analysis.evaluation import load_scans, workspace
+from compliant_grasp.analysis.runs import STOP, run_sweep
+from compliant_grasp.analysis.store import ResultStore
+from compliant_grasp.models import EngineScan, Scenario, SweepGrid
+
+from fake_backend import fake_runner
+
+GRID = SweepGrid(15.0, (0.1,), (0.5, 0.9), 2.0, 0.04)
+PLAN = EngineScan(fast_speed=0.4, margin=2, chunk=3)
+SHIFT = 0.14  # the fast speed's edge, outwards or inwards by 3.5 xc steps
+
+
+class Killed(Exception):
+    pass
+
+
+def runner(kill_after=None):
+    base = fake_runner("engine", {"stand_in": True}, chunk=3, speed_shift=SHIFT, stop=STOP)
+    if kill_after is None:
+        return base
+
+    def run(specs):
+        for n, group in enumerate(base.run(specs)):
+            if n >= kill_after:
+                raise Killed
+            yield group
+
+    return type(base)(base.name, base.options, run, base.chunk, base.stop)
+
+
+def sweep(store, plan=PLAN, kill_after=None):
+    return run_sweep(GRID, runner(kill_after), store, Scenario(), stream=open(os.devnull, "w"), plan=plan,
+                     commit_s=0.01)
+
+
+def scans_of(store, plan=PLAN):
+    scans = load_scans(store, "engine", GRID, options={"stand_in": True}, cut=STOP, push_speed=0.1, plan=plan)
+    return {c: {x: (t.scenario.push_speed, t.right.ending) for x, t in s.items()} for c, s in scans.cells.items()}, \
+        workspace(scans)
+
+
+@pytest.fixture(scope="module")
+def clean():
+    store = ResultStore(":memory:")
+    summary = sweep(store)
+    return store, summary
+
+
+def test_both_speeds_are_stored_and_each_row_says_which(clean):
+    store, summary = clean
+    speeds = {t.scenario.push_speed for t in store.trials("engine")}
+    assert speeds == {0.1, 0.4}
+    assert 0 < summary.certified_run < summary.trials_run
+    assert summary.certified_run == sum(t.scenario.push_speed == 0.1 for t in store.trials("engine"))
+
+
+def test_the_multi_scan_gives_the_single_scans_workspace(clean):
+    store, _ = clean
+    _, multi = scans_of(store)
+    single_store = ResultStore(":memory:")
+    sweep(single_store, EngineScan("single"))
+    _, single = scans_of(single_store, EngineScan("single"))
+    assert multi.cells.keys() == single.cells.keys()
+    moved = 0
+    for cell, w in single.cells.items():
+        m = multi.cells[cell]
+        assert (m.xc_max, m.outcome_beyond, m.complete) == (w.xc_max, w.outcome_beyond, w.complete), cell
+        moved += m.complete
+    assert moved == len(single.cells)
+
+
+def test_the_fast_edge_really_differs_from_the_certified_one(clean):
+    """The stand-in's fast scan alone would give another (xc)max: the certified trials make the difference."""
+    store, _ = clean
+    fast = load_scans(store, "engine", GRID, options={"stand_in": True}, cut=STOP, push_speed=0.4)
+    _, multi = scans_of(store)
+    fast_ws = workspace(fast)
+    assert any(fast_ws.cells[c].xc_max != multi.cells[c].xc_max for c in multi.cells)
+
+
+@pytest.mark.parametrize("kill_after", [5, 60, 200, 500])
+def test_a_killed_and_resumed_sweep_makes_up_the_same_scans(clean, kill_after):
+    store, _ = clean
+    want, _ = scans_of(store)
+    resumed = ResultStore(":memory:")
+    with pytest.raises(Killed):
+        sweep(resumed, kill_after=kill_after)
+    partial = len(resumed.trials("engine"))
+    again = sweep(resumed)
+    assert again.skipped_stored > 0 or partial == 0
+    got, _ = scans_of(resumed)
+    assert got == want
