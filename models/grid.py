@@ -10,7 +10,7 @@ import numpy as np
 from .errors import ParameterError
 from .geometry import rest_reach
 from .outcomes import Outcome
-from .params import FingerDesign
+from .params import FingerDesign, _check, _finite, _reals
 
 
 @dataclass(frozen=True)
@@ -32,20 +32,20 @@ class SweepGrid:
     xc_step: float = 0.01
 
     def __post_init__(self):
-        s = self.phi_step_deg
+        o = "SweepGrid"
+        s = _finite(o, "phi_step_deg", self.phi_step_deg)
         n = 90.0 / s if s > 0 else math.nan
-        if not (math.isfinite(n) and abs(n - round(n)) < 1e-9 and s <= 90):
-            raise ParameterError(f"SweepGrid.phi_step_deg={s!r} is out of range; valid: a step > 0 that divides 90")
-        if not self.k_ratios or any(not (math.isfinite(k) and k > 0) for k in self.k_ratios):
-            raise ParameterError(f"SweepGrid.k_ratios={self.k_ratios!r} is out of range; valid: values > 0")
-        if not self.radii or any(not (math.isfinite(r) and r > 0) for r in self.radii):
-            raise ParameterError(f"SweepGrid.radii={self.radii!r} is out of range; valid: values > 0")
-        if not (math.isfinite(self.mu) and self.mu >= 0):
-            raise ParameterError(f"SweepGrid.mu={self.mu!r} is out of range; valid: mu >= 0")
-        if not (math.isfinite(self.xc_step) and 0 < self.xc_step <= 0.5):
-            raise ParameterError(f"SweepGrid.xc_step={self.xc_step!r} is out of range; valid: 0 < xc_step <= 0.5")
-        object.__setattr__(self, "k_ratios", tuple(float(k) for k in self.k_ratios))
-        object.__setattr__(self, "radii", tuple(float(r) for r in self.radii))
+        _check(o, "phi_step_deg", s, math.isfinite(n) and abs(n - round(n)) < 1e-9 and s <= 90,
+               "a step > 0 that divides 90")
+        ks = _reals(o, "k_ratios", self.k_ratios, None, "a tuple of values > 0")
+        _check(o, "k_ratios", self.k_ratios, bool(ks) and all(k > 0 for k in ks), "a tuple of values > 0")
+        rs = _reals(o, "radii", self.radii, None, "a tuple of values > 0")
+        _check(o, "radii", self.radii, bool(rs) and all(r > 0 for r in rs), "a tuple of values > 0")
+        mu = _finite(o, "mu", self.mu)
+        _check(o, "mu", mu, mu >= 0, "mu >= 0")
+        check_xc_step(self.xc_step, "SweepGrid.xc_step")
+        object.__setattr__(self, "k_ratios", ks)
+        object.__setattr__(self, "radii", rs)
 
     def angles(self) -> list[tuple[float, float]]:
         """(phi1, phi2) [deg] with phi1 + phi2 <= 90, phi1-major order (190 pairs at 5 deg)."""
@@ -57,6 +57,17 @@ class SweepGrid:
         return [FingerDesign(p1, p2, k) for k in self.k_ratios for p1, p2 in self.angles()]
 
 
+XC_STEP_MIN, XC_STEP_MAX = 1e-6, 0.5  # [l]: a scan of at most a few million values, at least a few per link
+
+
+def check_xc_step(step, name: str = "step") -> float:
+    """The xc scan step as a float, or ParameterError naming name and the valid range."""
+    valid = f"{XC_STEP_MIN:g} <= {name} <= {XC_STEP_MAX:g} l"
+    if isinstance(step, bool) or not isinstance(step, (int, float)) or not XC_STEP_MIN <= step <= XC_STEP_MAX:
+        raise ParameterError(f"{name}={step!r} is out of range; valid: {valid}")
+    return float(step)
+
+
 def xc_scan(design: FingerDesign, r: float, step: float = 0.01) -> np.ndarray:
     """The xc values a scan must solve, from outside in (descending), shape (n,).
 
@@ -66,8 +77,9 @@ def xc_scan(design: FingerDesign, r: float, step: float = 0.01) -> np.ndarray:
     ``max(reach, 0) + r`` are pruned by geometry: their outcome is no_contact.
     Values are exact multiples of step, rounded to 1e-9.
     """
-    if not (math.isfinite(r) and r > 0):
-        raise ParameterError(f"r={r!r} is out of range; valid: r > 0")
+    check_xc_step(step)
+    r = _finite("xc_scan", "r", r)
+    _check("xc_scan", "r", r, r > 0, "r > 0")
     top = int(math.floor((rest_reach(design) + r) / step + 1e-9))
     return np.round(np.arange(top, -1, -1) * step, 9)
 

@@ -27,6 +27,13 @@ def _check(owner: str, name: str, value, ok: bool, valid: str) -> None:
         raise ParameterError(f"{owner}.{name}={value!r} is out of range; valid: {valid}")
 
 
+def _reals(owner: str, name: str, value, length: int | None, valid: str) -> tuple[float, ...]:
+    """A tuple or list of finite real numbers (of the given length, if any), as floats."""
+    ok = isinstance(value, (tuple, list)) and (length is None or len(value) == length)
+    _check(owner, name, value, ok, valid)
+    return tuple(_finite(owner, name, v) for v in value)
+
+
 class _Params:
     """Shared helpers: a plain dict of the fields, and a stable key for caches and stores."""
 
@@ -155,6 +162,7 @@ class Scenario(_Params):
 
 
 INTEGRATORS = ("euler", "implicitfast", "implicit", "rk4")
+_RK4_REAL_LIMIT = 2.785  # classical RK4 is stable for h / tau < 2.785 on a first-order lag (its region's real-axis end)
 CONES = ("elliptic", "pyramidal")
 SOLVERS = ("newton", "cg", "pgs")
 
@@ -206,6 +214,19 @@ class EngineOptions(_Params):
             bounces, see the README's "Engine settings"); the finger pairs get
             margin 0 and gap = touch_margin, so a contact inside the band is
             detected but carries no force: the physics is that of a plain contact.
+
+    The time step must resolve every time constant of the model (checked together, :meth:`check_time_step`;
+    MuJoCo's explicit stability limit is h < 2 / omega for a term it integrates explicitly):
+
+    - ``solref[0] >= 2 x timestep``: the contacts' and joint 1's limit time constant. Below it MuJoCo's
+      ``refsafe`` silently uses 2 x timestep instead, so the model would not be the one asked for.
+    - ``timestep < 2 sqrt(joint_inertia)`` (``2 sqrt(2)`` under rk4): the joints oscillate at
+      1 / sqrt(joint_inertia) rad/s and every integrator here treats the springs explicitly.
+    - under euler and rk4, ``timestep < 2 x drive_response`` (rk4: 2.785 x): only implicitfast and
+      implicit integrate the base drive's velocity gain implicitly; explicitly, a first-order lag of time
+      constant tau is stable for h < 2 tau (rk4's region reaches 2.785 tau on the real axis).
+    - under rk4, ``timestep < 2.785 x joint_inertia / joint_damping``: the joints' fastest damped
+      time constant; euler, implicitfast and implicit integrate joint damping implicitly.
     """
 
     timestep: float = 0.0025
@@ -246,11 +267,13 @@ class EngineOptions(_Params):
             _check(o, name, v, isinstance(v, int) and not isinstance(v, bool) and v >= low, f"integer >= {low}")
         tol = _finite(o, "tolerance", self.tolerance)
         _check(o, "tolerance", tol, tol >= 0.0, "tolerance >= 0")
-        sr = tuple(_finite(o, "solref", v) for v in self.solref)
-        _check(o, "solref", self.solref, len(sr) == 2 and sr[0] > 0 and sr[1] > 0, "(timeconst > 0, dampratio > 0)")
-        si = tuple(_finite(o, "solimp", v) for v in self.solimp)
-        _check(o, "solimp", self.solimp, len(si) == 5 and 0 < si[0] <= si[1] < 1 and si[2] > 0 and 0 < si[3] < 1 and si[4] >= 1,
-               "(0 < dmin <= dmax < 1, width > 0, 0 < midpoint < 1, power >= 1)")
+        sr_valid = "(timeconst > 0, dampratio > 0)"
+        sr = _reals(o, "solref", self.solref, 2, sr_valid)
+        _check(o, "solref", self.solref, sr[0] > 0 and sr[1] > 0, sr_valid)
+        si_valid = "(0 < dmin <= dmax < 1, width > 0, 0 < midpoint < 1, power >= 1)"
+        si = _reals(o, "solimp", self.solimp, 5, si_valid)
+        _check(o, "solimp", self.solimp, 0 < si[0] <= si[1] < 1 and si[2] > 0 and 0 < si[3] < 1 and si[4] >= 1,
+               si_valid)
         object.__setattr__(self, "solref", sr)
         object.__setattr__(self, "solimp", si)
         eps = _finite(o, "eps", self.eps)
@@ -269,6 +292,29 @@ class EngineOptions(_Params):
         _check(o, "touch_margin", tm, 0.0 <= tm <= 0.01, "0 <= touch_margin <= 0.01 l")
         lt = _finite(o, "limit_tol", self.limit_tol)
         _check(o, "limit_tol", lt, lt >= 0.0, "limit_tol >= 0")
+        self.check_time_step()
+
+    def check_time_step(self) -> None:
+        """Raise ParameterError naming every time constant the time step cannot resolve (see the class docstring)."""
+        dt, rk4 = self.timestep, self.integrator == "rk4"
+        lag = {"euler": 2.0, "rk4": _RK4_REAL_LIMIT}.get(self.integrator)  # None: the drive's gain is implicit
+        # (time constant's name, its value [s], largest timestep / value, whether equality is allowed, what it is)
+        bounds = [("solref[0]", self.solref[0], 0.5, True,
+                   "contact and joint-limit time constant; MuJoCo's refsafe would silently use 2 x timestep"),
+                  ("sqrt(joint_inertia)", math.sqrt(self.joint_inertia), 2 * math.sqrt(2) if rk4 else 2.0, False,
+                   "the joints' oscillation time scale; the springs are explicit")]
+        if lag is not None:
+            bounds.append(("drive_response", self.drive_response, lag, False,
+                           f"the base drive's time constant; its velocity gain is explicit under {self.integrator}"))
+        if rk4 and self.joint_damping > 0:
+            bounds.append(("joint_inertia / joint_damping", self.joint_inertia / self.joint_damping, _RK4_REAL_LIMIT,
+                           False, "the joints' damping time constant; damping is explicit under rk4"))
+        bad = [f"{name}={tau:.4g} s ({what}): valid: timestep {'<=' if equal else '<'} {factor:.4g} x {name} "
+               f"= {factor * tau:.4g} s" for name, tau, factor, equal, what in bounds
+               if not (dt <= factor * tau if equal else dt < factor * tau)]
+        if bad:
+            raise ParameterError(f"EngineOptions.timestep={dt!r} s with integrator={self.integrator} cannot resolve "
+                                 + "; ".join(bad))
 
     def check_object(self, obj: GraspObject) -> None:
         """The object cylinder has radius r - eps, so r must exceed eps."""

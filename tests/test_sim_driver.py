@@ -44,8 +44,9 @@ def test_push_policy_on_link1_reaches_the_deflection_limit():
 
 
 def test_deliberately_unstable_setting_is_an_error_not_an_outcome():
-    unstable = EngineOptions(integrator="euler", timestep=0.05, joint_inertia=1e-7, joint_damping=0.0,
-                             solref=(0.1, 1.0))
+    # an undamped joint barely inside the time-step rule (sqrt(2e-6) s > timestep / 2) against a stiff contact:
+    # EngineOptions accepts it, and the driver's own checks make the unstable push an error
+    unstable = EngineOptions(joint_inertia=2e-6, joint_damping=0.0)
     result = sim.run_trial(FingerDesign(25, 45, 1.0), GraspObject(0.9, 0.4), Scenario(), options=unstable)
     assert result.status is Status.ERROR
     assert result.outcome is None

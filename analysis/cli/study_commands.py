@@ -13,7 +13,7 @@ from compliant_grasp.analysis.studies import (
     DEFAULT_READINGS, SUBSETS, OptimumSettings, certify_settings, friction_study, optimum_study, sensitivity,
     width_study, write_json, write_studies,
 )
-from compliant_grasp.models import ParameterError, Scenario, SweepGrid
+from compliant_grasp.models import EngineOptions, ParameterError, Scenario, SweepGrid
 from compliant_grasp.sim import convergence as engine_convergence
 from compliant_grasp.sim.bench import bench as engine_bench
 
@@ -66,6 +66,11 @@ def _speed_certificate(args):
     timesteps = list(args.timesteps) if args.timesteps else None
     if timesteps and any(not 0.0 < dt <= 0.1 for dt in timesteps):
         raise ParameterError(f"--timesteps={args.timesteps!r} is out of range; valid: time steps 0 < dt <= 0.1 s")
+    for dt in timesteps or ():
+        try:
+            EngineOptions(timestep=dt)  # the time step must resolve the default model's time constants
+        except ParameterError as e:
+            raise ParameterError(f"--timesteps: {e}") from None
     result = certify_settings(SweepGrid(phi_step_deg=args.grid_step), list(args.speeds), args.store_dir, timesteps)
     write_text_atomic(Path(args.store_dir) / "certificate.json", json.dumps(result, indent=1))  # the report shows it
     if args.json:
