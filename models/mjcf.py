@@ -21,6 +21,7 @@ from pathlib import Path
 import mujoco
 
 from .approach import first_contact
+from .atomic_file import write_text_atomic
 from .outcomes import Finger
 from .params import EngineOptions, FingerDesign, GraspObject, Scenario
 
@@ -268,7 +269,7 @@ def write_model(design: FingerDesign, obj: GraspObject, scenario: Scenario, path
     spec = build_spec(design, obj, scenario, engine, name=path.stem)
     spec.compile()
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(spec.to_xml())
+    write_text_atomic(path, spec.to_xml())
     scene = path.with_name("scene.xml")
-    scene.write_text(_scene_xml(path.name))
+    write_text_atomic(scene, _scene_xml(path.name))
     return path, scene

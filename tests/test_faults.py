@@ -138,7 +138,7 @@ def test_a_full_output_exits_2_and_leaves_no_partial_file(tmp_path, capsys):
             f.write("half")
             raise OSError(28, "No space left on device")
     assert target.read_text() == "earlier"
-    assert not list(tmp_path.glob(".kept.txt.*"))
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".kept")]  # no temporary file left
 
 
 def test_report_output_that_is_a_file_is_refused(tmp_path, capsys):

@@ -17,6 +17,7 @@ import numpy as np
 
 from compliant_grasp import sim
 from compliant_grasp.analysis import solver
+from compliant_grasp.models.atomic_file import atomic_path
 from compliant_grasp.models import (
     EQUATOR, TWO_POINT, ClosureReading, FingerDesign, FingersOption, GraspObject, Outcome, Scenario, SweepGrid, xc_scan,
 )
@@ -121,7 +122,8 @@ def contact_sheet(entries, path, columns: int = 3) -> Path:
     for i, tile in enumerate(tiles):
         r, c = divmod(i, columns)
         sheet[r * h:(r + 1) * h, c * w:(c + 1) * w] = tile
-    iio.imwrite(path, sheet)
+    with atomic_path(path) as tmp:
+        iio.imwrite(tmp, sheet)
     return Path(path)
 
 

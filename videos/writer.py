@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import errno
 import os
 from pathlib import Path
 
 import numpy as np
 
 from compliant_grasp.models import ParameterError
+from compliant_grasp.models.atomic_file import atomic_output, atomic_path
 
 FORMATS = (".mp4", ".gif")
 
@@ -49,15 +51,36 @@ def write_video(path, frames, fps: float) -> Path:
     import imageio.v2 as imageio
 
     p = Path(path)
-    if p.suffix.lower() == ".mp4":
-        with imageio.get_writer(p, format="FFMPEG", mode="I", fps=fps, codec="libx264", pixelformat="yuv420p",
-                                macro_block_size=1, quality=7, ffmpeg_log_level="error") as w:
-            for f in frames:
-                w.append_data(f)
-    elif p.suffix.lower() == ".gif":
+    if p.suffix.lower() not in FORMATS:
+        raise ParameterError(f"output={str(path)!r}: valid extensions: {', '.join(FORMATS)}")
+    if p.suffix.lower() == ".gif":
         import imageio.v3 as iio
 
-        iio.imwrite(p, np.stack(list(frames)), extension=".gif", duration=1000.0 / fps, loop=0)
-    else:
-        raise ParameterError(f"output={str(path)!r}: valid extensions: {', '.join(FORMATS)}")
+        # encoded in memory, then written whole: a failed write leaves no partial GIF (nor a half-closed writer)
+        data = iio.imwrite("<bytes>", np.stack(list(frames)), extension=".gif", duration=1000.0 / fps, loop=0)
+        with atomic_output(p, "wb") as f:
+            f.write(data)
+        return p
+    with atomic_path(p) as tmp:  # ffmpeg writes the temporary file; a failed or killed render leaves no partial MP4
+        with imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=fps, codec="libx264", pixelformat="yuv420p",
+                                macro_block_size=1, quality=7, ffmpeg_log_level="quiet") as w:
+            for f in frames:
+                w.append_data(f)
+        if not complete_mp4(tmp):  # ffmpeg reports a write error (a full disk) only on its own stderr
+            raise OSError(errno.EIO, "the video encoder wrote an incomplete MP4 (disk full?)", str(p))
     return p
+
+
+def complete_mp4(path) -> bool:
+    """Whether path is a whole MP4: top-level boxes that start with ftyp, hold a moov and end at the file's end."""
+    data = Path(path).read_bytes()
+    names, at = [], 0
+    while at + 8 <= len(data):
+        size = int.from_bytes(data[at:at + 4], "big")
+        if size == 1 and at + 16 <= len(data):
+            size = int.from_bytes(data[at + 8:at + 16], "big")
+        if size < 8:
+            return False
+        names.append(data[at + 4:at + 8])
+        at += size
+    return at == len(data) and names[:1] == [b"ftyp"] and b"moov" in names

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from compliant_grasp.models import FingerDesign, right_finger_points
+from compliant_grasp.models.atomic_file import atomic_path
 
 from compliant_grasp.analysis.evaluation import PAPER_XC_MAX, Workspace
 
@@ -59,8 +60,9 @@ def _plt():
 
 def _save(fig, folder: Path, name: str, caption: str) -> FigureFile:
     folder.mkdir(parents=True, exist_ok=True)
-    fig.savefig(folder / f"{name}.png", dpi=110, bbox_inches="tight")
-    fig.savefig(folder / f"{name}.svg", bbox_inches="tight")
+    for ext, kw in ((".png", {"dpi": 110}), (".svg", {})):
+        with atomic_path(folder / f"{name}{ext}") as tmp:  # the temporary name keeps the format's suffix
+            fig.savefig(tmp, bbox_inches="tight", **kw)
     _plt().close(fig)
     return FigureFile(name, f"{name}.png", f"{name}.svg", caption)
 
@@ -334,5 +336,6 @@ def convergence_figure(result: dict, path) -> None:
         ax.set_ylabel("deflection at the end [deg]")
     axes[0].legend(fontsize=6)
     fig.tight_layout()
-    fig.savefig(path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp)
     plt.close(fig)

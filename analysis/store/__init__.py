@@ -5,7 +5,8 @@ Public surface: :class:`ResultStore`, :class:`StoredTrial`, :class:`StoreError`,
 temporary name and renamed).
 """
 
-from .atomic import atomic_output, write_text_atomic
+from compliant_grasp.models.atomic_file import atomic_output, write_text_atomic
+
 from .result_store import (
     DEFAULT_PATH, DEFAULT_PATH_POINTS, SCHEMA, ResultStore, StoredTrial, StoreError, options_text, pack_path,
     trial_key, unpack_path,
