@@ -128,3 +128,59 @@ def test_scans_end_at_first_success(stores):
             assert all(x < xcs[-1] for x in whole.cells[cell] if x not in scan), cell
         else:
             assert scan == whole.cells[cell], cell
+
+
+# The analytic backend killed with SIGKILL (its whole process group: the sweep and its worker processes) at
+# seeded random moments and resumed each time stores exactly the rows of an uninterrupted sweep.
+ANALYTIC_SWEEP = ["sweep", "--backend", "analytic", "--phi-step", "15", "--k-ratio", "0.1,10", "--r", "0.5,0.9",
+                  "--xc-step", "0.02"]  # 10,864 trials, about 9 s here
+CLI = "import sys\nfrom compliant_grasp.analysis.cli.main import main\nsys.exit(main(sys.argv[1:]))\n"
+KILLS, KILL_SEED = 3, 15
+
+
+def _analytic_sweep(store) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-c", CLI, *ANALYTIC_SWEEP, "--store", str(store)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+
+
+def _rows_without_times(store, tmp) -> list[list[str]]:
+    """The exported CSV's rows, sorted by key, less the row id and the time each was stored."""
+    import csv
+
+    out = tmp / f"{store.stem}.csv"
+    assert subprocess.run([sys.executable, "-c", CLI, "export", "--store", str(store), "-o", str(out)],
+                          capture_output=True).returncode == 0
+    header, *rows = list(csv.reader(out.open(newline="")))
+    keep = [i for i, name in enumerate(header) if name not in ("id", "created")]
+    return sorted([row[i] for i in keep] for row in rows)
+
+
+def _healthy(store) -> int:
+    """PRAGMA integrity_check passes and no key is stored twice; the number of rows."""
+    with sqlite3.connect(store) as db:
+        assert db.execute("PRAGMA integrity_check").fetchall() == [("ok",)]
+        assert db.execute("SELECT COUNT(*) - COUNT(DISTINCT key) FROM trials").fetchone()[0] == 0
+        return db.execute("SELECT COUNT(*) FROM trials").fetchone()[0]
+
+
+def test_analytic_sweep_killed_at_random_moments_resumes_to_the_clean_rows(tmp_path):
+    import random
+
+    clean, killed = tmp_path / "clean.sqlite", tmp_path / "killed.sqlite"
+    t0 = time.monotonic()
+    assert _analytic_sweep(clean).wait(timeout=60) == 0
+    took = time.monotonic() - t0
+    rng, counts = random.Random(KILL_SEED), []
+    for _ in range(KILLS):
+        proc = _analytic_sweep(killed)
+        try:
+            proc.wait(timeout=rng.uniform(0.3, 0.8) * took)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+        counts.append(_healthy(killed) if killed.exists() else 0)
+    total = _healthy(clean)
+    assert any(0 < n < total for n in counts), (counts, total)  # some kill landed while rows were being stored
+    assert _analytic_sweep(killed).wait(timeout=60) == 0
+    assert _healthy(killed) == total
+    assert _rows_without_times(killed, tmp_path) == _rows_without_times(clean, tmp_path)
