@@ -1,4 +1,4 @@
-"""The engine's multi-fidelity xc scan (problem.md section 7.7): a fast scan, certified where it decides.
+"""The engine's multi-fidelity xc scan (problem.md section 7.8): a fast scan, certified where it decides.
 
 A scan's values x_0 > x_1 > ... (outside in, :func:`.grid.xc_scan`) first run
 at a fast push speed, from the outside in down to the first fast success ``f``
@@ -12,7 +12,15 @@ scenario's) then re-runs every value that can decide a reported result:
 - both values of every change of fast outcome outside ``m``: where an outcome
   is about to change, a speed-dependent transient can move the change;
 - every fast trial that ended in an engine error (an error is never an
-  outcome, and the certified speed may run cleanly);
+  outcome, and the certified speed may run cleanly), and every fast trial
+  whose outcome is one of ``recheck`` (by default ``jammed`` and
+  ``released``): those ends are decided by the push's dynamics, not by its
+  geometry. A jam is the base drive reaching its force bound, and the force
+  includes the joints' viscous resistance, which grows with the speed; a
+  release follows a slip or a snap, whose course depends on how fast the
+  finger springs back against how fast the base moves. A deflection limit
+  and a missed finger are reached through the same quasi-static geometry at
+  either speed;
 - where the certified trials leave no success at or outside ``f``, the scan
   goes on inward at the certified speed, ``chunk`` values at a time (fast
   values inside ``f`` are never used: which of them ran depends on scheduling).
@@ -53,12 +61,14 @@ class EngineScan:
         fast_speed: the fast scan's push speed [l/s], 0 < fast_speed <= 2; above the scenario's speed.
         margin: certified values just outside the first success, 1 <= margin <= 10.
         chunk: certified values queued at a time where the scan goes on inward, 1 <= chunk <= 32.
+        recheck: outcomes (values of :class:`.outcomes.Outcome`) whose fast trials are always re-run.
     """
 
     kind: str = MULTI
     fast_speed: float = 0.4
     margin: int = 2
     chunk: int = 4
+    recheck: tuple[str, ...] = ("jammed", "released")
 
     def __post_init__(self):
         if self.kind not in SCAN_KINDS:
@@ -70,6 +80,11 @@ class EngineScan:
             n = getattr(self, name)
             if isinstance(n, bool) or not isinstance(n, int) or not low <= n <= high:
                 raise ParameterError(f"EngineScan.{name}={n!r} is out of range; valid: integer {low} <= {name} <= {high}")
+        names = {o.value for o in Outcome} - {Outcome.SUCCESS.value}
+        if isinstance(self.recheck, str) or any(o not in names for o in self.recheck):
+            raise ParameterError(f"EngineScan.recheck={self.recheck!r} is out of range; valid: a tuple of "
+                                 f"{', '.join(sorted(names))}")
+        object.__setattr__(self, "recheck", tuple(self.recheck))
 
     @property
     def multi(self) -> bool:
@@ -129,8 +144,9 @@ def _requests(n: int, fast: list, certified: dict, plan: EngineScan) -> set[int]
     end = m if m is not None else n - 1
     want.update(range(max(0, end - plan.margin), end + 1))
     last = min(end, len(fast) - 1)
+    recheck = set(plan.recheck)
     for i in range(last + 1):
-        if fast[i] is None:
+        if fast[i] is None or (fast[i] is not Outcome.SUCCESS and fast[i].value in recheck):
             want.add(i)
         if i < last and fast[i] != fast[i + 1]:
             want.update((i, i + 1))

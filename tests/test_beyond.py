@@ -41,7 +41,7 @@ def test_sections_from_saved_studies(tmp_path):
         write_json(friction_study(store, TINY, (0.5,), stream=NULL), store_path.with_name("friction.json"))
         write_json(width_study(store, TINY, stream=NULL), store_path.with_name("width.json"))
         sub = Subset("tiny", ((25.0, 45.0),), (0.1,), (0.9,), window=0.03, creep_cases=1)
-        write_json(sensitivity(store, sub, only_settings=["baseline", "timestep=0.01"], stream=NULL),
+        write_json(sensitivity(store, sub, only_settings=["baseline", "timestep=0.005"], stream=NULL),
                    store_path.with_name("sensitivity.json"))
     cheap = OptimumSettings(grid_step_deg=30.0, refine_steps_deg=(15.0,), seeds=1, xc_tol=1e-2, maxfev=4)
     write_studies([optimum_study((1.0,), (0.5,), settings=cheap, engine=False, stream=NULL)],
@@ -49,7 +49,7 @@ def test_sections_from_saved_studies(tmp_path):
     out = tmp_path / "report"
     html, summary, figs = beyond_sections(store_path, out)
     assert set(summary) == {"sensitivity", "optimum", "friction", "width"}
-    assert summary["sensitivity"]["recommended"] in {"baseline", "timestep=0.01"}
+    assert summary["sensitivity"]["recommended"] in {"baseline", "timestep=0.005"}
     parser = _Refs()
     parser.feed(html)
     assert len(parser.refs) == 2 * len(figs) == 8

@@ -1,4 +1,4 @@
-"""The multi-fidelity sweep (problem.md section 7.7) on a stand-in backend whose workspace edge moves with the
+"""The multi-fidelity sweep (problem.md section 7.8) on a stand-in backend whose workspace edge moves with the
 push speed: the sweep stores both speeds' trials, each with its speed; the scans it makes up give the
 single-speed scan's (xc)max and outcome beyond; and a sweep killed at any point and resumed makes up the same
 scans as an uninterrupted one."""

@@ -2,7 +2,7 @@
 
 A streamed engine scan ends at its first success (problem.md section 5); the
 trials a sweep happens to store beyond it depend on scheduling and do not
-belong to the scan. A multi-fidelity scan (problem.md section 7.7) is made of
+belong to the scan. A multi-fidelity scan (problem.md section 7.8) is made of
 the trials its plan asks for, whatever else ran. So the evaluated scans, the
 comparison and the report's summary are the same however the sweep was
 interrupted.

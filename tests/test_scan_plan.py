@@ -1,4 +1,4 @@
-"""The multi-fidelity scan's plan (models.scan_plan, problem.md section 7.7): what it certifies, and that the
+"""The multi-fidelity scan's plan (models.scan_plan, problem.md section 7.8): what it certifies, and that the
 scan it makes up depends on trial outcomes only, never on the order or the batches the trials ran in."""
 
 import random

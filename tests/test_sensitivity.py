@@ -8,6 +8,7 @@ import pytest
 from compliant_grasp.analysis.studies.sensitivity import (
     FACTORS, CostBook, SettingResult, Subset, creep, pareto, recommend, sensitivity, settings,
 )
+from compliant_grasp.analysis.studies.engine_settings import refused_settings
 from compliant_grasp.analysis.solver.trials import run_trial
 from compliant_grasp.analysis.store import ResultStore
 from compliant_grasp.models import (
@@ -18,15 +19,24 @@ from compliant_grasp.models import (
 def test_oat_varies_one_factor_at_a_time():
     base, *rest = settings("oat")
     assert base.name == "baseline" and base.engine == EngineOptions() and base.push_speed == Scenario().push_speed
-    assert len(rest) == sum(len(set(v) | {base.factors()[k]}) - 1 for k, v in FACTORS.items())
-    assert len({s.name for s in rest}) == len(rest)
+    refused = refused_settings("oat")
+    assert len(rest) + len(refused) == sum(len(set(v) | {base.factors()[k]}) - 1 for k, v in FACTORS.items())
+    assert len({s.name for s in rest} | {n for n, _ in refused}) == len(rest) + len(refused)
     for s in rest:
         changed = [k for k, v in s.factors().items() if v != base.factors()[k]]
         assert changed == [s.name.split("=")[0]]
 
 
+def test_settings_the_time_step_cannot_resolve_are_refused_with_the_reason():
+    """timestep 0.01 s is below two contact time constants (solref 0.01 s); euler integrates the base drive's
+    gain explicitly, which its 0.001 s response time cannot survive at 0.0025 s (problem.md section 7.7)."""
+    refused = dict(refused_settings("oat"))
+    assert set(refused) == {"timestep=0.01", "integrator=euler"}
+    assert "solref" in refused["timestep=0.01"] and "drive_response" in refused["integrator=euler"]
+
+
 def test_factorial_is_the_full_product():
-    assert len(settings("factorial")) == math.prod(len(v) for v in FACTORS.values())
+    assert len(settings("factorial")) + len(refused_settings("factorial")) == math.prod(len(v) for v in FACTORS.values())
     with pytest.raises(ParameterError, match="oat, factorial"):
         settings("latin")
 
@@ -101,13 +111,13 @@ def test_tiny_sensitivity_run_is_incremental(tmp_path):
     sub = Subset("tiny", ((25.0, 45.0),), (0.1,), (0.9,), window=0.05, creep_cases=1)
     path = tmp_path / "s.sqlite"
     with ResultStore(path) as store:
-        first = sensitivity(store, sub, only_settings=["baseline", "timestep=0.01"], stream=open("/dev/null", "w"))
+        first = sensitivity(store, sub, only_settings=["baseline", "timestep=0.005"], stream=open("/dev/null", "w"))
         n = store.count("engine")
-        again = sensitivity(store, sub, only_settings=["baseline", "timestep=0.01"], stream=open("/dev/null", "w"))
+        again = sensitivity(store, sub, only_settings=["baseline", "timestep=0.005"], stream=open("/dev/null", "w"))
         assert store.count("engine") == n  # the rerun solved nothing new
-    assert [r.name for r in first.results] == ["baseline", "timestep=0.01"]
+    assert [r.name for r in first.results] == ["baseline", "timestep=0.005"]
     for a, b in zip(first.results, again.results):
         assert (a.trials, a.agreement, a.xc_error_worst) == (b.trials, b.agreement, b.xc_error_worst)
         assert a.steps_per_trial == b.steps_per_trial  # cost read back from the book, not remeasured
         assert a.trials >= 1 and 0.0 <= a.agreement <= 1.0 and a.steps_per_trial > 0
-    assert first.recommended in {"baseline", "timestep=0.01"}
+    assert first.recommended in {"baseline", "timestep=0.005"}

@@ -1,4 +1,4 @@
-"""The engine's multi-fidelity scans read from a store (problem.md section 7.7).
+"""The engine's multi-fidelity scans read from a store (problem.md section 7.8).
 
 A multi-fidelity sweep stores each scan's fast trials (push speed
 ``EngineScan.fast_speed``) and its certified ones (the scenario's push speed)

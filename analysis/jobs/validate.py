@@ -57,7 +57,7 @@ def run_sweeps(grid: SweepGrid, backends: Sequence[str], policies: Sequence[str]
 
     jam_rule: the scenario's jam rule (the engine's finger behaves physically under either; the rule is in
         every row's key).
-    engine_scan: how the engine's streamed scans run (single speed, or multi-fidelity: problem.md section 7.7);
+    engine_scan: how the engine's streamed scans run (single speed, or multi-fidelity: problem.md section 7.8);
         the named designs' whole scans always run at the scenario's speed.
     executor: an entered executor of :mod:`.executors` whose ``wrap`` spreads
         each runner's solving (None: solve in this process).

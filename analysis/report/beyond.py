@@ -97,6 +97,11 @@ def _sensitivity_html(s: dict, figs: list) -> str:
                          "censored cells", "engine errors", "tip creep median [l]", "worst [l]",
                          "path gap worst [deg]", "overshoot median [deg]", "worst [deg]", "substeps / trial",
                          "wall s / trial", "Pareto"], rows))
+    if s.get("refused"):
+        parts.append(f"<p>{len(s['refused'])} settings of the design were never run: their time step cannot resolve "
+                     "the model (problem.md section 7.7), so the engine options refuse them: "
+                     + "; ".join(f"{_e(x['setting'])}" for x in s["refused"][:12])
+                     + (" ..." if len(s["refused"]) > 12 else "") + ".</p>")
     parts.extend(_figure(f) for f in figs)
     return "".join(parts)
 

@@ -69,7 +69,7 @@ def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, 
                  f"({size_bytes / 1e6:.1f} MB; " + ", ".join(f"{esc(b)} {len(r)} trials" for b, r in d.rows.items())
                  + f"). Generated {esc(generated)}.</p>")
     if d.engine_speeds:
-        parts.append(f"<p id='engine-scan'>The engine's scans: {esc(d.engine_scan.label())} (problem.md section 7.7). "
+        parts.append(f"<p id='engine-scan'>The engine's scans: {esc(d.engine_scan.label())} (problem.md section 7.8). "
                      f"Its push scans in this report are made of {_by_speed(d.engine_speeds['in_push_scans'])} "
                      f"trials; the store holds {_by_speed(d.engine_speeds['stored'])} engine trials in all.</p>")
     if summaries:

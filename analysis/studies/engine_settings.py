@@ -49,28 +49,55 @@ class Setting:
 
 
 def _setting(values: dict, base: dict) -> Setting:
-    changed = [f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in values.items() if v != base[k]]
     e = EngineOptions()
     engine = e.replace(cone=values["cone"], impratio=float(values["impratio"]),
                        noslip_iterations=int(values["noslip_iterations"]), timestep=float(values["timestep"]),
                        tolerance=float(values["tolerance"]), integrator=values["integrator"],
                        eps=float(values["eps"]), solref=(float(values["solref_timeconst"]), e.solref[1]))
-    return Setting(", ".join(changed) or "baseline", engine, float(values["push_speed"]))
+    return Setting(_name(values, base), engine, float(values["push_speed"]))
 
 
-def settings(design: str = "oat", factors: dict[str, tuple] = FACTORS) -> list[Setting]:
-    """The settings of a design: 'oat' (baseline, then one factor at a time) or 'factorial' (every combination)."""
+def _combinations(design: str, factors: dict[str, tuple]) -> tuple[list[dict], dict]:
+    """The factor values of each setting of a design, and the baseline's."""
     base = Setting("baseline", EngineOptions(), Scenario().push_speed).factors()
     values = {k: tuple(dict.fromkeys((base[k],) + tuple(v))) for k, v in factors.items()}
     if design == "oat":
-        out = [_setting(base, base)]
-        for k, vs in values.items():
-            out += [_setting(base | {k: v}, base) for v in vs if v != base[k]]
-        return out
+        return [base] + [base | {k: v} for k, vs in values.items() for v in vs if v != base[k]], base
     if design == "factorial":
         keys = list(values)
-        return [_setting(dict(zip(keys, combo)), base) for combo in itertools.product(*(values[k] for k in keys))]
+        return [dict(zip(keys, combo)) for combo in itertools.product(*(values[k] for k in keys))], base
     raise ParameterError(f"design={design!r} is not known; valid: {', '.join(DESIGNS)}")
+
+
+def _name(values: dict, base: dict) -> str:
+    changed = [f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in values.items() if v != base[k]]
+    return ", ".join(changed) or "baseline"
+
+
+def settings(design: str = "oat", factors: dict[str, tuple] = FACTORS) -> list[Setting]:
+    """The settings of a design: 'oat' (baseline, then one factor at a time) or 'factorial' (every combination),
+    less those :class:`models.EngineOptions` refuses (a time step that cannot resolve the model, problem.md
+    section 7.7; see :func:`refused_settings`)."""
+    combos, base = _combinations(design, factors)
+    out = []
+    for values in combos:
+        try:
+            out.append(_setting(values, base))
+        except ParameterError:
+            continue
+    return out
+
+
+def refused_settings(design: str = "oat", factors: dict[str, tuple] = FACTORS) -> list[tuple[str, str]]:
+    """(name, why) of each setting of a design that :class:`models.EngineOptions` refuses, so never runs."""
+    combos, base = _combinations(design, factors)
+    out = []
+    for values in combos:
+        try:
+            _setting(values, base)
+        except ParameterError as e:
+            out.append((_name(values, base), str(e)))
+    return out
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,7 @@
 Both scans run over the same cells in one process, one after the other, each
 into its own empty temporary store: the single-speed scan (every trial at the
 scenario's push speed, to the first success) and the multi-fidelity scan
-(problem.md section 7.7). Each is read back as the report reads it
+(problem.md section 7.8). Each is read back as the report reads it
 (:func:`evaluation.load_scans`) and reduced to ``(xc)max`` under the default
 reading. A cell is equal when both its ``(xc)max`` and the outcome just
 outside it are; a trial is compared wherever both scans hold the same xc

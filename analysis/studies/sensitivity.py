@@ -66,7 +66,10 @@ from compliant_grasp.sim.driver import run_trials as engine_batch
 from compliant_grasp.analysis.runs import Runner, analytic_runner, run_sweep
 from compliant_grasp.analysis.evaluation import load_scans, workspace
 
-from .engine_settings import AGREEMENT_SLACK, CHUNK, CREEP_LIMIT, FACTORS, SMALL, XC_SLACK, CostBook, Setting, Subset, settings
+from .engine_settings import (
+    AGREEMENT_SLACK, CHUNK, CREEP_LIMIT, FACTORS, SMALL, XC_SLACK, CostBook, Setting, Subset, refused_settings, settings,
+)
+
 
 def _engine_runner(setting: Setting, book: CostBook, stop, nthread: int) -> Runner:
     """The engine's batch for one setting, booking substeps and wall time (options as the main sweep stores them)."""
@@ -304,6 +307,7 @@ class SensitivityStudy:
     why: str
     wall_s: float
     subset_text: str = ""
+    refused: tuple[tuple[str, str], ...] = ()  # (setting, why) the engine options refuse: never run
 
     def ranked(self) -> list[SettingResult]:
         """Best first: outcome agreement, then median and worst (xc)max error, then cost."""
@@ -316,7 +320,8 @@ class SensitivityStudy:
                 "results": [r.to_json() for r in self.ranked()], "pareto": self.pareto,
                 "recommended": self.recommended, "why": self.why, "wall_s": self.wall_s,
                 "subset_text": self.subset_text, "factors": {k: list(v) for k, v in FACTORS.items()},
-                "rule": {"agreement_slack": AGREEMENT_SLACK, "xc_slack": XC_SLACK}}
+                "rule": {"agreement_slack": AGREEMENT_SLACK, "xc_slack": XC_SLACK},
+                "refused": [{"setting": n, "why": w} for n, w in self.refused]}
 
 
 def sensitivity(store: ResultStore, subset: Subset = SMALL, design: str = "oat", reading: ClosureReading = TWO_POINT,
@@ -358,4 +363,4 @@ def sensitivity(store: ResultStore, subset: Subset = SMALL, design: str = "oat",
         book.close()
     name, why = recommend(results)
     return SensitivityStudy(subset.name, design, reading.name, fingers.value, tuple(results), pareto(results), name,
-                            why, time.monotonic() - t0, subset.describe())
+                            why, time.monotonic() - t0, subset.describe(), tuple(refused_settings(design)))
