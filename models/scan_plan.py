@@ -7,8 +7,13 @@ scenario's) then re-runs every value that can decide a reported result:
 
 - the merged scan's first success ``m`` and the ``margin`` values just
   outside it: they give ``(xc)max`` and the outcome beyond it;
-- where no value succeeds, the ``margin + 1`` innermost values (the outcome
-  beyond is the innermost one's);
+- where no fast value succeeds, the ``margin + 1`` innermost values (the
+  outcome beyond is the innermost one's), and on a design that is not
+  degenerate (problem.md section 2.5) every value: a fast scan without any
+  success cannot show that the certified speed has none (a success can lie
+  in a run of fast deflection limits, reached at the fast speed before the
+  finger closes), while on a degenerate design no success is the expected
+  answer;
 - both values of every change of fast outcome outside ``m``: where an outcome
   is about to change, a speed-dependent transient can move the change;
 - every fast trial that ended in an engine error (an error is never an
@@ -134,12 +139,15 @@ def _merged(n: int, fast: list, certified: dict) -> tuple[list[tuple[int, str]],
     return out, None, False
 
 
-def _requests(n: int, fast: list, certified: dict, plan: EngineScan) -> set[int]:
-    """The certified values the plan asks for, given the fast scan and the certified outcomes so far."""
+def _requests(n: int, fast: list, certified: dict, plan: EngineScan, whole: bool) -> set[int]:
+    """The certified values the plan asks for, given the fast scan and the certified outcomes so far; whole:
+    every value where the fast scan has no success."""
     walk, m, unknown = _merged(n, fast, certified)
     if unknown:  # the certified trials left no success at or outside the fast one: go on inward
         i = len(walk)
         return {j for j in range(i, min(n, i + plan.chunk))}
+    if whole and Outcome.SUCCESS not in fast:
+        return set(range(n))
     want: set[int] = set()
     end = m if m is not None else n - 1
     want.update(range(max(0, end - plan.margin), end + 1))
@@ -153,11 +161,13 @@ def _requests(n: int, fast: list, certified: dict, plan: EngineScan) -> set[int]
     return want
 
 
-def replay(n: int, fast: Callable[[int], Label], certified: Callable[[int], Label], plan: EngineScan) -> Replay:
+def replay(n: int, fast: Callable[[int], Label], certified: Callable[[int], Label], plan: EngineScan,
+           degenerate: bool = False) -> Replay:
     """Replay the plan of a scan of n values on looked-up outcomes.
 
     fast, certified: index -> the stored trial's outcome at that speed under the scan's stop reading (None
         for an engine error), or MISSING.
+    degenerate: the scan's design is degenerate (:attr:`.params.FingerDesign.degenerate`).
     """
     fast_labels: list = []
     for i in range(n):
@@ -169,7 +179,7 @@ def replay(n: int, fast: Callable[[int], Label], certified: Callable[[int], Labe
             break
     known: dict[int, Label] = {}
     while True:
-        new = sorted(i for i in _requests(n, fast_labels, known, plan) if i not in known)
+        new = sorted(i for i in _requests(n, fast_labels, known, plan, not degenerate) if i not in known)
         if not new:
             break
         missing = []

@@ -10,14 +10,14 @@ from compliant_grasp.models import EngineScan, Outcome, ParameterError, replay, 
 from compliant_grasp.models.scan_plan import CERTIFIED, FAST, MISSING
 
 S, R, J, D = Outcome.SUCCESS, Outcome.RELEASED, Outcome.JAMMED, Outcome.DEFLECTION_LIMIT
-PLAN = EngineScan(margin=2, chunk=3)
+PLAN = EngineScan(margin=2, chunk=3, recheck=())  # the plan's structure without the rechecked outcomes
 
 
 def full(labels):
     return lambda i: labels[i]
 
 
-def run_to_end(fast, certified, plan=PLAN):
+def run_to_end(fast, certified, plan=PLAN, degenerate=False):
     """Replay with every trial available; (replay, the certified values looked up)."""
     asked = set()
 
@@ -25,7 +25,7 @@ def run_to_end(fast, certified, plan=PLAN):
         asked.add(i)
         return certified[i]
 
-    return replay(len(fast), full(fast), cert, plan), asked
+    return replay(len(fast), full(fast), cert, plan, degenerate), asked
 
 
 def test_agreeing_speeds_certify_the_first_success_its_margin_and_each_outcome_change():
@@ -58,42 +58,47 @@ def test_a_certified_success_outside_the_fast_one_moves_the_margin_out():
     assert {1, 2, 3} <= asked
 
 
-def test_fast_errors_are_certified_and_no_success_certifies_the_innermost_values():
+def test_fast_errors_are_certified_and_no_success_certifies_the_innermost_values_of_a_degenerate_design():
     fast = [R, None, R, R, R, R]
-    state, asked = run_to_end(fast, fast)
-    assert 1 in asked and {3, 4, 5} <= asked and state.done
+    state, asked = run_to_end(fast, fast, degenerate=True)
+    assert asked == {0, 1, 2, 3, 4, 5} and state.done  # the error and both its changes, the innermost three
     assert len(state.merged) == 6  # no success: the whole scan
 
 
-def test_nothing_certified_before_the_fast_scan_reaches_its_first_success():
-    fast = [R, R, MISSING, S]
-    state = replay(4, full(fast), lambda i: pytest.fail("certified asked early"), PLAN)
-    assert state.fast_missing == 2 and not state.done
+def test_no_fast_success_on_a_design_that_is_not_degenerate_certifies_every_value():
+    """A success island hidden in a run of fast deflection limits is found by the certified scan."""
+    fast = [R, D, D, D, D, D, D, D]
+    cert = [R, D, D, S, S, D, D, D]
+    state, asked = run_to_end(fast, cert)
+    assert asked == set(range(8)) and dict(state.merged) == {i: CERTIFIED for i in range(4)}
 
 
-def test_a_partial_round_reports_what_it_lacks_and_only_the_earlier_rounds_in_the_merged_scan():
-    fast = [R, R, R, J, J, S]
-    cert = {3: J, 4: J}  # round 1 wants 2..5 (change 2|3, margin 3..5)
-    state = replay(6, full(fast), lambda i: cert.get(i, MISSING), PLAN)
-    assert state.missing == (2, 5) and not state.done
-    assert all(src == FAST for _, src in state.merged)
+def test_jammed_and_released_fast_trials_are_rechecked_by_default():
+    fast = [D, D, J, J, J, D, R, R, R, D, S]
+    plan = EngineScan(margin=1, chunk=3)
+    assert plan.recheck == ("jammed", "released")
+    _, asked = run_to_end(fast, fast, plan)
+    _, structural = run_to_end(fast, fast, EngineScan(margin=1, chunk=3, recheck=()))
+    assert structural == {1, 2, 4, 5, 6, 8, 9, 10}  # the changes and the first success with its margin
+    assert asked == structural | {3, 7}
 
 
 @settings(max_examples=300, deadline=None)
 @given(st.lists(st.sampled_from([S, R, J, D, None]), min_size=1, max_size=14),
        st.lists(st.sampled_from([S, R, J, D, None]), min_size=14, max_size=14),
-       st.integers(0, 2 ** 31), st.integers(1, 4), st.integers(1, 5))
-def test_the_scan_is_the_same_whatever_order_and_batches_the_trials_ran_in(fast, cert, seed, margin, chunk):
+       st.integers(0, 2 ** 31), st.integers(1, 4), st.integers(1, 5), st.booleans(), st.booleans())
+def test_the_scan_is_the_same_whatever_order_and_batches_the_trials_ran_in(fast, cert, seed, margin, chunk,
+                                                                          recheck, degenerate):
     """A sweep that runs each round's missing values in random partial batches (a kill, a resume) ends with the
     scan a sweep running whole rounds makes up, and never looks up a value the clean plan does not ask for."""
-    plan = EngineScan(margin=margin, chunk=chunk)
+    plan = EngineScan(margin=margin, chunk=chunk, recheck=("jammed", "released") if recheck else ())
     n = len(fast)
     cert = cert[:n]
-    clean, clean_asked = run_to_end(fast, cert, plan)
+    clean, clean_asked = run_to_end(fast, cert, plan, degenerate)
     rng = random.Random(seed)
     stored: dict[int, object] = {}
     for _ in range(10 * n + 10):
-        state = replay(n, full(fast), lambda i: stored.get(i, MISSING), plan)
+        state = replay(n, full(fast), lambda i: stored.get(i, MISSING), plan, degenerate)
         if state.done:
             break
         batch = [i for i in state.missing if rng.random() < 0.6] or [rng.choice(state.missing)]
@@ -105,6 +110,6 @@ def test_the_scan_is_the_same_whatever_order_and_batches_the_trials_ran_in(fast,
 
 def test_engine_scan_bounds():
     for bad in ({"kind": "double"}, {"fast_speed": 0.0}, {"fast_speed": float("nan")}, {"fast_speed": 3.0},
-                {"margin": 0}, {"chunk": 33}, {"margin": 1.5}):
+                {"margin": 0}, {"chunk": 33}, {"margin": 1.5}, {"recheck": ("success",)}, {"recheck": "jammed"}):
         with pytest.raises(ParameterError, match=next(iter(bad))):
             EngineScan(**bad)

@@ -205,7 +205,8 @@ class _Sweep:
         """Replay scan i's plan (:func:`models.replay`); queue the certified values it lacks."""
         scan = self.scans[i]
         queued = set(scan.probed) - set(scan.certified)
-        state = replay(len(scan.xcs), lambda j: scan.fast.get(j, MISSING), lambda j: self._certified(i, j), self.plan)
+        state = replay(len(scan.xcs), lambda j: scan.fast.get(j, MISSING), lambda j: self._certified(i, j), self.plan,
+                       scan.design.degenerate is not None)
         if state.fast_missing is not None:
             return
         for j in state.missing:
