@@ -61,15 +61,16 @@ class EngineScan:
     """How the engine scans xc.
 
     Attributes:
-        kind: 'single' (every value at the scenario's push speed, to the first success) or 'multi'
-            (a fast scan, re-run at the scenario's speed where it decides; see the module docstring).
+        kind: 'single' (every value at the scenario's push speed, to the first success: the reference and
+            the default) or 'multi' (a fast scan, re-run at the scenario's speed where it decides; see the
+            module docstring).
         fast_speed: the fast scan's push speed [l/s], 0 < fast_speed <= 2; above the scenario's speed.
         margin: certified values just outside the first success, 1 <= margin <= 10.
         chunk: certified values queued at a time where the scan goes on inward, 1 <= chunk <= 32.
         recheck: outcomes (values of :class:`.outcomes.Outcome`) whose fast trials are always re-run.
     """
 
-    kind: str = MULTI
+    kind: str = SINGLE
     fast_speed: float = 0.4
     margin: int = 2
     chunk: int = 4

@@ -15,7 +15,7 @@ from compliant_grasp.models import EngineScan, Scenario, SweepGrid
 from fake_backend import fake_runner
 
 GRID = SweepGrid(15.0, (0.1,), (0.5, 0.9), 2.0, 0.04)
-PLAN = EngineScan(fast_speed=0.4, margin=2, chunk=3)
+PLAN = EngineScan("multi", fast_speed=0.4, margin=2, chunk=3)
 SHIFT = 0.14  # the fast speed's edge, outwards or inwards by 3.5 xc steps
 
 

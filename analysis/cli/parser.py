@@ -211,7 +211,7 @@ def _add_engine_scan(p):
     p.add_argument("--engine-scan", choices=SCAN_KINDS, default=EngineScan().kind,
                    help="the engine's xc scans: 'multi' runs each at --fast-speed, then again at the certified push "
                         "speed (0.1 l/s) where it decides (problem.md section 7.8); 'single' runs every trial at "
-                        "0.1 l/s (default multi)")
+                        "0.1 l/s (default single: the reference)")
     _add_fast_speed(p)
 
 
