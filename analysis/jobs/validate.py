@@ -1,12 +1,13 @@
 """The main job: sweep both backends over the paper's grid, then the report and the sample videos.
 
 ``validate`` runs only what the store lacks (a rerun after a finished run
-solves nothing), in this order: the ``push`` sweeps of both backends, then the
-``actuate`` sweeps, which reuse every push trial without a link-1 first
-contact, then the analytic ``push`` sweep once more under ``jam_rule=stop``
-(the push ends ``jammed`` where equilibrium is lost), so the report can set
-both jam rules side by side; the engine is swept once, under the default rule
-(its finger moves physically under either rule). ``--quick`` uses :data:`QUICK_GRID`, a coarser grid labelled as such
+solves nothing), in this order: the analytic ``push`` and ``actuate`` sweeps
+(``actuate`` reuses every push trial without a link-1 first contact), the
+analytic ``push`` sweep once more under ``jam_rule=stop`` (the push ends
+``jammed`` where equilibrium is lost), so the report can set both jam rules
+side by side, then the engine's ``push`` and ``actuate`` sweeps; the engine is
+swept once, under the default rule (its finger moves physically under either
+rule). ``--quick`` uses :data:`QUICK_GRID`, a coarser grid labelled as such
 in every output, and leaves out the convergence study (unless cached) and the
 videos, to stay within two minutes.
 """
@@ -166,8 +167,11 @@ def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool
     stream.write(f"validate on {grid_label(grid)}\n")
     t0 = time.monotonic()
     warm_solver()
-    summaries = run_sweeps(grid, BACKENDS, ("push", "actuate"), store_path, stream, engine_scan=engine_scan)
+    # the analytic sweeps fork their worker processes: they run first, while this process is small (after the
+    # engine's batch of simulations, a fork of it can be refused for memory)
+    summaries = run_sweeps(grid, ("analytic",), ("push", "actuate"), store_path, stream)
     summaries += run_sweeps(grid, ("analytic",), ("push",), store_path, stream, jam_rule=JamRule.STOP)
+    summaries += run_sweeps(grid, ("engine",), ("push", "actuate"), store_path, stream, engine_scan=engine_scan)
     stream.write(f"sweeps done in {time.monotonic() - t0:.1f} s\n")
     if quick:
         clips = {"status": "skipped", "message": "the quick run makes no videos"}
