@@ -43,8 +43,9 @@ def threshold_note(grid) -> str:
 
 
 def _by_speed(counts: dict) -> str:
-    """'n at v l/s' for each push speed of a count."""
-    return ", ".join(f"{n} at {v:g} l/s" for v, n in counts.items()) or "no"
+    """'n trials at v l/s, m at w l/s' over the push speeds of a count."""
+    parts = [f"{n:,} at {v:g} l/s" for v, n in counts.items()]
+    return (parts[0].replace(" at ", " trials at ", 1) + "".join(f", {p}" for p in parts[1:])) if parts else "no trials"
 
 
 def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, beyond_html: str, summaries,
@@ -70,8 +71,8 @@ def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, 
                  + f"). Generated {esc(generated)}.</p>")
     if d.engine_speeds:
         parts.append(f"<p id='engine-scan'>The engine's scans: {esc(d.engine_scan.label())} (problem.md section 7.8). "
-                     f"Its push scans in this report are made of {_by_speed(d.engine_speeds['in_push_scans'])} "
-                     f"trials; the store holds {_by_speed(d.engine_speeds['stored'])} engine trials in all.</p>")
+                     f"Its push scans in this report are made of {_by_speed(d.engine_speeds['in_push_scans'])}; "
+                     f"the store holds {_by_speed(d.engine_speeds['stored'])} of the engine in all.</p>")
     if summaries:
         parts.append("<h2>Sweeps of this run</h2>" + table(
             ["backend", "link1_policy", "scans", "trials run", "skipped as stored", "reused from push", "errors", "wall [s]"],
