@@ -52,6 +52,11 @@ class Scans:
     def n_trials(self) -> int:
         return sum(len(v) for v in self.cells.values())
 
+    def trials_by_speed(self) -> dict[float, int]:
+        """How many of the scans' trials each push speed [l/s] produced (a multi-fidelity scan holds two)."""
+        return dict(sorted(Counter(t.scenario.push_speed for scan in self.cells.values() for t in scan.values())
+                           .items()))
+
     def trial(self, cell: Cell, xc: float) -> StoredTrial | None:
         return self.cells.get(cell, {}).get(round(xc, 9))
 

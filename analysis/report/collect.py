@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -70,14 +71,8 @@ class ReportData:
 def engine_speeds(rows: list[StoredTrial], scans: Scans | None) -> dict:
     """How many engine trials each push speed produced [l/s -> count]: every stored row, and the trials the
     report's push scans are made of (a multi-fidelity scan holds both speeds)."""
-    def count(trials) -> dict:
-        out: dict[float, int] = {}
-        for t in trials:
-            out[t.scenario.push_speed] = out.get(t.scenario.push_speed, 0) + 1
-        return dict(sorted(out.items()))
-
-    in_scans = [t for scan in scans.cells.values() for t in scan.values()] if scans is not None else []
-    return {"stored": count(rows), "in_push_scans": count(in_scans)}
+    stored = dict(sorted(Counter(t.scenario.push_speed for t in rows).items()))
+    return {"stored": stored, "in_push_scans": scans.trials_by_speed() if scans is not None else {}}
 
 
 def _verdict(agreement, conf, claims_by_backend) -> tuple[str, str]:

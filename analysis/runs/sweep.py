@@ -176,9 +176,10 @@ class _Sweep:
                 self._queue(i, j, self.first)
                 continue
             self._skipped(reused)
+            outcome = outcome_under(hit, self.runner.stop) if streaming else None
             if self.plan is not None:
-                scan.fast[j] = outcome_under(hit, self.runner.stop)
-            if streaming and succeeds(hit, self.runner.stop):
+                scan.fast[j] = outcome
+            if outcome is Outcome.SUCCESS:
                 scan.finished = True
         if self.plan is not None and not scan.planned and (scan.finished or scan.pos >= len(scan.xcs)):
             self._certify(i)  # the fast pass has queued its last value: the plan may ask for more
@@ -224,14 +225,14 @@ class _Sweep:
         scan = self.scans[i]
         scan.flying -= 1
         fast_pass = t.scenario == self.first
+        outcome = outcome_under(t, self.runner.stop)
         if self.plan is not None:
-            label = outcome_under(t, self.runner.stop)
             if fast_pass:
-                scan.fast[j] = label
+                scan.fast[j] = outcome
             if t.scenario == self.scenario:
-                scan.certified[j] = label
+                scan.certified[j] = outcome
                 self.summary.certified_run += 1
-        scan.finished = scan.finished or (fast_pass and succeeds(t, self.runner.stop))
+        scan.finished = scan.finished or (fast_pass and outcome is Outcome.SUCCESS)
         self.fill(i)
 
     def results(self) -> Iterator[list[TrialResult | Unfinished]]:

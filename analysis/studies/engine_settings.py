@@ -74,30 +74,28 @@ def _name(values: dict, base: dict) -> str:
     return ", ".join(changed) or "baseline"
 
 
+def _built(design: str, factors: dict[str, tuple]) -> list[Setting | tuple[str, str]]:
+    """Each setting of a design, or (its name, why) where :class:`models.EngineOptions` refuses it."""
+    combos, base = _combinations(design, factors)
+    out: list[Setting | tuple[str, str]] = []
+    for values in combos:
+        try:
+            out.append(_setting(values, base))
+        except ParameterError as e:
+            out.append((_name(values, base), str(e)))
+    return out
+
+
 def settings(design: str = "oat", factors: dict[str, tuple] = FACTORS) -> list[Setting]:
     """The settings of a design: 'oat' (baseline, then one factor at a time) or 'factorial' (every combination),
     less those :class:`models.EngineOptions` refuses (a time step that cannot resolve the model, problem.md
     section 7.7; see :func:`refused_settings`)."""
-    combos, base = _combinations(design, factors)
-    out = []
-    for values in combos:
-        try:
-            out.append(_setting(values, base))
-        except ParameterError:
-            continue
-    return out
+    return [x for x in _built(design, factors) if isinstance(x, Setting)]
 
 
 def refused_settings(design: str = "oat", factors: dict[str, tuple] = FACTORS) -> list[tuple[str, str]]:
     """(name, why) of each setting of a design that :class:`models.EngineOptions` refuses, so never runs."""
-    combos, base = _combinations(design, factors)
-    out = []
-    for values in combos:
-        try:
-            _setting(values, base)
-        except ParameterError as e:
-            out.append((_name(values, base), str(e)))
-    return out
+    return [x for x in _built(design, factors) if not isinstance(x, Setting)]
 
 
 @dataclass(frozen=True)

@@ -16,9 +16,10 @@ from __future__ import annotations
 
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
-from compliant_grasp.analysis.evaluation import load_scans, workspace
+from compliant_grasp.analysis.evaluation import load_scans, non_degenerate, workspace
 from compliant_grasp.analysis.runs import STOP, engine_runner, run_sweep
 from compliant_grasp.analysis.store import ResultStore
 from compliant_grasp.models import EngineScan, FingerDesign, GraspObject, Scenario, SweepGrid
@@ -39,10 +40,7 @@ def _run(grid: SweepGrid, plan: EngineScan, folder: Path, stream) -> dict:
         summary = run_sweep(grid, engine_runner(stats=stats), store, scenario, stream=stream, plan=plan)
         wall = time.monotonic() - t0
         scans = load_scans(store, "engine", grid, cut=STOP, push_speed=scenario.push_speed, plan=plan)
-    speeds: dict[str, int] = {}
-    for scan in scans.cells.values():
-        for t in scan.values():
-            speeds[f"{t.scenario.push_speed:g}"] = speeds.get(f"{t.scenario.push_speed:g}", 0) + 1
+    speeds = {f"{v:g}": n for v, n in scans.trials_by_speed().items()}
     return {"scans": scans, "workspace": workspace(scans), "wall_s": wall, "substeps": int(stats.get("steps", 0)),
             "trials_run": summary.trials_run, "certified_run": summary.certified_run, "errors": summary.errors,
             "scan_trials_by_speed": speeds}
@@ -52,14 +50,14 @@ def bench_scan(grid: SweepGrid, plan: EngineScan = EngineScan(), stream=None) ->
     """Run both engine scans over the grid's cells and compare them (figures as the module docstring says)."""
     _warm_up()
     with tempfile.TemporaryDirectory(prefix="scan-bench-") as tmp:
-        single = _run(grid, EngineScan(SINGLE, plan.fast_speed, plan.margin, plan.chunk), Path(tmp), stream)
-        multi = _run(grid, EngineScan(MULTI, plan.fast_speed, plan.margin, plan.chunk), Path(tmp), stream)
+        single = _run(grid, replace(plan, kind=SINGLE), Path(tmp), stream)
+        multi = _run(grid, replace(plan, kind=MULTI), Path(tmp), stream)
     ws_single, ws_multi = single["workspace"], multi["workspace"]
     differ = []
     for cell, a in sorted(ws_single.cells.items()):
         b = ws_multi.cells.get(cell)
         if b is None or (a.xc_max, a.outcome_beyond, a.complete) != (b.xc_max, b.outcome_beyond, b.complete):
-            differ.append({"cell": list(cell), "degenerate": cell[0] == 0.0 or cell[1] == 0.0,
+            differ.append({"cell": list(cell), "degenerate": not non_degenerate(cell),
                            "single": [a.xc_max, a.outcome_beyond.value if a.outcome_beyond else None],
                            "multi": [b.xc_max, b.outcome_beyond.value if b and b.outcome_beyond else None]
                            if b is not None else None})
@@ -73,8 +71,8 @@ def bench_scan(grid: SweepGrid, plan: EngineScan = EngineScan(), stream=None) ->
                  "xc_step": grid.xc_step, "mu": grid.mu},
         "plan": plan.label(),
         "cells": cells, "cells_equal": cells - len(differ),
-        "non_degenerate_cells": sum(1 for c in ws_single.cells if c[0] > 0 and c[1] > 0),
-        "non_degenerate_cells_equal": sum(1 for c in ws_single.cells if c[0] > 0 and c[1] > 0)
+        "non_degenerate_cells": sum(map(non_degenerate, ws_single.cells)),
+        "non_degenerate_cells_equal": sum(map(non_degenerate, ws_single.cells))
         - sum(1 for d in differ if not d["degenerate"]),
         "trials_compared": compared, "trials_equal": equal,
         "substeps_single": single["substeps"], "substeps_multi": multi["substeps"],
