@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import enum
 
+import numpy as np
+
 from .outcomes import ContactSite, ContactState
 from .results import Ending
 
@@ -50,6 +52,18 @@ class EndingCode(enum.IntEnum):
 
 def state_of(code: int) -> ContactState:
     return ContactState[StateCode(int(code)).name]
+
+
+# ContactState by code value: the codes are 0 .. len(StateCode) - 1 (tests/test_codes.py)
+_STATE_BY_CODE = tuple(ContactState[StateCode(c).name] for c in range(len(StateCode)))
+
+
+def states_of(codes) -> tuple[ContactState, ...]:
+    """:func:`state_of` of every code of a sequence (a recorded path's state column), by one table lookup each."""
+    values = np.asarray(codes).astype(np.int64).tolist()
+    if values and not 0 <= min(values) <= max(values) < len(_STATE_BY_CODE):
+        raise ValueError(f"state codes outside 0..{len(_STATE_BY_CODE) - 1}: {min(values)}..{max(values)}")
+    return tuple(map(_STATE_BY_CODE.__getitem__, values))
 
 
 def site_of(code: int) -> ContactSite:

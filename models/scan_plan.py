@@ -7,13 +7,9 @@ scenario's) then re-runs every value that can decide a reported result:
 
 - the merged scan's first success ``m`` and the ``margin`` values just
   outside it: they give ``(xc)max`` and the outcome beyond it;
-- where no fast value succeeds, the ``margin + 1`` innermost values (the
-  outcome beyond is the innermost one's), and on a design that is not
-  degenerate (problem.md section 2.5) every value: a fast scan without any
-  success cannot show that the certified speed has none (a success can lie
-  in a run of fast deflection limits, reached at the fast speed before the
-  finger closes), while on a degenerate design no success is the expected
-  answer;
+- where no fast value succeeds on a degenerate design (problem.md section
+  2.5), the ``margin + 1`` innermost values (the outcome beyond is the
+  innermost one's): no success is the expected answer there;
 - both values of every change of fast outcome outside ``m``: where an outcome
   is about to change, a speed-dependent transient can move the change;
 - every fast trial that ended in an engine error (an error is never an
@@ -29,6 +25,16 @@ scenario's) then re-runs every value that can decide a reported result:
 - where the certified trials leave no success at or outside ``f``, the scan
   goes on inward at the certified speed, ``chunk`` values at a time (fast
   values inside ``f`` are never used: which of them ran depends on scheduling).
+
+Two kinds of scan are *walked* at the certified speed alone, from the outside
+in, ``chunk`` values at a time, to the first certified success: the
+single-speed scan of that cell. A straight finger (``phi2 = 0``) is never
+scanned fast: its knee rests at the bifurcation between bending inwards and
+outwards, and which way it goes is decided by the push's dynamics, so every
+fast outcome on it is speed-dependent (:meth:`EngineScan.scans_fast`). And on
+a design that is not degenerate a fast scan without any success cannot show
+that the certified speed has none: a success can lie in a run of fast
+deflection limits, reached at the fast speed before the finger closes.
 
 Each value's merged outcome is the certified one where the certified trial is
 part of the plan, else the fast one. The plan is replayed in rounds: a round's
@@ -47,6 +53,7 @@ from dataclasses import dataclass
 
 from .errors import ParameterError
 from .outcomes import Outcome
+from .params import FingerDesign
 
 MISSING = "missing"  # a lookup's answer for a trial that has not run (or is not stored)
 
@@ -96,6 +103,11 @@ class EngineScan:
     def multi(self) -> bool:
         return self.kind == MULTI
 
+    def scans_fast(self, design: FingerDesign) -> bool:
+        """Whether the design's scans start at the fast speed: in a multi-fidelity scan, every design but a
+        straight finger (phi2 = 0), whose knee bends inwards or outwards as the push's dynamics decide."""
+        return self.multi and design.phi2_deg != 0.0
+
     def label(self) -> str:
         if not self.multi:
             return "single-speed scan"
@@ -112,12 +124,15 @@ class Replay:
     merged: (index, 'fast' | 'certified') from the outside in, down to and including the first merged
         success, or to the first value not yet known.
     done: the plan asks for nothing more.
+    walking: the scan is a walk at the certified speed (no fast value is part of it), so the values after
+        ``missing`` are the ones it asks for next, unless one of ``missing`` succeeds.
     """
 
     fast_missing: int | None
     missing: tuple[int, ...]
     merged: tuple[tuple[int, str], ...]
     done: bool
+    walking: bool = False
 
 
 FAST, CERTIFIED = "fast", "certified"
@@ -140,15 +155,15 @@ def _merged(n: int, fast: list, certified: dict) -> tuple[list[tuple[int, str]],
     return out, None, False
 
 
-def _requests(n: int, fast: list, certified: dict, plan: EngineScan, whole: bool) -> set[int]:
-    """The certified values the plan asks for, given the fast scan and the certified outcomes so far; whole:
-    every value where the fast scan has no success."""
+def _requests(n: int, fast: list, certified: dict, plan: EngineScan) -> set[int]:
+    """The certified values the plan asks for, given the fast scan and the certified outcomes so far (fast
+    empty: a walk at the certified speed alone)."""
     walk, m, unknown = _merged(n, fast, certified)
     if unknown:  # the certified trials left no success at or outside the fast one: go on inward
         i = len(walk)
         return {j for j in range(i, min(n, i + plan.chunk))}
-    if whole and Outcome.SUCCESS not in fast:
-        return set(range(n))
+    if not fast:
+        return set()  # a walk ends at its first success or at the scan's end
     want: set[int] = set()
     end = m if m is not None else n - 1
     want.update(range(max(0, end - plan.margin), end + 1))
@@ -163,24 +178,26 @@ def _requests(n: int, fast: list, certified: dict, plan: EngineScan, whole: bool
 
 
 def replay(n: int, fast: Callable[[int], Label], certified: Callable[[int], Label], plan: EngineScan,
-           degenerate: bool = False) -> Replay:
-    """Replay the plan of a scan of n values on looked-up outcomes.
+           design: FingerDesign) -> Replay:
+    """Replay the plan of a scan of n values of the design on looked-up outcomes.
 
     fast, certified: index -> the stored trial's outcome at that speed under the scan's stop reading (None
-        for an engine error), or MISSING.
-    degenerate: the scan's design is degenerate (:attr:`.params.FingerDesign.degenerate`).
+        for an engine error), or MISSING. fast is never looked up where the design is not scanned fast.
     """
     fast_labels: list = []
-    for i in range(n):
-        label = fast(i)
-        if label == MISSING:
-            return Replay(i, (), tuple((j, FAST) for j in range(len(fast_labels))), False)
-        fast_labels.append(label)
-        if label is Outcome.SUCCESS:
-            break
+    if plan.scans_fast(design):
+        for i in range(n):
+            label = fast(i)
+            if label == MISSING:
+                return Replay(i, (), tuple((j, FAST) for j in range(len(fast_labels))), False)
+            fast_labels.append(label)
+            if label is Outcome.SUCCESS:
+                break
+    if design.degenerate is None and Outcome.SUCCESS not in fast_labels:
+        fast_labels = []  # no fast success: walk the scan at the certified speed
     known: dict[int, Label] = {}
     while True:
-        new = sorted(i for i in _requests(n, fast_labels, known, plan, not degenerate) if i not in known)
+        new = sorted(i for i in _requests(n, fast_labels, known, plan) if i not in known)
         if not new:
             break
         missing = []
@@ -192,6 +209,6 @@ def replay(n: int, fast: Callable[[int], Label], certified: Callable[[int], Labe
                 known[i] = label
         if missing:  # the scan as far as the rounds before this one decide it
             walk, _, _ = _merged(n, fast_labels, {i: v for i, v in known.items() if i not in new})
-            return Replay(None, tuple(missing), tuple(walk), False)
+            return Replay(None, tuple(missing), tuple(walk), False, not fast_labels)
     walk, _, _ = _merged(n, fast_labels, known)
-    return Replay(None, (), tuple(walk), True)
+    return Replay(None, (), tuple(walk), True, not fast_labels)

@@ -63,11 +63,11 @@ from mujoco import batch as mjbatch
 
 from compliant_grasp.models import (
     ContactPoint, ContactSite, EngineOptions, Ending, Finger, FingerDesign, FingerPath, FingerResult,
-    GraspObject, Link1Policy, Scenario, SnapEvent, Status, TrialQueue, TrialResult, pressed_into_face,
+    Link1Policy, Scenario, SnapEvent, Status, TrialQueue, TrialResult, pressed_into_face,
 )
 from compliant_grasp.models.approach import first_contact
 from compliant_grasp.models.backend import Spec
-from compliant_grasp.models.codes import site_of, state_of
+from compliant_grasp.models.codes import site_of, state_of, states_of
 
 from . import detect
 from .endings import RELEASE_TRAVEL, EngineEnding, ending_message
@@ -211,7 +211,7 @@ class _Slots:
         p, d = self.pushes[i], detect
         sign = 1.0 if p.finger is Finger.RIGHT else -1.0
         rows = self.path[i, :self.npath[i]].copy()
-        path = FingerPath(rows[:, 0], rows[:, 1], rows[:, 2], tuple(state_of(s) for s in rows[:, 3]),
+        path = FingerPath(rows[:, 0], rows[:, 1], rows[:, 2], states_of(rows[:, 3]),
                           sign * rows[:, 4], rows[:, 5], rows[:, 6], rows[:, 7])
         site = int(self.flags[d.SITE, i])
         first = site_of(site) if site >= 0 else ContactSite.NONE

@@ -1,11 +1,12 @@
 """Both compiled backends write the code tables of models.codes, and both decode through them."""
 
+import numpy as np
 import pytest
 
 from compliant_grasp.analysis.solver import kernel
 from compliant_grasp.models import ContactSite, ContactState, Ending
 from compliant_grasp.models.codes import (
-    EndingCode, SiteCode, StateCode, ending_of, site_of, state_code, state_of,
+    EndingCode, SiteCode, StateCode, ending_of, site_of, state_code, state_of, states_of,
 )
 from compliant_grasp.sim import detect
 
@@ -40,3 +41,13 @@ def test_engine_sites_and_endings_equal_the_shared_codes():
 def test_an_unknown_code_is_refused():
     with pytest.raises(ValueError):
         state_of(len(StateCode))
+
+
+def test_a_path_of_codes_decodes_as_each_code_does():
+    codes = [int(c) for c in StateCode] * 3
+    assert states_of(codes) == tuple(state_of(c) for c in codes)
+    assert states_of(np.array(codes, dtype=float)) == tuple(state_of(c) for c in codes)  # a float path column
+    assert states_of([]) == ()
+    for bad in ([len(StateCode)], [0, -1]):
+        with pytest.raises(ValueError):
+            states_of(bad)

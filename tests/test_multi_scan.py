@@ -63,6 +63,14 @@ def test_both_speeds_are_stored_and_each_row_says_which(clean):
     assert summary.certified_run == sum(t.scenario.push_speed == 0.1 for t in store.trials("engine"))
 
 
+def test_a_straight_finger_runs_at_the_certified_speed_only(clean):
+    store, _ = clean
+    straight = [t for t in store.trials("engine") if t.design.phi2_deg == 0.0]
+    bent = [t for t in store.trials("engine") if t.design.phi2_deg != 0.0]
+    assert straight and all(t.scenario.push_speed == 0.1 for t in straight)
+    assert any(t.scenario.push_speed == 0.4 for t in bent)
+
+
 def test_the_multi_scan_gives_the_single_scans_workspace(clean):
     store, _ = clean
     _, multi = scans_of(store)

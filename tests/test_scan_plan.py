@@ -6,18 +6,22 @@ import random
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from compliant_grasp.models import EngineScan, Outcome, ParameterError, replay, xc_max_from
+from compliant_grasp.models import EngineScan, FingerDesign, Outcome, ParameterError, replay, xc_max_from
 from compliant_grasp.models.scan_plan import CERTIFIED, FAST, MISSING
 
 S, R, J, D = Outcome.SUCCESS, Outcome.RELEASED, Outcome.JAMMED, Outcome.DEFLECTION_LIMIT
-PLAN = EngineScan(margin=2, chunk=3, recheck=())  # the plan's structure without the rechecked outcomes
+PLAN = EngineScan(kind="multi", margin=2, chunk=3, recheck=())  # the plan's structure without the rechecked outcomes
+BENT = FingerDesign(25.0, 45.0, 1.0)  # not degenerate
+AT_LIMIT = FingerDesign(0.0, 45.0, 1.0)  # degenerate: phi1 = 0
+STRAIGHT = FingerDesign(30.0, 0.0, 1.0)  # degenerate: phi2 = 0, never scanned fast
+DESIGNS = {"bent": BENT, "at_limit": AT_LIMIT, "straight": STRAIGHT}
 
 
 def full(labels):
     return lambda i: labels[i]
 
 
-def run_to_end(fast, certified, plan=PLAN, degenerate=False):
+def run_to_end(fast, certified, plan=PLAN, design=BENT):
     """Replay with every trial available; (replay, the certified values looked up)."""
     asked = set()
 
@@ -25,7 +29,7 @@ def run_to_end(fast, certified, plan=PLAN, degenerate=False):
         asked.add(i)
         return certified[i]
 
-    return replay(len(fast), full(fast), cert, plan, degenerate), asked
+    return replay(len(fast), full(fast), cert, plan, design), asked
 
 
 def test_agreeing_speeds_certify_the_first_success_its_margin_and_each_outcome_change():
@@ -60,25 +64,49 @@ def test_a_certified_success_outside_the_fast_one_moves_the_margin_out():
 
 def test_fast_errors_are_certified_and_no_success_certifies_the_innermost_values_of_a_degenerate_design():
     fast = [R, None, R, R, R, R]
-    state, asked = run_to_end(fast, fast, degenerate=True)
+    state, asked = run_to_end(fast, fast, design=AT_LIMIT)
     assert asked == {0, 1, 2, 3, 4, 5} and state.done  # the error and both its changes, the innermost three
     assert len(state.merged) == 6  # no success: the whole scan
 
 
-def test_no_fast_success_on_a_design_that_is_not_degenerate_certifies_every_value():
-    """A success island hidden in a run of fast deflection limits is found by the certified scan."""
+def test_no_fast_success_on_a_design_that_is_not_degenerate_walks_the_scan_at_the_certified_speed():
+    """A success island hidden in a run of fast deflection limits is found by the certified walk, which stops
+    there (chunk values at a time, so at most chunk - 1 values inside it run)."""
     fast = [R, D, D, D, D, D, D, D]
     cert = [R, D, D, S, S, D, D, D]
     state, asked = run_to_end(fast, cert)
-    assert asked == set(range(8)) and dict(state.merged) == {i: CERTIFIED for i in range(4)}
+    assert dict(state.merged) == {i: CERTIFIED for i in range(4)}
+    assert asked == set(range(6))  # two rounds of chunk = 3
+    none = [R, D, D, D, D, D, D, D]
+    state, asked = run_to_end(fast, none)
+    assert asked == set(range(8)) and dict(state.merged) == {i: CERTIFIED for i in range(8)}
+
+
+def test_a_straight_finger_is_walked_at_the_certified_speed_and_never_looked_up_fast():
+    cert = [J, J, D, D, S, D, D, D]
+
+    def no_fast(i):
+        raise AssertionError("a straight finger's fast trial was looked up")
+
+    asked = set()
+
+    def lookup(i):
+        asked.add(i)
+        return cert[i]
+
+    state = replay(len(cert), no_fast, lookup, PLAN, STRAIGHT)
+    assert state.done and state.fast_missing is None
+    assert dict(state.merged) == {i: CERTIFIED for i in range(5)} and asked == set(range(6))
+    assert not PLAN.scans_fast(STRAIGHT) and PLAN.scans_fast(BENT) and PLAN.scans_fast(AT_LIMIT)
+    assert not EngineScan().scans_fast(BENT)  # a single-speed scan has no fast pass
 
 
 def test_jammed_and_released_fast_trials_are_rechecked_by_default():
     fast = [D, D, J, J, J, D, R, R, R, D, S]
-    plan = EngineScan(margin=1, chunk=3)
+    plan = EngineScan(kind="multi", margin=1, chunk=3)
     assert plan.recheck == ("jammed", "released")
     _, asked = run_to_end(fast, fast, plan)
-    _, structural = run_to_end(fast, fast, EngineScan(margin=1, chunk=3, recheck=()))
+    _, structural = run_to_end(fast, fast, EngineScan(kind="multi", margin=1, chunk=3, recheck=()))
     assert structural == {1, 2, 4, 5, 6, 8, 9, 10}  # the changes and the first success with its margin
     assert asked == structural | {3, 7}
 
@@ -86,19 +114,20 @@ def test_jammed_and_released_fast_trials_are_rechecked_by_default():
 @settings(max_examples=300, deadline=None)
 @given(st.lists(st.sampled_from([S, R, J, D, None]), min_size=1, max_size=14),
        st.lists(st.sampled_from([S, R, J, D, None]), min_size=14, max_size=14),
-       st.integers(0, 2 ** 31), st.integers(1, 4), st.integers(1, 5), st.booleans(), st.booleans())
+       st.integers(0, 2 ** 31), st.integers(1, 4), st.integers(1, 5), st.booleans(), st.sampled_from(sorted(DESIGNS)))
 def test_the_scan_is_the_same_whatever_order_and_batches_the_trials_ran_in(fast, cert, seed, margin, chunk,
-                                                                          recheck, degenerate):
+                                                                          recheck, design):
     """A sweep that runs each round's missing values in random partial batches (a kill, a resume) ends with the
     scan a sweep running whole rounds makes up, and never looks up a value the clean plan does not ask for."""
-    plan = EngineScan(margin=margin, chunk=chunk, recheck=("jammed", "released") if recheck else ())
+    plan = EngineScan(kind="multi", margin=margin, chunk=chunk, recheck=("jammed", "released") if recheck else ())
+    design = DESIGNS[design]
     n = len(fast)
     cert = cert[:n]
-    clean, clean_asked = run_to_end(fast, cert, plan, degenerate)
+    clean, clean_asked = run_to_end(fast, cert, plan, design)
     rng = random.Random(seed)
     stored: dict[int, object] = {}
     for _ in range(10 * n + 10):
-        state = replay(n, full(fast), lambda i: stored.get(i, MISSING), plan, degenerate)
+        state = replay(n, full(fast), lambda i: stored.get(i, MISSING), plan, design)
         if state.done:
             break
         batch = [i for i in state.missing if rng.random() < 0.6] or [rng.choice(state.missing)]

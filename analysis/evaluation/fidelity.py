@@ -37,5 +37,5 @@ def merge_scan(design: FingerDesign, r: float, xc_step: float, fast: dict[float,
             return MISSING if t is None else t.trial().outcome_under(*stop)[0]
         return label
 
-    state = replay(len(xcs), lookup(fast), lookup(certified), plan, design.degenerate is not None)
+    state = replay(len(xcs), lookup(fast), lookup(certified), plan, design)
     return {xcs[i]: (certified if source == CERTIFIED else fast)[xcs[i]] for i, source in state.merged}

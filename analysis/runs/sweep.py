@@ -126,11 +126,15 @@ class _Sweep:
         wanted = None if only is None else set(only)
         self.scans = [_Scan(d, r, [float(x) for x in (xc_scan(d, r, grid.xc_step) if xcs is None else xcs(d, r))])
                       for d, r in cells(grid) if wanted is None or (d.phi1_deg, d.phi2_deg, d.k_ratio, r) in wanted]
+        if self.plan is not None:
+            for scan in self.scans:  # a design the plan walks at the certified speed has no fast pass
+                scan.finished = not self.plan.scans_fast(scan.design)
         self.summary = SweepSummary(runner.name, self.policy.value, len(self.scans), note=note)
         # what the store held when the sweep began (without paths); trials run now are not kept in memory
         self.stored: dict[str, StoredTrial] = {s.key: s for s in store.trials(runner.name)}
-        self.progress = Progress(f"{runner.name} ({self.policy.value})", sum(len(s.xcs) for s in self.scans),
-                                 progress_stream, every_s)
+        # a multi-fidelity scan's certified values join the total as its plan asks for them
+        self.progress = Progress(f"{runner.name} ({self.policy.value})",
+                                 sum(len(s.xcs) for s in self.scans if not s.finished), progress_stream, every_s)
         self.queue = TrialQueue()
         self.owner: dict[str, tuple[int, int]] = {}  # streaming only: (scan, value) of each queued trial
         self.running = len(self.scans)  # scans not closed, for the lookahead
@@ -207,14 +211,32 @@ class _Sweep:
         scan = self.scans[i]
         queued = set(scan.probed) - set(scan.certified)
         state = replay(len(scan.xcs), lambda j: scan.fast.get(j, MISSING), lambda j: self._certified(i, j), self.plan,
-                       scan.design.degenerate is not None)
+                       scan.design)
         if state.fast_missing is not None:
             return
         for j in state.missing:
             if j not in queued:
                 self.progress.total += 1
                 self._queue(i, j, self.scenario)
+        if state.walking and state.missing:
+            self._walk_ahead(i, max(state.missing) + 1)
         scan.planned = state.done
+
+    def _walk_ahead(self, i: int, j: int) -> None:
+        """A scan walked at the certified speed keeps as many values in flight as a single-speed scan does
+        (:func:`.runners.lookahead`), from value j inward: its next rounds' requests, queued early (those past
+        its first success run and are stored, as a single-speed scan's are, and are not part of the scan)."""
+        scan = self.scans[i]
+        ahead = lookahead(self.runner, self.running)
+        while j < len(scan.xcs) and scan.flying < ahead:
+            if j not in scan.probed:
+                label = self._certified(i, j)
+                if label is Outcome.SUCCESS:
+                    return  # stored: the walk ends here
+                if label == MISSING:
+                    self.progress.total += 1
+                    self._queue(i, j, self.scenario)
+            j += 1
 
     def finished(self, t: TrialResult) -> None:
         """A streaming trial has ended: its scan may stop, or queue its next xc."""

@@ -28,7 +28,7 @@ from compliant_grasp.models import (
 )
 
 from compliant_grasp.models.backend import Spec
-from compliant_grasp.models.codes import ending_of, site_of, state_of
+from compliant_grasp.models.codes import ending_of, site_of, state_of, states_of
 
 from . import kernel
 
@@ -163,7 +163,7 @@ def push_right(design: FingerDesign, r: float, xc: float, scenario: Scenario,
                             float(info[kernel.I_TRAVEL]),
                             0.0, 0.0, (), FingerPath.empty(), Status.ERROR, message)
     path = FingerPath(b.ys[:n].copy(), b.th1[:n].copy(), b.th2[:n].copy(),
-                      tuple([state_of(s) for s in b.states[:n].tolist()]), sign * b.px[:n], b.py[:n].copy(),
+                      states_of(b.states[:n]), sign * b.px[:n], b.py[:n].copy(),
                       b.fn[:n].copy(), b.ft[:n].copy())
     contacts = tuple(ContactPoint(site_of(c[0]), sign * float(c[1]), float(c[2]), float(c[3]))
                      for c in b.contacts[: int(info[kernel.I_NCONTACTS])])

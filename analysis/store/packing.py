@@ -15,7 +15,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from compliant_grasp.models import ContactPoint, ContactSite, ContactState, FingerPath, SnapEvent
-from compliant_grasp.models.codes import state_code, state_of
+from compliant_grasp.models.codes import state_code, states_of
 
 DEFAULT_PATH_POINTS = 12
 _STATE_CODE = {s: state_code(s) for s in ContactState}  # the stored path's state column: models.codes
@@ -63,7 +63,7 @@ def unpack_path(blob: bytes | None) -> FingerPath:
     forces = np.frombuffer(raw, dtype="<f4", count=2 * n, offset=4 + 16 * n).reshape(2, n).astype(float)
     codes = np.frombuffer(raw, dtype=np.uint8, count=n, offset=4 + 24 * n)
     fields = dict(zip(_PATH_FIELDS, (y, *small, *forces)))
-    return FingerPath(state=tuple(state_of(c) for c in codes), **fields)
+    return FingerPath(state=states_of(codes), **fields)
 
 
 def _contacts_text(contacts: Sequence[ContactPoint]) -> str:

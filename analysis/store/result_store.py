@@ -192,6 +192,7 @@ class ResultStore:
         self.path_points = int(path_points)
         self.version = package_version()  # of the package that wrote the rows
         self._keys: dict[tuple, str] = {}
+        self._last_options: tuple[dict | None, str] | None = None
         self._text_ids: dict[str, int] = {}  # committed texts only: an id never changes once committed
         self._db = connect(self.path, self.readonly)
         try:
@@ -280,11 +281,18 @@ class ResultStore:
 
     def key(self, backend: str, design, obj, scenario, options: dict | None = None) -> str:
         """The trial's key, computed once per trial and store (a sweep asks for it several times)."""
-        memo = (backend, design, obj, scenario, options_text(options))
+        memo = (backend, design, obj, scenario, self._options_text(options))
         k = self._keys.get(memo)
         if k is None:
             k = self._keys[memo] = trial_key(backend, design, obj, scenario, options, self.version_of(backend))
         return k
+
+    def _options_text(self, options: dict | None) -> str:
+        """:func:`options_text`, kept for the last options seen (a sweep keys every trial with the same ones)."""
+        last = self._last_options
+        if last is None or last[0] != options:
+            last = self._last_options = (None if options is None else dict(options), options_text(options))
+        return last[1]
 
     def known_keys(self, backend: str | None = None) -> set[str]:
         """Keys of the stored trials (of one backend, or all)."""

@@ -69,7 +69,7 @@ def bench_scan(grid: SweepGrid, plan: EngineScan = EngineScan(), stream=None) ->
     return {
         "grid": {"phi_step_deg": grid.phi_step_deg, "k_ratios": list(grid.k_ratios), "radii": list(grid.radii),
                  "xc_step": grid.xc_step, "mu": grid.mu},
-        "plan": plan.label(),
+        "plan": replace(plan, kind=MULTI).label(),
         "cells": cells, "cells_equal": cells - len(differ),
         "non_degenerate_cells": sum(map(non_degenerate, ws_single.cells)),
         "non_degenerate_cells_equal": sum(map(non_degenerate, ws_single.cells))
