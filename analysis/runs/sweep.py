@@ -88,7 +88,8 @@ class _Scan:
     xcs: the xc values to visit [l]; pos: how many of them were visited;
     flying: trials of this scan queued and not yet finished; finished: it
     found its first success (a streaming scan stops there; a multi-fidelity
-    scan's fast pass); closed: it no longer counts towards the lookahead.
+    scan's fast pass), or it has no fast pass (a scan the plan walks at the
+    certified speed); closed: it no longer counts towards the lookahead.
     Multi-fidelity only: fast, certified: index -> outcome under the stop
     reading (None: an engine error) of the values known at each speed;
     probed: certified values looked up in the store or queued; planned: the
