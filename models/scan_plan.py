@@ -155,15 +155,15 @@ def _merged(n: int, fast: list, certified: dict) -> tuple[list[tuple[int, str]],
     return out, None, False
 
 
-def _requests(n: int, fast: list, certified: dict, plan: EngineScan) -> set[int]:
+def _requests(n: int, fast: list, certified: dict, plan: EngineScan) -> tuple[set[int], int | None]:
     """The certified values the plan asks for, given the fast scan and the certified outcomes so far (fast
-    empty: a walk at the certified speed alone)."""
+    empty: a walk at the certified speed alone), and where they go on inward (None: they do not)."""
     walk, m, unknown = _merged(n, fast, certified)
     if unknown:  # the certified trials left no success at or outside the fast one: go on inward
         i = len(walk)
-        return {j for j in range(i, min(n, i + plan.chunk))}
+        return set(range(i, min(n, i + plan.chunk))), i
     if not fast:
-        return set()  # a walk ends at its first success or at the scan's end
+        return set(), None  # a walk ends at its first success or at the scan's end
     want: set[int] = set()
     end = m if m is not None else n - 1
     want.update(range(max(0, end - plan.margin), end + 1))
@@ -174,7 +174,20 @@ def _requests(n: int, fast: list, certified: dict, plan: EngineScan) -> set[int]
             want.add(i)
         if i < last and fast[i] != fast[i + 1]:
             want.update((i, i + 1))
-    return want
+    return want, None
+
+
+def _next_chunk(n: int, fast: list, certified: dict, start: int, chunk: int) -> int | None:
+    """Where the next round goes on inward after a round that went on inward from start, found without
+    walking the scan again: the values before start are unchanged, so when the round's values hold no success
+    the walk reaches start + chunk and stops there, unknown. None when that does not follow (the round found
+    a success, or start + chunk is the scan's end, a fast value or already certified)."""
+    end = start + chunk
+    if end >= n or end < len(fast) or end in certified:
+        return None
+    if any(certified[j] is Outcome.SUCCESS for j in range(start, end)):
+        return None
+    return end
 
 
 def replay(n: int, fast: Callable[[int], Label], certified: Callable[[int], Label], plan: EngineScan,
@@ -196,8 +209,13 @@ def replay(n: int, fast: Callable[[int], Label], certified: Callable[[int], Labe
     if design.degenerate is None and Outcome.SUCCESS not in fast_labels:
         fast_labels = []  # no fast success: walk the scan at the certified speed
     known: dict[int, Label] = {}
+    inward = None  # where the last round went on inward
     while True:
-        new = sorted(i for i in _requests(n, fast_labels, known, plan) if i not in known)
+        if inward is not None and (start := _next_chunk(n, fast_labels, known, inward, plan.chunk)) is not None:
+            requests, inward = set(range(start, min(n, start + plan.chunk))), start  # as _requests would ask
+        else:
+            requests, inward = _requests(n, fast_labels, known, plan)
+        new = sorted(i for i in requests if i not in known)
         if not new:
             break
         missing = []
