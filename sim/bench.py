@@ -96,7 +96,7 @@ def bench(engine: EngineOptions | None = None, nthread: int = 0, specs=None, rep
     pushes = [p for t, spec in enumerate(specs) for p in _pushes_of(t, spec, engine)[0]]
     sweep_rates, raw_rates, replayed_equal = [], [], True
     for _ in range(repeats):
-        stats: dict = {}
+        stats: dict = {"push_steps": {}}
         t = time.perf_counter()
         for _ in run_trials(specs, engine, nthread, stats=stats):
             pass

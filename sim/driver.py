@@ -314,8 +314,10 @@ def run_trials(specs: Iterable[Spec] | TrialQueue, engine: EngineOptions | None 
         threads (0: all CPUs).
     max_sims: batch slots; a slot takes the next push as soon as its push ends.
     plain: run each push alone in a Python loop over mj_step instead (the reference).
-    stats: if given, ``stats['steps']`` accumulates the substeps simulated and
-        ``stats['push_steps'][(trial, finger)]`` holds each push's substeps
+    stats: if given, ``stats['steps']`` accumulates the substeps simulated,
+        ``stats['capacity']`` the substeps a full batch would have simulated in
+        the same control steps, and, where the caller put a dict at
+        ``stats['push_steps']``, it gets each push's substeps by (trial, finger)
         (trial: the spec's index in the order read).
     The engine behaves physically under either ``Scenario.jam_rule``: the option
     does not change an engine push (its finger snaps by its own dynamics, and the
@@ -353,7 +355,8 @@ def run_trials(specs: Iterable[Spec] | TrialQueue, engine: EngineOptions | None 
 
     ids = itertools.count()
     while True:
-        ready = pull(size)
+        # a trial stays in the queue, where its consumer may still withdraw it, until free slots can take it
+        ready = pull(size if slots is None else int(slots.free().size))
         if ready:
             yield ready
             continue  # the consumer may have queued more
@@ -363,20 +366,22 @@ def run_trials(specs: Iterable[Spec] | TrialQueue, engine: EngineOptions | None 
             p = waiting[0]
             slots = _Slots(size, finger_model(p.design, p.r, p.scenario, engine), engine, nthread, plain=plain)
         free = slots.free()
-        # slots are refilled a few dozen at a time: each refill hands the batch every slot's model
-        if free.size and waiting and free.size >= min(len(waiting), size // REFILL_SHARE, slots.running() + 1):
+        # slots are refilled a few dozen at a time (each refill hands the batch every slot's model), or with
+        # whatever waits once the queue is empty
+        if free.size and waiting and (free.size >= min(size // REFILL_SHARE, slots.running() + 1) or not len(queue)):
             take = [waiting.popleft() for _ in range(min(free.size, len(waiting)))]
             slots.load(free[:len(take)], take)
         steps = slots.steps
         ended = slots.step()
-        if stats is not None:
+        if stats is not None and slots.steps > steps:
             stats["steps"] = stats.get("steps", 0) + slots.steps - steps
+            stats["capacity"] = stats.get("capacity", 0) + size * engine.check_every
         ready = []
         for s in ended:
             p = slots.pushes[s]
             results[p.trial][p.finger] = slots.result(s)
-            if stats is not None:
-                stats.setdefault("push_steps", {})[p.trial, p.finger] = int(slots.flags[detect.AGE, s]) * engine.check_every
+            if stats is not None and "push_steps" in stats:
+                stats["push_steps"][p.trial, p.finger] = int(slots.flags[detect.AGE, s]) * engine.check_every
             if len(results[p.trial]) == 2:
                 ready.append(made(p.trial))
         if ready:

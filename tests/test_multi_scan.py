@@ -10,7 +10,7 @@ import pytest
 from compliant_grasp.analysis.evaluation import load_scans, workspace
 from compliant_grasp.analysis.runs import STOP, run_sweep
 from compliant_grasp.analysis.store import ResultStore
-from compliant_grasp.models import EngineScan, Scenario, SweepGrid
+from compliant_grasp.models import EngineScan, Outcome, Scenario, SweepGrid
 
 from fake_backend import fake_runner
 
@@ -107,3 +107,41 @@ def test_a_killed_and_resumed_sweep_makes_up_the_same_scans(clean, kill_after):
     assert again.skipped_stored > 0 or partial == 0
     got, _ = scans_of(resumed)
     assert got == want
+
+
+
+def _stored(store, speed):
+    """cell -> [(xc, outcome under the stop reading)] of the stored engine trials at one push speed, outside in."""
+    out = {}
+    for t in store.trials("engine"):
+        if t.scenario.push_speed == speed:
+            d = t.design
+            cell = (d.phi1_deg, d.phi2_deg, d.k_ratio, t.obj.r)
+            out.setdefault(cell, []).append((t.obj.xc, t.trial().outcome_under(*STOP)[0]))
+    return {c: sorted(x, key=lambda v: -v[0]) for c, x in out.items()}
+
+
+@pytest.mark.parametrize("lookahead", [3, 8])
+def test_trials_queued_inward_of_a_first_success_are_withdrawn(lookahead):
+    """The stand-in backend takes one queued trial at a time, so every trial a scan queued inward of its first
+    success still waits when that success comes back: a single-speed scan stores its values down to its first
+    success and no further, whatever its lookahead, and so does a multi-fidelity scan's fast pass; a walk at
+    the certified speed keeps only the values its rounds ask for (less than a round inward of its success)."""
+    stores = {}
+    for kind in ("single", "multi"):
+        stores[kind] = ResultStore(":memory:")
+        run_sweep(GRID, fake_runner("engine", {"stand_in": True}, chunk=lookahead, speed_shift=SHIFT, stop=STOP),
+                  stores[kind], Scenario(), stream=open(os.devnull, "w"), plan=PLAN if kind == "multi" else
+                  EngineScan("single"))
+    single, _ = scans_of(stores["single"], EngineScan("single"))
+    assert {c: [x for x, _ in s] for c, s in _stored(stores["single"], 0.1).items()} == \
+        {c: sorted(s, reverse=True) for c, s in single.items()}
+    fast = _stored(stores["multi"], 0.4)
+    assert fast
+    for cell, scan in fast.items():
+        wins = [x for x, o in scan if o is Outcome.SUCCESS]
+        assert not wins or scan[-1][0] == wins[0], cell
+    walked = {c: s for c, s in _stored(stores["multi"], 0.1).items() if c[1] == 0.0}
+    assert walked
+    for cell, scan in walked.items():
+        assert len(scan) < len(single[cell]) + PLAN.chunk, cell

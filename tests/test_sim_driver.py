@@ -1,15 +1,18 @@
 """The engine push: endings, link-1 policies, health errors, batch vs plain loop."""
 
 import math
+import os
 
 import numpy as np
 import pytest
 
 from compliant_grasp.models import (
     FACE_GAP_MAX, ContactSite, EngineOptions, Ending, FingerDesign, GraspObject, Outcome, ParameterError, Scenario,
-    Status,
+    Status, SweepGrid, TrialQueue,
 )
 from compliant_grasp import sim
+from compliant_grasp.analysis.runs import engine_runner, run_sweep
+from compliant_grasp.analysis.store import ResultStore
 from compliant_grasp.sim.driver import run_trials
 
 ENGINE = EngineOptions()
@@ -106,7 +109,7 @@ def test_bench_replay_steps_exactly_the_sweeps_substeps():
     from compliant_grasp.sim.driver import _pushes_of
 
     specs = bench_specs()[::150]
-    stats: dict = {}
+    stats: dict = {"push_steps": {}}
     for _ in run_trials(specs, ENGINE, 1, max_sims=4, stats=stats):
         pass
     pushes = [p for t, spec in enumerate(specs) for p in _pushes_of(t, spec, ENGINE)[0]]
@@ -157,3 +160,41 @@ def test_a_jam_away_from_the_face_stays_jammed():
     assert [c.site for c in engine.contacts] == [ContactSite.LINK2]
     assert engine.end_yc - obj.r > FACE_GAP_MAX  # the object is not at the face
     assert analytic_trial(design, obj, Scenario()).right.ending is Ending.JAMMED
+
+
+def test_a_trial_still_in_the_queue_can_be_withdrawn():
+    """The driver takes a queued trial only when a free batch slot can run it, so a consumer can still withdraw
+    the trials it no longer wants: those never run, and the ones taken before run as usual."""
+    # link 1 on the face, the object on link 2: each push ends at the deflection limit within a few steps
+    design, scenario = FingerDesign(0, 45, 1.0), Scenario()
+    xcs, slots = [1.2 + 0.02 * i for i in range(20)], 4
+    queue = TrialQueue()
+    tickets = [queue.put((design, GraspObject(0.1, x), scenario)) for x in xcs]
+    got, withdrawn = [], []
+    for group in run_trials(queue, ENGINE, max_sims=slots):
+        got += [t.obj.xc for t in group]
+        if not withdrawn:
+            withdrawn = [t.spec[1].xc for t in tickets if queue.withdraw(t)]
+    assert len(withdrawn) == len(xcs) - slots  # one push each: the first result comes back from the first slots
+    assert sorted(got + withdrawn) == xcs
+    assert not set(got) & set(withdrawn)
+    assert len(queue) == 0 and queue.take() is None
+
+
+def test_the_substeps_counted_are_the_pushes_substeps_and_fit_the_batch():
+    """stats['steps'] is the sum of every push's substeps; stats['capacity'] counts what a full batch would
+    have stepped in the same control steps, so it bounds the steps; a sweep's summary reports both."""
+    design, scenario = FingerDesign(0, 45, 1.0), Scenario()
+    specs = [(design, GraspObject(0.1, 1.2 + 0.05 * i), scenario) for i in range(6)]
+    stats: dict = {"push_steps": {}}
+    for _ in run_trials(specs, ENGINE, 1, max_sims=4, stats=stats):
+        pass
+    assert stats["steps"] == sum(stats["push_steps"].values()) > 0
+    assert stats["steps"] <= stats["capacity"] and stats["capacity"] % (4 * ENGINE.check_every) == 0
+
+    runner = engine_runner(chunk=2)
+    with ResultStore(":memory:") as store:
+        summary = run_sweep(SweepGrid(45.0, (1.0,), (0.1,), 2.0, 0.25), runner, store, stream=open(os.devnull, "w"),
+                            only=[(0.0, 45.0, 1.0, 0.1)])
+    assert summary.substeps == runner.stats["steps"] > 0
+    assert 0 < summary.batch_full <= 1 and f"{summary.substeps:.3g} substeps" in summary.line()

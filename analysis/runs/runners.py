@@ -33,6 +33,8 @@ class Runner:
     chunk: xc values per cell in flight (0: as many as keep about IN_FLIGHT trials in
         flight, see :func:`lookahead`), or None for whole scans at once.
     stop: with a chunk, the (reading, fingers) whose first success ends a scan.
+    stats: the backend's running counts, or None: the engine's ``steps`` (substeps simulated) and
+        ``capacity`` (substeps its batch could have simulated in the same control steps).
     """
 
     name: str
@@ -40,6 +42,7 @@ class Runner:
     run: Callable[[list[Spec]], Iterator[list[TrialResult | Unfinished]]]
     chunk: int | None = None
     stop: tuple[ClosureReading, FingersOption] = STOP
+    stats: dict | None = None
 
     @property
     def streaming(self) -> bool:
@@ -49,7 +52,7 @@ class Runner:
 
 def lookahead(runner: Runner, scans: int) -> int:
     """xc values per cell in flight: the runner's chunk, or enough for about IN_FLIGHT trials over the
-    scans still running (so the batch stays full as scans finish)."""
+    scans that stream (so the batch stays full as scans finish)."""
     return runner.chunk or max(2, math.ceil(IN_FLIGHT / max(scans, 1)))
 
 
@@ -90,11 +93,12 @@ def engine_runner(engine_options: EngineOptions | None = None, chunk: int | None
                   stop: tuple[ClosureReading, FingersOption] = STOP, stats: dict | None = None) -> Runner:
     """The MuJoCo driver's streaming sweep: chunk xc values per cell in flight (None: enough to keep
     the batch full, see :func:`lookahead`), each scan ending at its first success under stop (the
-    paper's scan, under the default reading). stats: if given, ``stats['steps']`` accumulates the
-    substeps simulated."""
+    paper's scan, under the default reading). stats: where the runner's ``stats`` accumulate (a new dict
+    if None)."""
     opts = engine_options or sim.DEFAULT_OPTIONS
+    stats = {} if stats is None else stats
 
     def run(specs) -> Iterator[list[TrialResult]]:
         yield from sim.run_trials(specs, opts, stats=stats)
 
-    return Runner(sim.BACKEND, opts.as_dict(), run, chunk or 0, stop)
+    return Runner(sim.BACKEND, opts.as_dict(), run, chunk or 0, stop, stats)

@@ -30,6 +30,7 @@ from compliant_grasp.models import (
     ClosureReading, EngineScan, FingerDesign, FingersOption, GraspObject, Link1Policy, Outcome, Scenario, Status,
     SweepGrid, TrialQueue, TrialResult, actuate_reusable, replay, xc_scan,
 )
+from compliant_grasp.models.queue import Ticket
 from compliant_grasp.models.scan_plan import MISSING
 
 from .pool import Unfinished
@@ -61,6 +62,8 @@ class SweepSummary:
     certified_run: int = 0
     errors: int = 0
     wall_s: float = 0.0
+    substeps: int = 0
+    batch_full: float | None = None
     error_messages: list[str] = field(default_factory=list)
     note: str = ""
 
@@ -69,7 +72,12 @@ class SweepSummary:
         certified = f" ({self.certified_run} at the certified speed)" if self.certified_run else ""
         return (f"{self.backend} ({self.link1_policy}{note}): {self.cells} scans, {self.trials_run} trials run{certified}, "
                 f"{self.skipped_stored} skipped as stored, {self.reused_push} reused from push, "
-                f"{self.errors} errors, wall time {self.wall_s:.1f} s")
+                f"{self.errors} errors, wall time {self.wall_s:.1f} s{self._engine_work()}")
+
+    def _engine_work(self) -> str:
+        if not self.substeps:
+            return ""
+        return f", {self.substeps:.3g} substeps, batch {self.batch_full:.0%} full"
 
     def to_json(self) -> dict:
         return {k: v for k, v in self.__dict__.items() if k != "error_messages"} | {
@@ -89,11 +97,15 @@ class _Scan:
     flying: trials of this scan queued and not yet finished; finished: it
     found its first success (a streaming scan stops there; a multi-fidelity
     scan's fast pass), or it has no fast pass (a scan the plan walks at the
-    certified speed); closed: it no longer counts towards the lookahead.
+    certified speed); streams: it walks values the lookahead keeps in flight
+    (its first pass, or a walk at the certified speed), so it counts towards
+    the lookahead; walks: its plan walks it at the certified speed now.
     Multi-fidelity only: fast, certified: index -> outcome under the stop
     reading (None: an engine error) of the values known at each speed;
     probed: certified values looked up in the store or queued; planned: the
-    plan asks for nothing more.
+    plan asks for nothing more; ahead: certified values a walk queued ahead of
+    its plan's rounds, which no round has asked for yet. Streaming only:
+    queued: the tickets of the trials in flight, by (value, push speed).
     """
 
     design: FingerDesign
@@ -102,16 +114,20 @@ class _Scan:
     pos: int = 0
     flying: int = 0
     finished: bool = False
-    closed: bool = False
+    streams: bool = True
+    walks: bool = False
     fast: dict[int, Outcome | None] = field(default_factory=dict)
     certified: dict[int, Outcome | None] = field(default_factory=dict)
     probed: set[int] = field(default_factory=set)
     planned: bool = False
+    queued: dict[tuple[int, float], Ticket] = field(default_factory=dict)
+    ahead: set[int] = field(default_factory=set)
 
-    def exhausted(self, multi: bool) -> bool:
+    def streaming(self, multi: bool) -> bool:
+        first_pass = not self.finished and self.pos < len(self.xcs)
         if multi:
-            return self.planned
-        return self.finished or (self.pos >= len(self.xcs) and self.flying == 0)
+            return first_pass or self.walks
+        return first_pass or (not self.finished and self.flying > 0)
 
 
 class _Sweep:
@@ -138,7 +154,7 @@ class _Sweep:
                                  sum(len(s.xcs) for s in self.scans if not s.finished), progress_stream, every_s)
         self.queue = TrialQueue()
         self.owner: dict[str, tuple[int, int]] = {}  # streaming only: (scan, value) of each queued trial
-        self.running = len(self.scans)  # scans not closed, for the lookahead
+        self.running = len(self.scans)  # scans that stream, for the lookahead
 
     def key(self, design: FingerDesign, obj: GraspObject, scenario: Scenario) -> str:
         return self.store.key(self.runner.name, design, obj, scenario, self.runner.options)
@@ -163,10 +179,34 @@ class _Sweep:
     def _queue(self, i: int, j: int, scenario: Scenario) -> None:
         scan = self.scans[i]
         obj = GraspObject(scan.r, scan.xcs[j])
-        self.queue.put((scan.design, obj, scenario))
+        ticket = self.queue.put((scan.design, obj, scenario))
         if self.runner.streaming:
             self.owner[self.key(scan.design, obj, scenario)] = (i, j)
+            scan.queued[j, scenario.push_speed] = ticket
         scan.flying += 1
+
+    def _withdraw_inward(self, i: int, f: int, scenario: Scenario) -> None:
+        """Scan i succeeded at value f under this scenario: withdraw the trials inward of f that no scan reads
+        and that still wait. A first pass (fast, or the single-speed scan) is read from the outside in to its
+        first success only. At the certified speed of a multi-fidelity scan only values a walk queued ahead
+        of its plan's rounds go, and only those a chunk or more inward of the success: every value of a round
+        runs (:func:`models.replay`), and a walk's round starts at its first unknown value, so at or outside
+        the success."""
+        scan = self.scans[i]
+        first_pass = scenario == self.first
+        for (j, speed), ticket in list(scan.queued.items()):
+            if speed != scenario.push_speed or j <= f:
+                continue
+            if not first_pass and (j not in scan.ahead or j < f + self.plan.chunk):
+                continue
+            if self.queue.withdraw(ticket):
+                del scan.queued[j, speed]
+                scan.flying -= 1
+                self.owner.pop(self.key(*ticket.spec))
+                if not first_pass:
+                    scan.ahead.discard(j)
+                    scan.probed.discard(j)  # looked up again should a round ever ask for it
+                    self.progress.total -= 1  # a certified value joined the total when it was queued
 
     def fill(self, i: int) -> None:
         """Queue scan i's next xc values (up to its share in flight), skipping what the store holds; in a
@@ -188,9 +228,10 @@ class _Sweep:
                 scan.finished = True
         if self.plan is not None and not scan.planned and (scan.finished or scan.pos >= len(scan.xcs)):
             self._certify(i)  # the fast pass has queued its last value: the plan may ask for more
-        if not scan.closed and scan.exhausted(self.plan is not None):
-            scan.closed = True
-            self.running -= 1
+        streams = scan.streaming(self.plan is not None)
+        if streams != scan.streams:
+            scan.streams = streams
+            self.running += 1 if streams else -1
 
     def _certified(self, i: int, j: int):
         """Scan i's value j at the certified speed: its outcome, looked up in the store once, or MISSING."""
@@ -216,12 +257,14 @@ class _Sweep:
         if state.fast_missing is not None:
             return
         for j in state.missing:
+            scan.ahead.discard(j)  # asked for by a round now
             if j not in queued:
                 self.progress.total += 1
                 self._queue(i, j, self.scenario)
-        if state.walking and state.missing:
-            self._walk_ahead(i, max(state.missing) + 1)
+        if state.walking and state.missing and Outcome.SUCCESS not in scan.certified.values():
+            self._walk_ahead(i, max(state.missing) + 1)  # a walk with a known success ends there
         scan.planned = state.done
+        scan.walks = state.walking and not state.done
 
     def _walk_ahead(self, i: int, j: int) -> None:
         """A scan walked at the certified speed keeps as many values in flight as a single-speed scan does
@@ -237,6 +280,7 @@ class _Sweep:
                 if label == MISSING:
                     self.progress.total += 1
                     self._queue(i, j, self.scenario)
+                    scan.ahead.add(j)
             j += 1
 
     def finished(self, t: TrialResult) -> None:
@@ -247,8 +291,11 @@ class _Sweep:
         i, j = owner
         scan = self.scans[i]
         scan.flying -= 1
+        del scan.queued[j, t.scenario.push_speed]
         fast_pass = t.scenario == self.first
         outcome = outcome_under(t, self.runner.stop)
+        if outcome is Outcome.SUCCESS:
+            self._withdraw_inward(i, j, t.scenario)
         if self.plan is not None:
             if fast_pass:
                 scan.fast[j] = outcome
@@ -287,6 +334,7 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
     sweep = _Sweep(grid, runner, store, (scenario or Scenario()).replace(mu=grid.mu), only, xcs, stream, every_s,
                    note, plan)
     summary = sweep.summary
+    before = dict(runner.stats or {})
     for i in range(len(sweep.scans)):
         sweep.fill(i)
     pending: list[TrialResult] = []
@@ -313,4 +361,7 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
     sweep.progress.advance(len(pending))
     sweep.progress.finish()
     summary.wall_s = time.monotonic() - t0
+    if runner.stats is not None and runner.stats.get("capacity", 0) > before.get("capacity", 0):
+        summary.substeps = runner.stats["steps"] - before.get("steps", 0)
+        summary.batch_full = summary.substeps / (runner.stats["capacity"] - before.get("capacity", 0))
     return summary
