@@ -161,7 +161,7 @@ def _requests(n: int, fast: list, certified: dict, plan: EngineScan) -> tuple[se
     walk, m, unknown = _merged(n, fast, certified)
     if unknown:  # the certified trials left no success at or outside the fast one: go on inward
         i = len(walk)
-        return set(range(i, min(n, i + plan.chunk))), i
+        return _inward_round(n, i, plan.chunk), i
     if not fast:
         return set(), None  # a walk ends at its first success or at the scan's end
     want: set[int] = set()
@@ -175,6 +175,11 @@ def _requests(n: int, fast: list, certified: dict, plan: EngineScan) -> tuple[se
         if i < last and fast[i] != fast[i + 1]:
             want.update((i, i + 1))
     return want, None
+
+
+def _inward_round(n: int, start: int, chunk: int) -> set[int]:
+    """The certified values a round that goes on inward from start asks for."""
+    return set(range(start, min(n, start + chunk)))
 
 
 def _next_chunk(n: int, fast: list, certified: dict, start: int, chunk: int) -> int | None:
@@ -212,7 +217,7 @@ def replay(n: int, fast: Callable[[int], Label], certified: Callable[[int], Labe
     inward = None  # where the last round went on inward
     while True:
         if inward is not None and (start := _next_chunk(n, fast_labels, known, inward, plan.chunk)) is not None:
-            requests, inward = set(range(start, min(n, start + plan.chunk))), start  # as _requests would ask
+            requests, inward = _inward_round(n, start, plan.chunk), start
         else:
             requests, inward = _requests(n, fast_labels, known, plan)
         new = sorted(i for i in requests if i not in known)

@@ -138,9 +138,6 @@ class _Slots:
     def free(self) -> np.ndarray:
         return np.flatnonzero(self.flags[detect.PHASE] == detect.DONE)
 
-    def running(self) -> int:
-        return int(np.count_nonzero(self.flags[detect.PHASE] != detect.DONE))
-
     def load(self, slots: Sequence[int], pushes: Sequence[_Push]) -> None:
         """Start the given pushes in the given free slots: reset, place the object, set the base moving."""
         e, d = self.engine, detect
@@ -355,20 +352,22 @@ def run_trials(specs: Iterable[Spec] | TrialQueue, engine: EngineOptions | None 
 
     ids = itertools.count()
     while True:
+        free = None if slots is None else slots.free()
         # a trial stays in the queue, where its consumer may still withdraw it, until free slots can take it
-        ready = pull(size if slots is None else int(slots.free().size))
+        ready = pull(size if free is None else free.size)
         if ready:
             yield ready
             continue  # the consumer may have queued more
-        if not waiting and (slots is None or not slots.running()):
+        if not waiting and (free is None or free.size == size):  # nothing waits and nothing runs
             return
         if slots is None:
             p = waiting[0]
             slots = _Slots(size, finger_model(p.design, p.r, p.scenario, engine), engine, nthread, plain=plain)
-        free = slots.free()
+            free = slots.free()
+        running = size - free.size
         # slots are refilled a few dozen at a time (each refill hands the batch every slot's model), or with
         # whatever waits once the queue is empty
-        if free.size and waiting and (free.size >= min(size // REFILL_SHARE, slots.running() + 1) or not len(queue)):
+        if free.size and waiting and (free.size >= min(size // REFILL_SHARE, running + 1) or not len(queue)):
             take = [waiting.popleft() for _ in range(min(free.size, len(waiting)))]
             slots.load(free[:len(take)], take)
         steps = slots.steps

@@ -109,7 +109,6 @@ def test_a_killed_and_resumed_sweep_makes_up_the_same_scans(clean, kill_after):
     assert got == want
 
 
-
 def _stored(store, speed):
     """cell -> [(xc, outcome under the stop reading)] of the stored engine trials at one push speed, outside in."""
     out = {}
