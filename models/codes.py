@@ -1,9 +1,9 @@
 """The integer codes the two compiled backends write, and how both decode them into the shared vocabularies.
 
-The analytic kernel (``analysis/solver/kernel.py``) and the engine's detection
+The analytic kernel (``analysis/solver/kernel/``) and the engine's detection
 (``sim/detect.py``) are numba code and record contact states, contact sites
 and endings as integers; their module constants must equal these codes (a test
-checks both files against this table), and both sides decode through
+checks both against this table), and both sides decode through
 :func:`state_of`, :func:`site_of` and :func:`ending_of`, never by position.
 """
 

@@ -12,7 +12,7 @@ from compliant_grasp.models.codes import site_of
 
 
 def _kernel(design: FingerDesign, r: float, xc: float):
-    site, yc, _ = kernel.first_contact(design.phi1, design.phi2, r, xc)
+    site, yc, _ = kernel.first_contact(kernel.params(design.phi1, design.phi2, design.k_ratio, r, xc, 2.0))
     if yc <= r + 1e-12:  # the object reaches the face first: no contact (problem.md section 4)
         return math.nan, ContactSite.NONE
     return yc, site_of(site)

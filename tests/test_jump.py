@@ -76,6 +76,13 @@ def _before_step(f, e):
     return int(hits[-1])
 
 
+def _frozen(d, r, xc, cy, mu=2.0):
+    """The kernel's parameter array for design d, object (r, xc), with the centre frozen at height cy [l]."""
+    p = kernel.params(d.phi1, d.phi2, d.k_ratio, r, xc, mu)
+    p[kernel.P_CY] = cy
+    return p
+
+
 def _flow(d, r, xc, f, e, mu=2.0):
     """Re-run snap e of push f with a trace: (code, out, trace (n, 3): th1, th2, mode; centre height [l])."""
     i = _before_step(f, e)
@@ -83,7 +90,7 @@ def _flow(d, r, xc, f, e, mu=2.0):
     cy = f.first_contact_yc - e.travel
     trace = np.zeros((200000, 3))
     out = np.zeros(kernel.NJ)
-    code = kernel.flow(d.phi1, d.phi2, d.k_ratio, r, mu, xc, cy, e.th1_before, e.th2_before, seg, trace, out)
+    code = kernel.flow(_frozen(d, r, xc, cy, mu), e.th1_before, e.th2_before, seg, trace, out)
     n = int(out[kernel.J_NTRACE])
     assert n < trace.shape[0]
     return code, out, trace[:n], cy
@@ -132,7 +139,7 @@ def test_a_jump_never_enters_the_object_and_lands_where_the_path_goes_on(case):
         # it by the flow's LIFT_GAP, 1e-9 l); the base and every link point are checked via both segments
         for th1, th2, _ in trace:
             for seg in (1, 2):
-                g, _ = kernel.gap(seg, th1, th2, d.phi1, d.phi2, r, xc, cy)
+                g, _ = kernel.gap(seg, th1, th2, _frozen(d, r, xc, cy))
                 assert g >= -1e-9, (case, e, seg, g)
         # the spring energy never rises along the flow (it dissipates in the joint damping and friction)
         energy = _energy(d, trace[:, 0], trace[:, 1])
@@ -185,7 +192,7 @@ def test_a_free_flight_is_the_damped_springs_straight_line_to_the_first_touch(ca
                 return -(k * th) / (tau * k)
 
             def gap(_, th):
-                return kernel.gap(seg, th[0], th[1], d.phi1, d.phi2, r, xc, cy)[0]
+                return kernel.gap(seg, th[0], th[1], _frozen(d, r, xc, cy))[0]
 
             gap.terminal, gap.direction = True, -1
             # start a little along the flight, once the segment that lifted off has cleared the object
@@ -279,11 +286,11 @@ def test_next_touch_is_where_the_descending_object_first_meets_the_rest_finger()
         start = rng.uniform(0.0, 3.0)
 
         def clearance(yc):
-            return min(kernel.gap(seg, 0.0, 0.0, d.phi1, d.phi2, r, xc, yc)[0] for seg in (1, 2))
+            return min(kernel.gap(seg, 0.0, 0.0, _frozen(d, r, xc, yc))[0] for seg in (1, 2))
 
         if clearance(start) <= 1e-9:
             continue
-        site, yc, _ = kernel.next_touch(d.phi1, d.phi2, r, xc, start)
+        site, yc, _ = kernel.next_touch(_frozen(d, r, xc, start), start)
         heights = np.linspace(start, yc if site != kernel.SITE_NONE else -2.0, 400)
         assert all(clearance(h) > 0.0 for h in heights[:-1]), (d, r, xc, start)
         if site != kernel.SITE_NONE:

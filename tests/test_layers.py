@@ -26,8 +26,7 @@ LAYERS = (
     ("compliant_grasp.sim", "compliant_grasp.analysis.solver"),
     ("compliant_grasp.models",),
 )
-LONGEST_MODULE = 420  # lines; the compiled kernel (one file by numba's caching rule) is the exception
-LONG_ALLOWED = {"analysis/solver/kernel.py"}
+LONGEST_MODULE = 420  # lines
 
 
 def module_name(path: Path) -> str:
@@ -131,8 +130,28 @@ def test_the_checker_catches_an_upward_a_peer_and_a_hidden_import(tmp_path, monk
 @pytest.mark.parametrize("path", sources(), ids=lambda p: str(p.relative_to(ROOT)))
 def test_modules_stay_small(path):
     rel = str(path.relative_to(ROOT))
-    if rel not in LONG_ALLOWED:
-        assert len(path.read_text().splitlines()) <= LONGEST_MODULE, rel
+    assert len(path.read_text().splitlines()) <= LONGEST_MODULE, rel
+
+
+KERNEL = ROOT / "analysis" / "solver" / "kernel"
+LONGEST_KERNEL_FUNCTION = 80  # lines
+MOST_KERNEL_PARAMETERS = 12
+
+
+def kernel_functions():
+    for path in sorted(KERNEL.glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.FunctionDef):
+                yield path.name, node
+
+
+def test_kernel_functions_are_short_and_take_few_parameters():
+    found = list(kernel_functions())
+    assert len(found) > 30
+    long = [(f, n.name, n.end_lineno - n.lineno + 1) for f, n in found
+            if n.end_lineno - n.lineno + 1 > LONGEST_KERNEL_FUNCTION]
+    many = [(f, n.name, len(n.args.args)) for f, n in found if len(n.args.args) > MOST_KERNEL_PARAMETERS]
+    assert not long and not many, (long, many)
 
 
 def test_every_package_folder_is_installed():

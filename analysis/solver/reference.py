@@ -158,7 +158,7 @@ def _violation(f, state, x, y, x_next):
 
 def reference_push(design: FingerDesign, r: float, xc: float, scenario: Scenario, dy: float = 1e-3) -> ReferencePush:
     """The right finger's push by the reference method; first contact from the kernel's geometry."""
-    site, yc0, param = kernel.first_contact(design.phi1, design.phi2, r, xc)
+    site, yc0, param = kernel.first_contact(kernel.params(design.phi1, design.phi2, design.k_ratio, r, xc, scenario.mu))
     if site == kernel.SITE_NONE or yc0 < r - 1e-12:
         return ReferencePush("no_contact", 0.0, 0.0, 0.0, ())
     if scenario.link1_policy is Link1Policy.ACTUATE and site == kernel.SITE_LINK1:

@@ -16,7 +16,6 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Iterable, Iterator, Sequence
-from pathlib import Path
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -24,7 +23,7 @@ import numpy as np
 from compliant_grasp.models import (
     TWO_POINT, ClosureReading, ContactPoint, ContactSite, Ending, Finger, FingerDesign,
     FingerPath, FingerResult, FingersOption, GraspObject, JamRule, Link1Policy, Outcome, ParameterError, Scenario,
-    SnapEvent, Status, TrialResult, XcMax, source_version, xc_max_from, xc_scan,
+    SnapEvent, Status, TrialResult, XcMax, xc_max_from, xc_scan,
 )
 
 from compliant_grasp.models.backend import Spec
@@ -100,29 +99,17 @@ class SolverOptions:
         return asdict(self)
 
 
-def code_version() -> str:
-    """The version stored with every analytic row: the package version and a hash of this package's source."""
-    return source_version([Path(__file__).resolve().parent])
-
-
 DEFAULT_OPTIONS = SolverOptions()
 SOLVER_OPTIONS = DEFAULT_OPTIONS.as_dict()  # the sweep stores these with every analytic row
 
 
 class _Buffers:
-    """Preallocated path arrays, reused across pushes (a push copies out what it recorded)."""
+    """Preallocated records, reused across pushes (a push copies out what it recorded)."""
 
     def __init__(self, nmax: int = NMAX):
-        self.ys = np.empty(nmax)
-        self.th1 = np.empty(nmax)
-        self.th2 = np.empty(nmax)
-        self.states = np.empty(nmax, dtype=np.int64)
-        self.px = np.empty(nmax)
-        self.py = np.empty(nmax)
-        self.fn = np.empty(nmax)
-        self.ft = np.empty(nmax)
-        self.contacts = np.empty((2, 4))
-        self.snaps = np.empty((SNAP_MAX, 6))
+        self.path = np.empty((nmax, kernel.NPATH))
+        self.contacts = np.empty((2, kernel.NCONTACT))
+        self.snaps = np.empty((SNAP_MAX, kernel.NSNAP))
         self.info = np.empty(kernel.NINFO)
 
 
@@ -144,10 +131,10 @@ def push_right(design: FingerDesign, r: float, xc: float, scenario: Scenario,
     right finger at -xc, mirrored in the y axis.
     """
     b = _buffers()
-    n = kernel.push(design.phi1, design.phi2, design.k_ratio, float(r), float(xc), scenario.mu,
-                    scenario.link1_policy is Link1Policy.ACTUATE, scenario.jam_rule is JamRule.SNAP,
-                    options.h_max, math.radians(options.dth_max_deg),
-                    b.ys, b.th1, b.th2, b.states, b.px, b.py, b.fn, b.ft, b.contacts, b.snaps, b.info)
+    p = kernel.params(design.phi1, design.phi2, design.k_ratio, float(r), float(xc), scenario.mu,
+                      actuate=scenario.link1_policy is Link1Policy.ACTUATE, snap=scenario.jam_rule is JamRule.SNAP,
+                      h_max=options.h_max, dth_max=math.radians(options.dth_max_deg))
+    n = kernel.push(p, b.path, b.contacts, b.snaps, b.info)
     info = b.info
     code = int(info[kernel.I_ENDING])
     if n == 0 and code == kernel.END_NO_CONTACT:
@@ -162,23 +149,26 @@ def push_right(design: FingerDesign, r: float, xc: float, scenario: Scenario,
         return FingerResult(finger, Ending.JAMMED, site_of(info[kernel.I_SITE]), float(info[kernel.I_YC0]),
                             float(info[kernel.I_TRAVEL]),
                             0.0, 0.0, (), FingerPath.empty(), Status.ERROR, message)
-    path = FingerPath(b.ys[:n].copy(), b.th1[:n].copy(), b.th2[:n].copy(),
-                      states_of(b.states[:n]), sign * b.px[:n], b.py[:n].copy(),
-                      b.fn[:n].copy(), b.ft[:n].copy())
-    contacts = tuple(ContactPoint(site_of(c[0]), sign * float(c[1]), float(c[2]), float(c[3]))
+    rows = b.path[:n]
+    path = FingerPath(rows[:, kernel.PATH_Y].copy(), rows[:, kernel.PATH_TH1].copy(), rows[:, kernel.PATH_TH2].copy(),
+                      states_of(rows[:, kernel.PATH_STATE]), sign * rows[:, kernel.PATH_PX],
+                      rows[:, kernel.PATH_PY].copy(), rows[:, kernel.PATH_FN].copy(), rows[:, kernel.PATH_FT].copy())
+    contacts = tuple(ContactPoint(site_of(c[kernel.C_SITE]), sign * float(c[kernel.C_X]), float(c[kernel.C_Y]),
+                                  float(c[kernel.C_BETA]))
                      for c in b.contacts[: int(info[kernel.I_NCONTACTS])])
     return FingerResult(
         finger=finger, ending=ending_of(code), first_contact=site_of(info[kernel.I_SITE]),
         first_contact_yc=float(info[kernel.I_YC0]), travel=float(info[kernel.I_TRAVEL]),
-        theta1=float(b.th1[n - 1]) if n else 0.0, theta2=float(b.th2[n - 1]) if n else 0.0,
+        theta1=float(rows[-1, kernel.PATH_TH1]) if n else 0.0, theta2=float(rows[-1, kernel.PATH_TH2]) if n else 0.0,
         contacts=contacts, path=path, message=message, snaps=_snaps(b.snaps[: int(info[kernel.I_SNAPS])]),
     )
 
 
 def _snaps(rows: np.ndarray) -> tuple[SnapEvent, ...]:
-    """The kernel's jump records, shape (m, 6): travel, th1, th2 before, th1, th2 after, landed state."""
-    return tuple(SnapEvent(float(row[0]), float(row[1]), float(row[2]), float(row[3]), float(row[4]),
-                           state_of(row[5])) for row in rows)
+    """The kernel's jump records, shape (m, NSNAP): travel, th1, th2 before, th1, th2 after, landed state."""
+    return tuple(SnapEvent(float(row[kernel.S_TRAVEL]), float(row[kernel.S_TH1_BEFORE]),
+                           float(row[kernel.S_TH2_BEFORE]), float(row[kernel.S_TH1_AFTER]),
+                           float(row[kernel.S_TH2_AFTER]), state_of(row[kernel.S_LANDED])) for row in rows)
 
 
 @functools.cache

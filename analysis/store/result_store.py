@@ -294,14 +294,6 @@ class ResultStore:
             last = self._last_options = (None if options is None else dict(options), options_text(options))
         return last[1]
 
-    def known_keys(self, backend: str | None = None) -> set[str]:
-        """Keys of the stored trials (of one backend, or all)."""
-        if backend is None:
-            rows = self._db.execute("SELECT key FROM trials")
-        else:
-            rows = self._db.execute("SELECT key FROM trials WHERE backend = ?", (backend,))
-        return {k for (k,) in rows}
-
     def count(self, backend: str | None = None) -> int:
         if backend is None:
             return self._db.execute("SELECT COUNT(*) FROM trials").fetchone()[0]

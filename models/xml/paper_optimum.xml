@@ -23,8 +23,9 @@
    penetration stays below penetration_tol=0.01 l up to the jam force.
  finger pairs margin=0, gap=0.002 l: contacts up to 0.002 l apart are reported
    (inactive, no force), so a lifted-off sliding contact still counts as touching.
- capsule radius eps=0.01 l on the links and the face, object cylinder radius r - eps:
-   a capsule touching the cylinder is exactly a line touching a circle of radius r.
+ links: capsules of radius eps=0.01 l; face: a box 0.01 l thick either side of y = 0; object:
+   collides as a capsule of radius r - eps along z whose straight part spans both finger planes (drawn
+   as a cylinder), so where a finger can touch it, a link touching it is a line touching a circle of radius r.
  joint damping = 0.1 s x stiffness, armature = 0.0025 s^2 x stiffness,
    link mass 1e-06: each joint relaxes in 0.1 s (near critical damping), so the
    finger lags equilibrium by push_speed x 0.1 s = 0.01 l of travel.
