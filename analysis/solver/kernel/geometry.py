@@ -11,7 +11,10 @@ import math
 
 from numba import njit
 
-from .tables import P_CY, P_PHI1, P_PHI2, P_R, P_XC, SITE_BASE, SITE_LINK1, SITE_LINK2, SITE_NONE, SITE_TIP
+from .tables import (
+    A1, A2, LINK1_SLIDE, P_CY, P_PHI1, P_PHI2, P_R, P_XC, P_YC0, SITE_BASE, SITE_LINK1, SITE_LINK2, SITE_NONE,
+    SITE_TIP,
+)
 
 END_TIE = 1e-12  # [l]: at first contact an end point must be this much higher than a link's touch to win
 
@@ -43,6 +46,20 @@ def seg_closest(ax, ay, bx, by, cx, cy):
     qx = ax + t * ex
     qy = ay + t * ey
     return math.hypot(cx - qx, cy - qy), t, qx, qy
+
+
+@njit(cache=True)
+def second_gap(kind, sol, y, p):
+    """Distance from the object to the link not in contact, minus r [l] (negative: a second contact)."""
+    cx = p[P_XC]
+    cy = p[P_YC0] - y
+    jx = math.cos(sol[A1])
+    jy = math.sin(sol[A1])
+    if kind == LINK1_SLIDE:
+        d, _, _, _ = seg_closest(jx, jy, jx + math.cos(sol[A2]), jy + math.sin(sol[A2]), cx, cy)
+    else:
+        d, _, _, _ = seg_closest(0.0, 0.0, jx, jy, cx, cy)
+    return d - p[P_R]
 
 
 @njit(cache=True)

@@ -6,34 +6,35 @@ columns, common ones first (:func:`violation`); an event's exit is the state
 the path goes on in (:func:`exit_state`) or the push's ending
 (:mod:`.continuation`).
 
-=============  ==========  ====================================  ======================  ===================
-state          unknown q   residual                              events (own)            exits
-=============  ==========  ====================================  ======================  ===================
-TIP_STICK      none        none: IK of the stuck point C + d0     passed, to link 2,      cone -> TIP_SLIDE,
-                                                                  cone                    to link 2 -> ROLL
-TIP_SLIDE      b           f_t - sigma mu f_n                    f_n, passed, to link 2, slip -> TIP_STICK,
-                                                                  slip reversal           to link 2 -> SLIDE
-LINK2_ROLL     a1          s2 - s2_0 - r (a2 - a2_0)              to tip, knee, cone      cone -> LINK2_SLIDE,
-                                                                                          to tip -> TIP_STICK
-LINK2_SLIDE    a1          k1 th1 + f_n (cos g + s2) - f_t sin g  f_n, to tip, knee,      slip -> LINK2_ROLL,
-                                                                  slip reversal           to tip -> TIP_SLIDE,
-                                                                                          knee -> LINK1_SLIDE
-LINK1_SLIDE    none        none: th2 = 0, the tangent from base  f_n, knee               knee -> LINK2_ROLL
-=============  ==========  ====================================  ======================  ===================
+=============  =========  =====================================  ==================  =====================
+state          unknown q  residual                               events (own)        exits
+=============  =========  =====================================  ==================  =====================
+TIP_STICK      none       none: IK of the stuck point C + d0     passed, to link 2,  cone -> TIP_SLIDE,
+                                                                 cone                to link 2 -> ROLL
+TIP_SLIDE      b          f_t - sigma mu f_n                     f_n, passed, to     slip -> TIP_STICK,
+                                                                 link 2, slip        to link 2 -> SLIDE
+LINK2_ROLL     a1         s2 - s2_0 - r (a2 - a2_0)              to tip, knee, cone  cone -> LINK2_SLIDE,
+                                                                                     to tip -> TIP_STICK,
+                                                                                     knee -> LINK1_SLIDE
+LINK2_SLIDE    a1         k1 th1 + f_n (cos g + s2) - f_t sin g  f_n, to tip, knee,  slip -> LINK2_ROLL,
+                                                                 slip                to tip -> TIP_SLIDE,
+                                                                                     knee -> LINK1_SLIDE
+LINK1_SLIDE    none       none: th2 = 0, the tangent from base   f_n, knee           knee -> LINK2_ROLL
+=============  =========  =====================================  ==================  =====================
 
-Every state also ends at the common events: a1 = 0 or pi (the deflection
-limit), a second contact on the other link (two-point contact), and, for a
-sliding state, f_n < 0 (released). Where a state's equations have no
-solution (EV_NO_SOLUTION) the equilibrium is lost.
+Every state also ends at the common events, checked first: a1 = 0 or pi (the
+deflection limit), a second contact on the other link (two-point contact),
+and, for a sliding state, f_n < 0 (released); the object passing the tip
+releases it too. Where a state's equations have no solution, or a slip rate
+none (EV_NO_SOLUTION), the equilibrium is lost. The states' equations:
 
 - tip sticking: the tip stays on one material point of the object, so the
   configuration is the two-link inverse kinematics of a known point;
 - tip sliding: the tip is ``C + r (sin b, -cos b)``, the configuration its
   inverse kinematics, and the torque balance must give ``f_t = sigma mu f_n``;
-- link 2 rolling or sliding: link 2 is the tangent from joint 2 to the
-  circle, ``f_n = -k2 th2 / s2`` (friction has no moment about joint 2), and
-  either the rolling constraint or the base torque balance with
-  ``f_t = sigma mu f_n`` fixes ``a1``;
+- link 2: link 2 is the tangent from joint 2 to the circle, ``f_n = -k2 th2 /
+  s2`` (friction has no moment about joint 2), and either the rolling
+  constraint or the base torque balance with ``f_t = sigma mu f_n`` fixes a1;
 - link 1: ``th2 = 0`` (no moment about joint 2) and link 1 is the tangent
   from the base, in closed form; friction along link 1 passes through the
   base, so it never changes the equilibrium, and rolling would
@@ -51,7 +52,7 @@ import math
 
 from numba import njit
 
-from .geometry import seg_closest, tip_ik, wrap
+from .geometry import second_gap, tip_ik, wrap
 from .tables import (
     A1, A2, AUX, EV_A1_PI, EV_A1_ZERO, EV_CONE, EV_FN, EV_LINK1_KNEE, EV_LINK2_KNEE, EV_LINK2_TO_TIP, EV_NONE,
     EV_NO_SOLUTION, EV_PASSED, EV_SECOND, EV_SLIP, EV_TIP_TO_LINK2, FN, FT, LINK1_SLIDE, LINK2_ROLL, LINK2_SLIDE,
@@ -279,20 +280,6 @@ def slip_rate(kind, sol, y, p, ref, work):
                 return (work[SLIPC] - sol[SLIPC]) / e
         e = -e
     return math.nan
-
-
-@njit(cache=True)
-def second_gap(kind, sol, y, p):
-    """Distance from the object to the link not in contact, minus r [l] (negative: a second contact)."""
-    cx = p[P_XC]
-    cy = p[P_YC0] - y
-    jx = math.cos(sol[A1])
-    jy = math.sin(sol[A1])
-    if kind == LINK1_SLIDE:
-        d, _, _, _ = seg_closest(jx, jy, jx + math.cos(sol[A2]), jy + math.sin(sol[A2]), cx, cy)
-    else:
-        d, _, _, _ = seg_closest(0.0, 0.0, jx, jy, cx, cy)
-    return d - p[P_R]
 
 
 @njit(cache=True)
