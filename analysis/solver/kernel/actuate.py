@@ -18,7 +18,7 @@ STEPS = 8  # recorded steps of joint 2's turn
 
 
 @njit(cache=True)
-def actuate(p, s1, n, path, contacts, info):
+def actuate(s1, p, path, contacts, info, n):
     """Joint 2 turns inward from the rest pose until link 2 touches the object (touching link 1 at s1 [l]).
 
     Seen from joint 2 the object's centre is at distance D and angle delta;

@@ -107,7 +107,7 @@ def _start(p, m, ref, x, path, contacts, info):
         info[I_MESSAGE] = MSG_FACE_AT_CONTACT
         return False
     if site == SITE_LINK1 and p[P_ACTUATE] != 0.0:
-        m[M_N] = actuate(p, param, int(m[M_N]), path, contacts, info)
+        m[M_N] = actuate(param, p, path, contacts, info, int(m[M_N]))
         return False
     if not evaluate(kind, sol[Q], 0.0, p, ref, sol):
         info[I_ENDING] = END_ERROR

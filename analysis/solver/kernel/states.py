@@ -78,7 +78,7 @@ def _fill(out, th1, th2, a1, a2, fn, ft):
 # --- The tip: sticking and sliding ---
 
 @njit(cache=True)
-def tip_force(a1, a2, th1, th2, kr, nx, ny):
+def tip_force(a1, a2, th1, th2, nx, ny, p):
     """Contact force at the tip from the torque balance: ok, f_n, f_t (normal n = (nx, ny)).
 
     k1 th1 = (T x F)_z and k2 th2 = ((T - J) x F)_z, a 2x2 system of
@@ -88,7 +88,7 @@ def tip_force(a1, a2, th1, th2, kr, nx, ny):
     s2 = math.sin(a2)
     tx = math.cos(a1) + c2
     ty = math.sin(a1) + s2
-    t1 = kr * th1
+    t1 = p[P_KR] * th1
     det = tx * s2 - ty * c2
     if abs(det) < 1e-13:
         if abs(t1) + abs(th2) < 1e-13:
@@ -121,7 +121,7 @@ def _tip(kind, q, y, p, ref, out):
     th2 = gam - p[P_PHI2]
     nx = (tx - cx) / r
     ny = (ty - cy) / r
-    ok, fn, ft = tip_force(a1, a2, th1, th2, p[P_KR], nx, ny)
+    ok, fn, ft = tip_force(a1, a2, th1, th2, nx, ny, p)
     if not ok:
         return False
     b = math.atan2(nx, -ny)
