@@ -32,8 +32,11 @@ def run_trials(specs: Iterable[Spec], options: EngineOptions | None = None,
 
 def xc_max(design: FingerDesign, r: float, scenario: Scenario, reading: ClosureReading = TWO_POINT,
            fingers: FingersOption = FingersOption.INDEPENDENT, options: EngineOptions | None = None,
-           step: float = 0.01) -> XcMax:
-    """The engine's (xc)max: xc scanned from outside in, SCAN_CHUNK values per batch, to the first success."""
+           step: float = 0.01, progress=None) -> XcMax:
+    """The engine's (xc)max: xc scanned from outside in, SCAN_CHUNK values per batch, to the first success.
+
+    progress: called as progress(done, total) after each batch, total being the scan's length (an upper bound:
+        the scan stops at its first success)."""
     reading, fingers = ClosureReading.parse(reading), FingersOption.parse(fingers)
     xcs = list(xc_scan(design, r, step))
     done, outcomes = [], []
@@ -44,6 +47,8 @@ def xc_max(design: FingerDesign, r: float, scenario: Scenario, reading: ClosureR
         for x in part:
             done.append(x)
             outcomes.append(results[float(x)].outcome_under(reading, fingers)[0])
+        if progress is not None:
+            progress(len(done), len(xcs))
         if any(o is Outcome.SUCCESS for o in outcomes):
             break
     return xc_max_from(done, outcomes, step)

@@ -21,7 +21,7 @@ DESIGN = ["--phi1", "25", "--phi2", "45", "--k-ratio", "0.1", "--r", "0.9"]
 @pytest.mark.parametrize(
     "argv, words",
     [
-        (["trial", "--phi1", "50", "--phi2", "45", "--r", "0.9", "--xc", "0.1"], ["phi1_deg + phi2_deg", "95", "<= 90"]),
+        (["trial", "--phi1", "50", "--phi2", "45", "--r", "0.9", "--xc", "0.1"], ["--phi1 + --phi2", "95", "<= 90 deg"]),
         (["trial", "--phi1", "-5", "--phi2", "45", "--r", "0.9", "--xc", "0.1"], ["--phi1", "-5", "0 <= angle <= 90"]),
         (["trial", *DESIGN[:4], "--k-ratio", "0", "--r", "0.9", "--xc", "0"], ["--k-ratio", "0", "0.001 <= value <= 1000"]),
         (["trial", *DESIGN[:6], "--r", "0", "--xc", "0"], ["--r", "0", "0.001 <= value <= 4 l"]),
@@ -32,7 +32,7 @@ DESIGN = ["--phi1", "25", "--phi2", "45", "--k-ratio", "0.1", "--r", "0.9"]
         (["trial", *DESIGN, "--xc", "0.1", "--link1-policy", "grab"], ["link1_policy", "push, actuate"]),
         (["trial", *DESIGN, "--xc", "0.1", "--fingers", "one"], ["fingers", "independent, common_stop"]),
         (["trial", *DESIGN, "--xc", "0.1", "--backend", "bullet"], ["--backend", "analytic", "engine"]),
-        (["xcmax", "--phi1", "60", "--phi2", "60", "--r", "0.5"], ["phi1_deg + phi2_deg", "120"]),
+        (["xcmax", "--phi1", "60", "--phi2", "60", "--r", "0.5"], ["--phi1 + --phi2", "120"]),
         (["convergence", "--levels", "1"], ["levels", "1", "2 <= n <= 8"]),
         (["convergence", "--grid-step", "7"], ["--grid-step", "7", "divides 90"]),
         (["convergence", "--grid-step", "15", "--speeds", "0.2"], ["--speeds", "two or more"]),
@@ -60,4 +60,4 @@ def test_console_script_exits_2_on_bad_input():
         [sys.executable, "-m", "compliant_grasp.analysis.cli", "trial", "--phi1", "50", "--phi2", "45",
          "--r", "0.9", "--xc", "0.1"], capture_output=True, text=True)
     assert proc.returncode == 2
-    assert "phi1_deg + phi2_deg" in proc.stderr and proc.stderr.strip().count("\n") == 0
+    assert "--phi1 + --phi2" in proc.stderr and proc.stderr.strip().count("\n") == 0

@@ -16,7 +16,7 @@ FOLDERS = ("models", "sim", "analysis", "videos")  # compliant_grasp.<folder> (p
 
 # top to bottom; names on one level are independent peers
 LAYERS = (
-    ("compliant_grasp.analysis.cli",),
+    ("compliant_grasp.analysis.cli", "compliant_grasp.entry"),
     ("compliant_grasp.analysis.jobs",),
     ("compliant_grasp.videos",),
     ("compliant_grasp.analysis.report",),
@@ -30,12 +30,21 @@ LONGEST_MODULE = 420  # lines; the compiled kernel (one file by numba's caching 
 LONG_ALLOWED = {"analysis/solver/kernel.py"}
 
 
+# The top-level package, compliant_grasp itself (its version and the Python entry points), is a folder of the
+# analysis tree (pyproject's package-dir); its modules sit in the top layer beside the command line.
+API_DIR = ROOT / "analysis" / "api"
+API = "compliant_grasp"
+
+
 def module_name(path: Path) -> str:
-    rel = path.relative_to(ROOT).with_suffix("")
+    if path.is_relative_to(API_DIR):
+        rel, base = path.relative_to(API_DIR).with_suffix(""), [API]
+    else:
+        rel, base = path.relative_to(ROOT).with_suffix(""), ["compliant_grasp"]
     parts = list(rel.parts)
     if parts[-1] == "__init__":
         parts = parts[:-1]
-    return ".".join(["compliant_grasp", *parts])
+    return ".".join([*base, *parts])
 
 
 def sources() -> list[Path]:
@@ -69,6 +78,8 @@ def imports(path: Path) -> list[tuple[str, int, bool]]:
 
 
 def layer_of(module: str) -> tuple[int, str] | None:
+    if module == API:  # the package's __init__: the entry points' layer
+        return 0, "compliant_grasp.entry"
     best = None
     for level, names in enumerate(LAYERS):
         for name in names:

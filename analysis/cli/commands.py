@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 
 from compliant_grasp import sim
 from compliant_grasp.analysis import solver
@@ -21,6 +22,7 @@ from compliant_grasp.models.mjcf import write_model
 from compliant_grasp.videos import render_gallery, render_trial
 
 from .parser import BACKENDS
+from .tables import trial_text, xcmax_text
 
 def _params(args):
     design = FingerDesign(args.phi1, args.phi2, args.k_ratio)
@@ -61,13 +63,15 @@ def cmd_trial(args):
     design, scenario = _params(args)
     result = _backend(args.backend).run_trial(
         design, GraspObject(args.r, args.xc), scenario, reading=args.closure, fingers=args.fingers)
-    _print(result.to_json(), args.json)
+    print(json.dumps(result.to_json(), default=str) if args.json else trial_text(result))
     return 0 if result.status is Status.OK else 1
 
 
 def cmd_xcmax(args):
     design, scenario = _params(args)
-    scan = _backend(args.backend).xc_max(design, args.r, scenario, reading=args.closure, fingers=args.fingers)
+    extra = {"progress": _scan_progress(sys.stderr)} if args.backend == sim.BACKEND else {}
+    scan = _backend(args.backend).xc_max(design, args.r, scenario, reading=args.closure, fingers=args.fingers,
+                                         **extra)
     out = {
         "backend": args.backend,
         "xc_max": scan.xc_max,
@@ -75,7 +79,18 @@ def cmd_xcmax(args):
         "closure": args.closure.name, "link1_policy": scenario.link1_policy.value, "fingers": args.fingers.value,
         "trials": len(scan.xcs),
     }
-    _print(out, args.json)
+    print(json.dumps(out) if args.json else xcmax_text(out))
+
+
+def _scan_progress(stream):
+    """The engine scan's progress on stream: a line per batch of xc values (the scan stops at its first success)."""
+    start = time.monotonic()
+
+    def report(done: int, total: int) -> None:
+        stream.write(f"xcmax (engine): {done} of at most {total} xc values, {time.monotonic() - start:.0f} s\n")
+        stream.flush()
+
+    return report
 
 
 def cmd_render(args):

@@ -16,6 +16,7 @@ from compliant_grasp.models import CompliantGraspError, ParameterError
 
 from . import commands, sample_commands, study_commands
 from .parser import build_parser
+from .tables import option_words
 
 COMMANDS = {
     "sensitivity": study_commands.cmd_sensitivity,
@@ -42,7 +43,7 @@ def main(argv=None) -> int:
             commands._params(args)  # validate the design before any work, for every command
         rc = COMMANDS[args.command](args)
     except (ParameterError, StoreError) as e:
-        sys.stderr.write(f"compliant-grasp {args.command}: error: {e}\n")
+        sys.stderr.write(f"compliant-grasp {args.command}: error: {option_words(str(e))}\n")
         return 2
     except OSError as e:  # a file this command reads or writes; outputs are renamed into place only when whole
         where = f"{e.filename}: " if e.filename else ""

@@ -7,12 +7,13 @@ with status 2 and one line on stderr naming the argument and its valid range.
 from __future__ import annotations
 
 import argparse
+import enum
 import math
 import re
 import sys
 
 from compliant_grasp.models import (
-    SCAN_KINDS, ClosureReading, EngineScan, FingersOption, JamRule, Link1Policy, ParameterError,
+    SCAN_KINDS, ClosureReading, EngineScan, FingersOption, JamRule, Link1Policy, ParameterError, package_version,
 )
 
 from .sample_commands import add_parser as add_samples_parser
@@ -20,10 +21,36 @@ from .sample_commands import add_parser as add_samples_parser
 BACKENDS = ("analytic", "engine")
 
 
+def shown(value) -> str:
+    """A default as the user types it: an option's value, numbers in %g, lists comma-separated."""
+    if isinstance(value, enum.Enum):
+        return str(value.value)
+    if isinstance(value, ClosureReading):
+        return value.name
+    if isinstance(value, (tuple, list)):
+        return ",".join(shown(v) for v in value)
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
+
+
+class _DefaultsFormatter(argparse.HelpFormatter):
+    """Help that ends with each option's default, unless its text already states it."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if (not action.option_strings or action.required or action.default in (None, False, argparse.SUPPRESS)
+                or "default" in text.lower()):
+            return text
+        return f"{text} (default: {shown(action.default).replace('%', '%%')})"
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse that prints a single line and exits 2 on a bad argument; '-inf', '-1e308' are values, not options."""
+    """argparse that prints a single line and exits 2 on a bad argument; '-inf', '-1e308' are values, not options.
+    Every option's help shows its default."""
 
     def __init__(self, *a, **kw):
+        kw.setdefault("formatter_class", _DefaultsFormatter)
         super().__init__(*a, **kw)
         self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)(e[-+]?\d+)?$|^-(inf|infinity|nan)$", re.I)
 
@@ -152,8 +179,13 @@ def _add_jam_rule(p):
                         "(the push ends jammed)")
 
 
+LINK1_HELP = "after a first contact on link 1: push (the base keeps pushing) | actuate (problem.md section 2.3)"
+FINGERS_HELP = "how the two fingers' pushes combine: independent | common_stop (problem.md section 4.2)"
+BACKEND_HELP = "analytic: the quasi-static solver | engine: MuJoCo"
+
+
 def _add_readings(p):
-    p.add_argument("--backend", choices=BACKENDS, default="analytic")
+    p.add_argument("--backend", choices=BACKENDS, default="analytic", help=BACKEND_HELP)
     p.add_argument("--closure", type=_closure, default=ClosureReading(None),
                    help="two_point (default) | equator | beta_min=B (B in deg)")
     p.add_argument("--link1-policy", type=_choice_of(Link1Policy, "link1_policy"), default=Link1Policy.PUSH,
@@ -235,6 +267,7 @@ def _add_executor(p):
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="compliant-grasp", description="compliant-grasp: the compliant grasper's analytic solver against MuJoCo")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {package_version()}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("model", help="write the MJCF model of one trial")
@@ -254,13 +287,13 @@ def build_parser() -> argparse.ArgumentParser:
                        ("report", "write the HTML report from the store")):
         p = sub.add_parser(name, help=text)
         if name == "sweep":
-            p.add_argument("--backend", choices=BACKENDS + ("both",), default="both")
+            p.add_argument("--backend", choices=BACKENDS + ("both",), default="both", help=BACKEND_HELP + " | both")
             _add_sweep_grid(p)
             _add_executor(p)
         p.add_argument("--store", default="results/results.sqlite", help="SQLite result store")
         _add_engine_scan(p)
         if name != "sweep":
-            p.add_argument("-o", "--output", default="report", help="output directory")
+            p.add_argument("-o", "--output", default="report", help="output folder of index.html and its figures")
             p.add_argument("--quick", action="store_true", help="a coarser grid, labelled as such")
         if name == "report":
             p.add_argument("--phi-step", type=report_phi_step, default=None,
@@ -269,7 +302,7 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--videos", action="store_true", help="also render the sample videos into the report")
 
     p = sub.add_parser("export", help="export the result store (paths left out)")
-    p.add_argument("--format", choices=("csv",), default="csv")
+    p.add_argument("--format", choices=("csv",), default="csv", help="output format")
     p.add_argument("--store", default="results/results.sqlite", help="SQLite result store")
     p.add_argument("--backend", choices=BACKENDS, default=None, help="only this backend's rows")
     p.add_argument("-o", "--output", default="-", help="output file (default: stdout)")
@@ -287,8 +320,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="headless OpenGL backend (default: MUJOCO_GL if egl or osmesa, else egl)")
     p.add_argument("--no-ghost", action="store_true", help="do not draw the analytic finger (skips the solver)")
     p.add_argument("--closure", type=_closure, default=ClosureReading(None), help="closure reading (default two_point)")
-    p.add_argument("--link1-policy", type=_choice_of(Link1Policy, "link1_policy"), default=Link1Policy.PUSH)
-    p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT)
+    p.add_argument("--link1-policy", type=_choice_of(Link1Policy, "link1_policy"), default=Link1Policy.PUSH,
+                   help=LINK1_HELP)
+    p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT,
+                   help=FINGERS_HELP)
 
     p = sub.add_parser("optimum", help="the continuous design optimum per panel (analytic, confirmed in the engine)")
     p.add_argument("--k-ratio", type=k_ratios, default=(0.1, 1.0, 10.0),
@@ -297,8 +332,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mu", type=friction, default=2.0, help="friction coefficient, 0..10 (default 2)")
     p.add_argument("--closure", type=_closure, action="append", default=None,
                    help="closure reading, repeatable (default: two_point and equator)")
-    p.add_argument("--link1-policy", type=_choice_of(Link1Policy, "link1_policy"), default=Link1Policy.PUSH)
-    p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT)
+    p.add_argument("--link1-policy", type=_choice_of(Link1Policy, "link1_policy"), default=Link1Policy.PUSH,
+                   help=LINK1_HELP)
+    p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT,
+                   help=FINGERS_HELP)
     p.add_argument("--grid-step", type=phi_step, default=5.0, help="first grid step [deg], >= 1, dividing 90 (default 5)")
     p.add_argument("--margin-deg", type=_between(0.0, 30.0, " deg"), default=0.0,
                    help="keep phi1, phi2 >= this [deg], away from the degenerate edges (default 0)")
@@ -314,7 +351,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="oat (default: one factor at a time, 13 settings) | factorial (1728 settings)")
     p.add_argument("--setting", action="append", default=None, help="run only this setting (repeatable), e.g. baseline")
     p.add_argument("--closure", type=_closure, default=ClosureReading(None), help="closure reading (default two_point)")
-    p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT)
+    p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT,
+                   help=FINGERS_HELP)
     p.add_argument("--threads", type=count(0, 1024), default=0,
                    help="engine batch threads (default 0: all CPUs)")
     p.add_argument("--store", default="results/sensitivity.sqlite",
@@ -322,13 +360,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", default="results/sensitivity.json", help="JSON output (the report reads it)")
 
     p = sub.add_parser("study", help="the friction study or the width-normalised workspace (analytic, via the store)")
-    p.add_argument("which", choices=("friction", "width"))
+    p.add_argument("which", choices=("friction", "width"),
+                   help="friction: (xc)max against mu | width: (xc)max per unit rest width of the grasper")
     p.add_argument("--phi-step", type=phi_step, default=10.0,
                    help="phi1, phi2 grid step [deg], >= 1, dividing 90 (default 10)")
     p.add_argument("--mu", type=frictions, default=(0.2, 0.5, 1.0, 2.0),
                    help="friction: the mu values, each 0 < mu <= 10 (default 0.2,0.5,1,2; the reference 2 is always added)")
     p.add_argument("--closure", type=_closure, default=ClosureReading(None), help="closure reading (default two_point)")
-    p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT)
+    p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT,
+                   help=FINGERS_HELP)
     p.add_argument("--store", default="results/results.sqlite", help="SQLite result store")
     p.add_argument("-o", "--output", default=None, help="JSON output (default results/<which>.json)")
 
@@ -336,7 +376,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--what", choices=("analytic", "engine", "scan"), required=True,
                    help="analytic: the solver's speed; engine: simulation steps per second; scan: the engine's "
                         "single-speed and multi-fidelity scans over the grid given by the sweep's grid flags")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
     _add_grid(p)
     _add_fast_speed(p)
     p.add_argument("--workers", type=count(1, 256), default=None, help="analytic: processes, 1..256 (default: the CPU count)")
@@ -358,7 +398,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "these at the chosen speed (default: the engine's time step only)")
     p.add_argument("--store-dir", default="results/speed_certificate",
                    help="with --grid-step: folder of the per-setting stores (reruns resume)")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
     add_samples_parser(sub)
     return parser
 
