@@ -1,22 +1,29 @@
-"""README.md and docs/problem.md point only at things a clone has, or say which command makes them.
+"""README.md and docs/*.md point only at things a clone has, or say which command makes them.
 
-Three kinds of reference are checked: Markdown links (the target file, and its
+Four kinds of reference are checked: Markdown links (the target file, and its
 anchor when one is given), repository paths written as inline code in the
-prose, and "problem.md section N" citations anywhere in the code, tests and
-docs (the section must exist in docs/problem.md).
+prose, "problem.md section N" citations anywhere in the code, tests and
+docs (the section must exist in docs/problem.md), and every `compliant-grasp`
+command shown (its subcommand and flags must parse, without running it).
 """
 
 from __future__ import annotations
 
+import argparse
+import contextlib
 import glob
+import io
 import re
+import shlex
 import subprocess
 from pathlib import Path
 
 import pytest
 
+from compliant_grasp.analysis.cli.parser import build_parser
+
 REPO = Path(__file__).resolve().parents[1]
-DOCS = ("README.md", "docs/problem.md")
+DOCS = ("README.md", *sorted(str(p.relative_to(REPO)) for p in (REPO / "docs").glob("*.md")))
 # Folders that commands write into and git ignores: a path under one exists only after a run.
 OUTPUT_ROOTS = ("results", "report")
 # Endings that make an inline-code word a file name rather than an identifier.
@@ -165,3 +172,71 @@ def test_the_checks_catch_stale_references():
     assert "section-2-4" in _anchors("docs/problem.md") and "section-2-9" not in _anchors("docs/problem.md")
     assert "2.4" in _sections() and "2.6" not in _sections() and "8" not in _sections()
     assert _slug("2. The scenario") == "2-the-scenario"
+
+
+# A shown command ends at a shell separator or comment; "..." or a <placeholder> marks one shown in part.
+COMMAND = re.compile(r"compliant-grasp((?:\s+[^\s;&|#`]+)*)")
+ELIDED = re.compile(r"^(\.\.\.|<[^>]*>)$")
+
+
+def shown_commands(text: str) -> list[str]:
+    """Every `compliant-grasp ...` command in a page: in fenced blocks (continuation lines joined) and in
+    inline code (which may wrap across lines)."""
+    fenced = re.findall(r"^```[^\n]*\n(.*?)^```", text, flags=re.MULTILINE | re.DOTALL)
+    prose = re.sub(r"^```.*?^```", "", text, flags=re.MULTILINE | re.DOTALL)
+    chunks = [b.replace("\\\n", " ") for b in fenced] + [" ".join(s.split()) for s in re.findall(r"`([^`]+)`", prose)]
+    found = []
+    for chunk in chunks:
+        for line in chunk.splitlines():
+            found += [" ".join(("compliant-grasp" + m.group(1)).split()) for m in COMMAND.finditer(line.split("#", 1)[0])]
+    return found
+
+
+def command_problem(command: str) -> str | None:
+    """Why a shown command would not parse (None when it parses): an unknown subcommand or flag, a bad value.
+    A command shown in part ("...", a <placeholder>) is checked flag by flag; a whole one is parsed whole."""
+    words = [w.strip("[]") for w in shlex.split(command)[1:]]
+    if not words or words[0].endswith(":"):
+        return None  # the program's name, or a message it prints ("compliant-grasp render: error: ...")
+    if len(words) == 1 and not words[0].startswith("-"):  # a subcommand named in prose: it must exist
+        words.append("...")
+    words = ["1" if w.startswith("$") else w for w in words]  # a shell variable stands for a number
+    parser = build_parser()
+    if any(ELIDED.match(w) for w in words):
+        if words and ELIDED.match(words[0]):
+            return None
+        subs = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices
+        if words[0] not in subs:
+            return f"no subcommand {words[0]!r}"
+        known = {o for a in subs[words[0]]._actions for o in a.option_strings}
+        unknown = [w.split("=")[0] for w in words[1:] if w.startswith("-") and w.split("=")[0] not in known]
+        return f"unknown flags {unknown}" if unknown else None
+    err = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            parser.parse_args(words)
+    except SystemExit as e:
+        return None if e.code == 0 else err.getvalue().strip() or f"exit {e.code}"
+    return None
+
+
+@pytest.mark.parametrize("doc", DOCS)
+def test_every_shown_command_parses(doc):
+    """Every compliant-grasp command a page shows names a real subcommand and real flags with valid values."""
+    commands = shown_commands(_text(doc))
+    bad = [f"{c}: {why}" for c in commands if (why := command_problem(c))]
+    assert not bad, f"{doc}: stale commands:\n" + "\n".join(bad)
+
+
+def test_the_command_check_catches_stale_commands():
+    """A removed flag, a refused value and an unknown subcommand fail; commands shown in part still count."""
+    page = ("```bash\ncompliant-grasp sensitivity --subset issue\ncompliant-grasp sweep --phi-step 15 \\\n"
+            "  --no-such-flag 1   # a comment\n```\nRun `compliant-grasp frobnicate` or `compliant-grasp render ... --nope`.")
+    commands = shown_commands(page)
+    assert commands == ["compliant-grasp sensitivity --subset issue", "compliant-grasp sweep --phi-step 15 --no-such-flag 1",
+                        "compliant-grasp frobnicate", "compliant-grasp render ... --nope"], commands
+    assert all(command_problem(c) for c in commands), [command_problem(c) for c in commands]
+    assert command_problem("compliant-grasp sensitivity --subset wide") is None
+    assert command_problem("compliant-grasp --version") is None
+    assert command_problem("compliant-grasp <command> --help") is None
+    assert len(shown_commands(_text("README.md"))) >= 10
