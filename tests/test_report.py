@@ -54,8 +54,8 @@ def test_html_parses_and_every_referenced_file_exists(report):
     parser.feed(report.read_text())
     assert parser.refs, "the report references no figures"
     for ref in parser.refs:
-        assert (report.parent / ref).is_file(), ref
-    for name in ("figure4_analytic", "figure4_engine", "figure4_difference", "figure5_analytic", "figure5_engine",
+        assert (report.parent / ref.split("#")[0]).is_file(), ref
+    for name in ("figure4", "figure4_difference", "figure5_analytic", "figure5_engine",
                  "figure6", "path_overlays", "threshold_curves"):
         assert f"{name}.png" in parser.refs or name == "threshold_curves", name
         assert (report.parent / f"{name}.svg").is_file() or name == "threshold_curves", name
@@ -186,7 +186,7 @@ def test_claim_evidence_is_key_value_text_with_three_significant_digits():
                           "maxima": {0.1: {0.5: 0.9500000000000001, 0.9: 0.85}, 1.0: {0.5: 0.9}}})
     assert text.split("<br>") == ["drop_percent: 0.1", "k=0.1 (10, 25): xc_max: 0.4; outcome: deflection_limit",
                                   "at: ((25, 45), (30, 45))", "n: 3",
-                                  "maxima: 0.1 (0.5: 0.95, 0.9: 0.85); 1.0 (0.5: 0.9)"]
+                                  "maxima: 0.1 (0.5: 0.95, 0.9: 0.85); 1 (0.5: 0.9)"]
     assert evidence_text({"x": 123456.0}) == "x: 1.23e+05"
 
 

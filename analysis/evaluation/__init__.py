@@ -21,7 +21,7 @@ from .snaps import (
     SNAP_TRAVEL_TOL, JamClass, SnapCounts, SnapDecided, SnapMatches, SnapReport, collect_snaps, jam_classes,
     snap_counts, snap_decided, snap_matches,
 )
-from .strata import STRATA, Strata, Stratum, strata, strata_headline
+from .strata import GOOD_OUTCOMES, GOOD_XC, STRATA, Strata, Stratum, reproduced, strata, strata_headline
 
 __all__ = [
     "CellWorkspace", "ClaimResult", "Confusion", "Disagreement", "LABELS", "NAMED_DESIGNS", "PAPER_XC_MAX",
@@ -30,5 +30,5 @@ __all__ = [
     "workspace", "xc_max_agreement",
     "SNAP_TRAVEL_TOL", "JamClass", "SnapCounts", "SnapDecided", "SnapMatches", "SnapReport", "collect_snaps",
     "jam_classes", "snap_counts", "snap_decided", "snap_matches", "STRATA", "Strata", "Stratum", "strata",
-    "strata_headline",
+    "strata_headline", "GOOD_OUTCOMES", "GOOD_XC", "reproduced",
 ]

@@ -160,7 +160,17 @@ def _pct(v: float) -> str:
     return "n/a" if math.isnan(v) else f"{100 * v:.1f} %"
 
 
-def strata_headline(st: Strata, good_outcomes: float = 0.95, good_xc: float = 0.9) -> tuple[str, str]:
+# The pass rule of a stratum: outcomes agree on at least GOOD_OUTCOMES of its matched trials and (xc)max within
+# 0.02 l on at least GOOD_XC of its designs.
+GOOD_OUTCOMES, GOOD_XC = 0.95, 0.9
+
+
+def reproduced(s: Stratum, good_outcomes: float = GOOD_OUTCOMES, good_xc: float = GOOD_XC) -> bool:
+    """Whether a stratum passes the rule (a stratum without designs is judged on outcomes alone)."""
+    return (s.matched == 0 or s.outcome_agreement >= good_outcomes) and (s.designs == 0 or s.share_002 >= good_xc)
+
+
+def strata_headline(st: Strata, good_outcomes: float = GOOD_OUTCOMES, good_xc: float = GOOD_XC) -> tuple[str, str]:
     """(headline, explanation): where the engine reproduces the analytic mechanics and where not, per stratum.
 
     The explanation gives each stratum's figures; the thresholds are those of the report's overall verdict.
@@ -172,9 +182,7 @@ def strata_headline(st: Strata, good_outcomes: float = 0.95, good_xc: float = 0.
     for s in st.strata:
         if not s.matched and not s.designs:
             continue
-        ok = (s.matched == 0 or s.outcome_agreement >= good_outcomes) and \
-             (s.designs == 0 or s.share_002 >= good_xc)
-        (yes if ok else no).append(WHERE[s.name])
+        (yes if reproduced(s, good_outcomes, good_xc) else no).append(WHERE[s.name])
     if yes and no:
         head = f"MuJoCo reproduces the analytic mechanics {' and '.join(yes)}; it does not {' and '.join(no)}."
     elif yes:

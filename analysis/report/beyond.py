@@ -17,6 +17,7 @@ import math
 from pathlib import Path
 
 from . import beyond_figures
+from .sections import scrolling
 
 FILES = {"sensitivity": "sensitivity.json", "optimum": "optimum.json", "friction": "friction.json",
          "width": "width.json"}
@@ -37,7 +38,7 @@ def _f(v, digits=3) -> str:
 def _table(headers, rows) -> str:
     head = "".join(f"<th>{_e(h)}</th>" for h in headers)
     body = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>" for row in rows)
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+    return scrolling(f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>")
 
 
 def _figure(f) -> str:

@@ -20,6 +20,8 @@ from compliant_grasp.models import EngineScan, FingerDesign, SweepGrid
 
 from . import figures
 from .beyond import beyond_sections
+from .citations import link_citations, write_problem_page
+from .figure4_pair import difference_steps, figure4_pair
 from .collect import OPTIMUM, ReportData, collect, nearest_cell
 from .html_page import render_page
 from .snaps import snap_figures
@@ -29,12 +31,12 @@ def draw_figures(d: ReportData, out: Path) -> list:
     """Figures 4, 5, the difference map, the path overlays and Figure 6 (FigureFile list, None left out)."""
     figs = []
     d = replace(d, label=f"{d.label}; jam_rule=snap (the engine swept once, under the default rule)")
-    top = max((w.value for ws in d.default.values() for w in ws.cells.values() if w.complete), default=1.0)
-    for b, ws in d.default.items():
-        figs.append(figures.figure4(ws, out, f"figure4_{b}", d.label, vmax=top))
     if len(d.default) == 2:
-        figs.append(figures.difference_map(d.default["analytic"], d.default["engine"], out, "figure4_difference",
-                                           d.label))
+        pair = (d.default["analytic"], d.default["engine"])
+        figs.append(figure4_pair(*pair, out, "figure4", d.label))
+        figs.append(difference_steps(*pair, out, "figure4_difference", d.label))
+    for b, ws in d.default.items() if len(d.default) == 1 else ():
+        figs.append(figures.figure4(ws, out, f"figure4_{b}", d.label))
     for b, ws in d.default.items():
         figs.append(figures.figure5(ws, out, f"figure5_{b}", d.label))
     if d.cases:
@@ -116,6 +118,8 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, summaries=(), vid
     write_text_atomic(out / "summary.json", json.dumps(summary, indent=1, default=str))
     page = render_page(d, figs, threshold_fig, conv_fig, beyond_html, summaries, videos, store.version, store.path,
                        store.size_bytes(), generated, snap_figs)
+    if write_problem_page(out):
+        page = link_citations(page)
     index = out / "index.html"
     write_text_atomic(index, page)
     return index

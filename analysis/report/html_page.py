@@ -6,17 +6,20 @@ from compliant_grasp.analysis.evaluation import LABELS
 from compliant_grasp.models import PAPER_GRID
 
 from .collect import BACKENDS, ReportData
+from .engine_table import engine_options_html
+from .first_screen import verdict_html
 from .snaps import jams_html, snaps_html, strata_html
 from .sections import (
-    best_reading_html, convergence_html, disagreements_table, esc, evidence_text, figure_html, study_html, table,
+    convergence_html, disagreements_table, esc, evidence_text, figure_html, study_html, table,
     verdict_cell, videos_html,
 )
 
 CSS = """
-body{font-family:system-ui,Segoe UI,Helvetica,Arial,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}
+body{font-family:system-ui,Segoe UI,Helvetica,Arial,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222;overflow-wrap:break-word}
+.scroll{overflow-x:auto;max-width:100%;margin:.8em 0}.scroll table{margin:0}
 h1{font-size:1.6em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:2em}
 .verdict{border:2px solid #0072B2;background:#eef5fb;padding:1em;border-radius:6px}
-.verdict p.head{font-size:1.25em;font-weight:bold;margin:0 0 .5em}
+.verdict p.head{font-size:1.25em;font-weight:bold;margin:0 0 .5em}.verdict p.reading{font-size:.85em;color:#444}
 .quick{background:#fff3cd;border:2px solid #E69F00;padding:.6em;font-weight:bold}
 table{border-collapse:collapse;margin:.8em 0;font-size:.85em;max-width:100%}
 table.study{font-size:.78em}table.study small{white-space:nowrap}
@@ -25,7 +28,7 @@ th,td{border:1px solid #bbb;padding:.25em .5em;text-align:left;vertical-align:to
 th{background:#f0f0f0}td.num{text-align:right}
 .holds{color:#006d2c;font-weight:bold}.fails{color:#b30000;font-weight:bold}.na{color:#777}
 figure{margin:1.2em 0}figure img{max-width:100%;border:1px solid #ddd}figcaption{font-size:.85em;color:#444}
-code{background:#f4f4f4;padding:0 .2em}
+code{background:#f4f4f4;padding:0 .2em;overflow-wrap:anywhere}
 """
 
 
@@ -59,15 +62,9 @@ def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, 
     parts.append("<h1>compliant-grasp: does MuJoCo reproduce the compliant grasper's quasi-static mechanics?</h1>")
     if d.grid != PAPER_GRID:
         parts.append(f'<p class="quick">This report was made on a {esc(d.label)}.</p>')
-    parts.append(f'<div class="verdict" id="verdict"><p class="head">{esc(d.head)}</p><p>{esc(d.explanation)}</p>'
-                 f"<p>Claims of the paper under the default reading (closure=two_point, link1_policy=push, "
-                 f"fingers=independent): " + "; ".join(
-                     f"{esc(b)}: {sum(c.verdict is True for c in cs)} hold, {sum(c.verdict is False for c in cs)} do not, "
-                     f"{sum(c.verdict is None for c in cs)} not evaluable" for b, cs in d.claims.items()) + ".</p>"
-                 + best_reading_html(d.study) + (f"<p>{threshold_note(d.grid).strip()}</p>" if threshold_note(d.grid)
-                                                 and d.agreement is not None else "") + "</div>")
+    parts.append(verdict_html(d))
     parts.append(f"<p>Ran: {esc(d.label)}. Package version {esc(version)}; store <code>{esc(store_path)}</code> "
-                 f"({size_bytes / 1e6:.1f} MB; " + ", ".join(f"{esc(b)} {len(r)} trials" for b, r in d.rows.items())
+                 f"({size_bytes / 1e6:.1f} MB; " + ", ".join(f"{esc(b)} {len(r):,} trials" for b, r in d.rows.items())
                  + f"). Generated {esc(generated)}.</p>")
     if d.engine_speeds:
         parts.append(f"<p id='engine-scan'>The engine's scans: {esc(d.engine_scan.label())} (problem.md section 7.8). "
@@ -82,24 +79,24 @@ def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, 
     parts.append("<h2 id='agreement'>Agreement between the backends</h2>")
     conf, agreement, conf_nd, agreement_nd = d.conf, d.agreement, d.conf_nd, d.agreement_nd
     if conf:
-        parts.append(f"<p>Confusion matrix of outcomes over all {conf.total} trials both backends ran "
+        parts.append(f"<p>Confusion matrix of outcomes over all {conf.total:,} trials both backends ran "
                      f"(rows analytic, columns engine; closure={esc(conf.reading)}, link1_policy=push, "
-                     f"fingers={esc(conf.fingers)}); {conf.agreeing} agree ({100 * conf.agreement:.1f} %). The engine "
+                     f"fingers={esc(conf.fingers)}); {conf.agreeing:,} agree ({100 * conf.agreement:.1f} %). The engine "
                      "scans stop at their first success as the paper's scan does, so matched trials lie outside "
                      "or at the engine's workspace edge.</p>")
         parts.append(table(["analytic \\ engine"] + list(LABELS),
-                            [[f"<b>{esc(a)}</b>"] + [f'<span class="num">{conf.counts[a][b]}</span>' for b in LABELS]
+                            [[f"<b>{esc(a)}</b>"] + [conf.counts[a][b] for b in LABELS]
                              for a in LABELS]))
-        parts.append(f"<p>(xc)max agrees within 0.01 for {agreement.within_001} of {agreement.designs} designs "
-                     f"({100 * agreement.share_001:.1f} %) and within 0.02 for {agreement.within_002} "
+        parts.append(f"<p>(xc)max agrees within 0.01 for {agreement.within_001:,} of {agreement.designs:,} designs "
+                     f"({100 * agreement.share_001:.1f} %) and within 0.02 for {agreement.within_002:,} "
                      f"({100 * agreement.share_002:.1f} %); no success counts as 0.{threshold_note(d.grid)}</p>")
         parts.append("<p>Largest disagreements:</p>" + disagreements_table(agreement.largest))
         if agreement_nd is not None and agreement_nd.designs:
             parts.append(f"<p>Without the degenerate designs (phi1 = 0 or phi2 = 0): within 0.01 for "
-                         f"{agreement_nd.within_001} of {agreement_nd.designs} designs "
-                         f"({100 * agreement_nd.share_001:.1f} %), within 0.02 for {agreement_nd.within_002} "
-                         f"({100 * agreement_nd.share_002:.1f} %); outcomes agree on {conf_nd.agreeing} of "
-                         f"{conf_nd.total} trials ({100 * conf_nd.agreement:.1f} %). Their largest "
+                         f"{agreement_nd.within_001:,} of {agreement_nd.designs:,} designs "
+                         f"({100 * agreement_nd.share_001:.1f} %), within 0.02 for {agreement_nd.within_002:,} "
+                         f"({100 * agreement_nd.share_002:.1f} %); outcomes agree on {conf_nd.agreeing:,} of "
+                         f"{conf_nd.total:,} trials ({100 * conf_nd.agreement:.1f} %). Their largest "
                          "disagreements:</p>" + disagreements_table(agreement_nd.largest))
     else:
         parts.append("<p>Not available: the store holds the trials of one backend only.</p>")
@@ -110,10 +107,7 @@ def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, 
     parts.append(jams_html(d))
 
     parts.append("<h2 id='engine'>Engine options and convergence</h2>")
-    if d.engine_options:
-        parts.append(table(["option", "value"], [[esc(k), esc(v)] for k, v in sorted(d.engine_options.items())]))
-    else:
-        parts.append("<p>No engine trials in the store.</p>")
+    parts.append(engine_options_html(d.engine_options))
     parts.append(convergence_html(d.convergence))
     if conv_fig:
         parts.append(f"<figure><img src='{conv_fig}' alt='convergence'><figcaption>Engine convergence: th1 (circles) "

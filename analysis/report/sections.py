@@ -22,8 +22,20 @@ def esc(text) -> str:
 def table(headers, rows, cls="", raw_headers: bool = False) -> str:
     """An HTML table; cells are HTML already, headers are escaped unless raw_headers."""
     head = "".join(f"<th>{h if raw_headers else esc(h)}</th>" for h in headers)
-    body = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>" for row in rows)
-    return f'<table class="{cls}"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
+    body = "".join("<tr>" + "".join(_cell(c) for c in row) + "</tr>" for row in rows)
+    return scrolling(f'<table class="{cls}"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>')
+
+
+def _cell(c) -> str:
+    """A table cell: a count right-aligned with thousands separators, anything else as the HTML it is."""
+    if isinstance(c, int) and not isinstance(c, bool):
+        return f'<td class="num">{c:,}</td>'
+    return f"<td>{c}</td>"
+
+
+def scrolling(html_table: str) -> str:
+    """A table inside a box that scrolls sideways, so that a wide table never widens the page."""
+    return f'<div class="scroll">{html_table}</div>'
 
 
 def figure_html(f) -> str:
@@ -72,6 +84,8 @@ def num(v) -> str:
         return str(v)
     if isinstance(v, float):
         return "n/a" if math.isnan(v) else f"{v:.3g}"
+    if isinstance(v, int):
+        return f"{v:,}"
     return str(v)
 
 
@@ -81,7 +95,8 @@ def evidence_text(value) -> str:
 
     def flat(v, sep=", ") -> str:
         if isinstance(v, dict):
-            return sep.join(f"{k} ({flat(x)})" if isinstance(x, dict) else f"{k}: {flat(x)}" for k, x in v.items())
+            return sep.join(f"{num(k)} ({flat(x)})" if isinstance(x, dict) else f"{num(k)}: {flat(x)}"
+                            for k, x in v.items())
         if isinstance(v, (list, tuple)):
             return "(" + ", ".join(flat(x) for x in v) + ")"
         return num(v)

@@ -90,7 +90,7 @@ def decided_map(d: ReportData, folder, name: str = "snap_decided_map") -> Figure
     fig.colorbar(image, ax=axes, shrink=0.8, label="trials whose outcome a snap decides")
     fig.suptitle("Where a snap decides the outcome (analytic, jam_rule=snap against stop)", fontsize=10)
     caption = (f"Where a snap decides: per design, the analytic trials whose outcome under jam_rule=snap differs "
-               f"from that under jam_rule=stop ({dec.decided} of {dec.compared} trials stored under both rules), "
+               f"from that under jam_rule=stop ({dec.decided:,} of {dec.compared:,} trials stored under both rules), "
                f"rows r/l, columns k1/k2, invalid half greyed. Reading: closure={d.reading.name}, "
                f"link1_policy=push, fingers={d.fingers.value}. Ran: {d.label}.")
     return _save(fig, folder, name, caption)
@@ -173,7 +173,7 @@ def snaps_html(d: ReportData, figs) -> str:
           esc(", ".join(f"{k} {v}" for k, v in c.ended.items()) or "none")] for c in sn.counts]))
     if sn.decided is not None:
         dec = sn.decided
-        parts.append(f"<p>Where a snap decides: {dec.decided} of {dec.compared} analytic trials stored under both "
+        parts.append(f"<p>Where a snap decides: {dec.decided:,} of {dec.compared:,} analytic trials stored under both "
                      f"jam rules change outcome between jam_rule=stop and snap (closure={esc(d.reading.name)}, "
                      f"fingers={esc(d.fingers.value)}).</p>")
         if dec.changes:
@@ -187,11 +187,11 @@ def snaps_html(d: ReportData, figs) -> str:
     m = sn.matches
     if m is not None:
         share = m.matched / m.both if m.both else math.nan
-        parts.append(f"<p>Matched pushes (the same trial and finger on both backends, both touching): {m.pushes}. "
-                     f"Both snap in {m.both}, only {esc(m.first)} in {m.only_first}, only {esc(m.second)} in "
-                     f"{m.only_second}. Of the pushes where both snap, {m.matched} ({_pct(share)}) have a snap of "
+        parts.append(f"<p>Matched pushes (the same trial and finger on both backends, both touching): {m.pushes:,}. "
+                     f"Both snap in {m.both:,}, only {esc(m.first)} in {m.only_first:,}, only {esc(m.second)} in "
+                     f"{m.only_second:,}. Of the pushes where both snap, {m.matched:,} ({_pct(share)}) have a snap of "
                      f"each within {fmt(SNAP_TRAVEL_TOL, 3)} l of travel of each other landing in the same contact "
-                     f"state; {m.near} have such a pair whatever the landing. The landed states of each "
+                     f"state; {m.near:,} have such a pair whatever the landing. The landed states of each "
                      "push's first snap:</p>")
         parts.append(table([f"{m.first} landed", f"{m.second} landed", "pushes"],
                            [[esc(x), esc(y), n] for (x, y), n in sorted(m.landed_pairs.items(),
