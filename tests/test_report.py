@@ -36,17 +36,8 @@ class _Collect(HTMLParser):
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("report")
-    with ResultStore(tmp / "s.sqlite") as store:
-        null = open("/dev/null", "w")
-        for policy in ("push", "actuate"):
-            run_sweep(TINY, fake_runner("analytic"), store, Scenario(link1_policy=policy), stream=null)
-            run_sweep(TINY, fake_runner("engine", shift=0.03, chunk=4, snap_dt=0.002), store,
-                      Scenario(link1_policy=policy), stream=null)
-        run_sweep(TINY, fake_runner("analytic"), store, Scenario(jam_rule=JamRule.STOP), stream=null)
-        index = build_report(store, TINY, tmp / "report", rerun_overlays=False)
-    return index
+def report(tiny_report):
+    return tiny_report
 
 
 def test_html_parses_and_every_referenced_file_exists(report):

@@ -43,13 +43,27 @@ def _invalid(ax, step, edge):
     ax.plot([0, 90], [90, 0], color="#555555", lw=0.8, zorder=4)
 
 
+def _invalid_cells(ax, step):
+    """The invalid designs of a map of cells, each cell hatched (a staircase, exactly the invalid cells)."""
+    from matplotlib.patches import Rectangle
+
+    angles = np.arange(0.0, 90.0 + 1e-9, step)
+    for p1 in angles:
+        for p2 in angles[angles + p1 > 90 + 1e-9]:
+            ax.add_patch(Rectangle((p1 - step / 2, p2 - step / 2), step, step, facecolor="#EEEEEE",
+                                   edgecolor="#999999", hatch="///", lw=0, zorder=3))
+
+
+NAME_OFFSETS = {(25.0, 45.0): (5, 5), (25.0, 40.0): (6, -10), (10.0, 25.0): (-6, -12)}  # label offsets [pt]
+
+
 def _named(ax, grid, r) -> None:
     """The paper's named designs on its r/l, with the paper's value beside each (on the grid or not)."""
     if r != NAMED_R:
         return
     for design in NAMED_DESIGNS:
         ax.plot(*design, MARKERS[design], ms=7, mfc="none", mec="#D55E00", mew=1.4, zorder=6)
-        ax.annotate(f"{design[0]:g}/{design[1]:g}: {PAPER_XC_MAX[design]:.2f}", design, xytext=(4, 4),
+        ax.annotate(f"{design[0]:g}/{design[1]:g}: {PAPER_XC_MAX[design]:.2f}", design, xytext=NAME_OFFSETS[design],
                     textcoords="offset points", fontsize=6, color="#D55E00", zorder=6,
                     bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.7})
 
@@ -72,7 +86,7 @@ def _panel(ax, ws: Workspace, k, r, levels, norm, cmap):
     _named(ax, ws.grid, r)
     ax.set_xlim(0, 90)
     ax.set_ylim(0, 90)
-    ax.set_title(f"{ws.backend}, r/l {r:g}, k1/k2 {k:g}: max {best:.2f}", fontsize=7)
+    ax.set_title(f"r/l {r:g}, k1/k2 {k:g}\n{ws.backend}: max {best:.2f}", fontsize=7)
 
 
 def figure4_pair(a: Workspace, b: Workspace, folder: Path, name: str, what_ran: str) -> FigureFile:
@@ -125,7 +139,7 @@ def difference_steps(a: Workspace, b: Workspace, folder: Path, name: str, what_r
     rows, cols, step, xs = grid.radii, grid.k_ratios, grid.phi_step_deg, grid.xc_step
     edges = step_bins(xs)
     colours = ["#5E3C99", "#8C6BB1", "#B2ABD2", "#D8DAEB", "#FFFFFF", "#FEE0B6", "#FDB863", "#E08214", "#B35806"]
-    cmap = mcolors.ListedColormap(colours).with_extremes(bad="#444444")
+    cmap = mcolors.ListedColormap(colours).with_extremes(bad=(0, 0, 0, 0))
     finite_edges = np.concatenate(([edges[1] - 10 * xs], edges[1:-1], [edges[-2] + 10 * xs]))
     norm = mcolors.BoundaryNorm(finite_edges, cmap.N)
     fig, axes = plt.subplots(len(rows), len(cols), figsize=(3.3 * len(cols) + 1.6, 3.0 * len(rows) + 0.6),
@@ -135,12 +149,14 @@ def difference_steps(a: Workspace, b: Workspace, folder: Path, name: str, what_r
             ax = axes[i][j]
             va, vb = a.panel_array(k, r)[0], b.panel_array(k, r)[0]
             d = np.clip(vb - va, finite_edges[0] + xs / 2, finite_edges[-1] - xs / 2)
-            shown = np.ma.masked_where(np.isnan(va) & np.isnan(vb), d)  # invalid designs: under the hatching
-            ax.imshow(shown.T, origin="lower", extent=(-step / 2, 90 + step / 2, -step / 2, 90 + step / 2),
-                      cmap=cmap, norm=norm, interpolation="nearest")
+            extent = (-step / 2, 90 + step / 2, -step / 2, 90 + step / 2)
+            ax.imshow(d.T, origin="lower", extent=extent, cmap=cmap, norm=norm, interpolation="nearest")
+            one_side = np.where(np.isnan(va) != np.isnan(vb), 1.0, np.nan)  # compared on one backend only
+            ax.imshow(one_side.T, origin="lower", extent=extent, cmap=mcolors.ListedColormap(["#444444"]),
+                      interpolation="nearest")
             ok = np.isfinite(vb - va)
             equal = int(np.sum(np.abs((vb - va)[ok]) < edges[5])) if ok.any() else 0
-            _invalid(ax, step, step)
+            _invalid_cells(ax, step)
             ax.set_xlim(-step / 2, 90 + step / 2)
             ax.set_ylim(-step / 2, 90 + step / 2)
             ax.set_title(f"r/l {r:g}, k1/k2 {k:g}: {equal} of {int(ok.sum())} equal", fontsize=8)
