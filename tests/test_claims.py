@@ -87,3 +87,14 @@ def test_optimum_region_is_the_band_below_the_maximum():
     panel = ws.panel(10.0, 0.9)
     assert region and all(panel[d].value >= best - claims.OPTIMUM_BAND - 1e-9 for d in region)
     assert all(panel[d].value < best - claims.OPTIMUM_BAND - 1e-9 for d in panel if d not in region)
+
+
+def test_a_claim_on_designs_off_the_grid_says_why_it_is_not_evaluable():
+    """On a 15-deg grid the paper's named designs 10/25, 25/40 and 25/45 are no grid designs."""
+    quick = SweepGrid(phi_step_deg=15.0, xc_step=0.05)
+    cells = {(d.phi1_deg, d.phi2_deg, d.k_ratio, r): paper_like(d.phi1_deg, d.phi2_deg, d.k_ratio, r)
+             for d in quick.designs() for r in quick.radii}
+    ws = Workspace("synthetic", Link1Policy.PUSH, ClosureReading(None), FingersOption.INDEPENDENT, quick, cells)
+    fig5, near = _by(ws, "figure5_examples"), _by(ws, "near_optimum")
+    assert fig5.verdict is None and fig5.detail == "(10, 25) and (25, 40) not on this grid (phi step 15 deg)"
+    assert near.verdict is None and near.detail == "(25, 45) not on this grid (phi step 15 deg)"

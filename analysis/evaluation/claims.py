@@ -74,8 +74,12 @@ def _span(values) -> float:
     return max(values) - min(values) if values else 0.0
 
 
-def _missing(cid, claim, test) -> ClaimResult:
-    return ClaimResult(cid, claim, test, None, {}, "the stored scans lack (complete) panels this claim needs")
+def _missing(cid, claim, test, ws: Workspace | None = None, designs=()) -> ClaimResult:
+    """Not evaluable, saying why: the named designs off this grid's phi step, or incomplete panels."""
+    off = [d for d in designs if ws is not None and any(a % ws.grid.phi_step_deg for a in d)]
+    why = (f"{' and '.join(f'({a:g}, {b:g})' for a, b in off)} not on this grid (phi step "
+           f"{ws.grid.phi_step_deg:g} deg)" if off else "the stored scans lack (complete) panels this claim needs")
+    return ClaimResult(cid, claim, test, None, {}, why)
 
 
 def claim_max_independent_of_k(ws: Workspace) -> ClaimResult:
@@ -145,7 +149,7 @@ def claim_figure5_examples(ws: Workspace) -> ClaimResult:
     test = ("for every k1/k2 at r/l = 0.9: (10, 25) has |(xc)max - 0.40| <= 0.05 and outcome just outside "
             "deflection_limit; (25, 40) the same with incomplete_closure")
     if not _has(ws, rs=(0.9,)) or not all(d in ws.panel(k, 0.9) for k in K_RATIOS for d in ((10.0, 25.0), (25.0, 40.0))):
-        return _missing("figure5_examples", claim, test)
+        return _missing("figure5_examples", claim, test, ws, ((10.0, 25.0), (25.0, 40.0)))
     numbers, ok = {}, True
     for k in K_RATIOS:
         panel = ws.panel(k, 0.9)
@@ -233,7 +237,7 @@ def claim_near_optimum(ws: Workspace) -> ClaimResult:
             "and within 0.05 of the r/l = 0.5 maximum; at phi2 = 45, r/l = 0.9 the phi1 values around 25 whose "
             "(xc)max is within 0.05 of (25, 45)'s span at least 25 deg")
     if not _has(ws, ks=(0.1,), rs=(0.5, 0.9)) or (25.0, 45.0) not in ws.panel(0.1, 0.9):
-        return _missing("near_optimum", claim, test)
+        return _missing("near_optimum", claim, test, ws, ((25.0, 45.0),))
     p9, p5 = ws.panel(0.1, 0.9), ws.panel(0.1, 0.5)
     here9, here5 = p9[(25.0, 45.0)].value, p5[(25.0, 45.0)].value
     max9, max5 = ws.maximum(0.1, 0.9)[0], ws.maximum(0.1, 0.5)[0]

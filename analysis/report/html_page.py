@@ -61,7 +61,8 @@ def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, 
              f"</title><style>{CSS}</style></head><body>"]
     parts.append("<h1>compliant-grasp: does MuJoCo reproduce the compliant grasper's quasi-static mechanics?</h1>")
     if d.grid != PAPER_GRID:
-        parts.append(f'<p class="quick">This report was made on a {esc(d.label)}.</p>')
+        parts.append(f'<p class="quick">This report was made on a {esc(d.label)}. Its shares come from coarser '
+                     "scans and can differ from the paper's grid's (<code>compliant-grasp validate</code>).</p>")
     parts.append(verdict_html(d))
     parts.append(f"<p>Ran: {esc(d.label)}. Package version {esc(version)}; store <code>{esc(store_path)}</code> "
                  f"({size_bytes / 1e6:.1f} MB; " + ", ".join(f"{esc(b)} {len(r):,} trials" for b, r in d.rows.items())
@@ -108,7 +109,7 @@ def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, 
 
     parts.append("<h2 id='engine'>Engine options and convergence</h2>")
     parts.append(engine_options_html(d.engine_options))
-    parts.append(convergence_html(d.convergence))
+    parts.append(convergence_html(d.convergence, d.quick))
     if conv_fig:
         parts.append(f"<figure><img src='{conv_fig}' alt='convergence'><figcaption>Engine convergence: th1 (circles) "
                      "and th2 (crosses) at the end of each convergence trial against each halving level of the push "
@@ -135,7 +136,8 @@ def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, 
         for b in BACKENDS:
             if b in d.claims:
                 cb = d.claims[b][i]
-                cells.append(f"{verdict_cell(cb.verdict)}<br><small>{evidence_text(cb.numbers)}</small>")
+                why = evidence_text(cb.numbers) if cb.verdict is not None or cb.numbers else esc(cb.detail)
+                cells.append(f"{verdict_cell(cb.verdict)}<br><small>{why}</small>")
             else:
                 cells.append('<span class="na">no trials</span>')
         claim_rows.append(cells)

@@ -156,11 +156,11 @@ def study_html(study, agreement) -> str:
             + claims_legend(claims))
 
 
-def convergence_html(conv) -> str:
+def convergence_html(conv, quick: bool = False) -> str:
     if not conv:
-        return ("<p>Convergence evidence: not in this store (run <code>compliant-grasp validate</code>, which runs "
-                "the engine's convergence study once and caches it as <code>convergence.json</code> next to the "
-                "store).</p>")
+        why = ("the quick run leaves the engine's convergence study out" if quick else "not in this store")
+        return (f"<p>Convergence evidence: {why} (<code>compliant-grasp validate</code> on the paper's grid runs "
+                "it once and caches it as <code>convergence.json</code> next to the store).</p>")
     rows = []
     for key, steps in conv.get("verdict", {}).items():
         for s in steps:
