@@ -13,23 +13,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from compliant_grasp import sim
-from compliant_grasp.analysis import solver
 from compliant_grasp.analysis.jobs import run_sweeps
-from compliant_grasp.analysis.runs import SweepSummary
+from compliant_grasp.analysis.runs import BACKEND_MODULES, SweepSummary, backend_module
 from compliant_grasp.analysis.store import ResultStore
 from compliant_grasp.models import (
-    ClosureReading, FingerDesign, FingersOption, GraspObject, JamRule, Link1Policy, ParameterError, Scenario,
+    ClosureReading, FingerDesign, FingersOption, GraspObject, JamRule, Link1Policy, Scenario,
     SweepGrid, TrialResult, XcMax,
 )
 
-_BACKENDS = {solver.BACKEND: solver, sim.BACKEND: sim}  # both implement models.Backend
-
-
-def _backend(name: str):
-    if name not in _BACKENDS:
-        raise ParameterError(f"backend={name!r}; valid: {', '.join(_BACKENDS)}")
-    return _BACKENDS[name]
+_backend = backend_module
 
 
 def _scenario(mu, link1_policy, jam_rule) -> Scenario:
@@ -132,7 +124,7 @@ def sweep(store: str, *, phi_step: float = 5.0, k_ratios=(0.1, 1.0, 10.0), radii
           xc_step: float = 0.01, backend: str = "both", link1_policy: str = "push", jam_rule: str = "snap",
           stream=None) -> Sweep:
     """Every trial of a design grid that the store lacks, on one or both backends (progress on stream, stderr)."""
-    backends = tuple(_BACKENDS) if backend == "both" else (_backend(backend).BACKEND,)
+    backends = tuple(BACKEND_MODULES) if backend == "both" else (_backend(backend).BACKEND,)
     policies = ("push", "actuate") if link1_policy == "both" else (Link1Policy.parse(link1_policy).value,)
     grid = SweepGrid(phi_step, tuple(k_ratios), tuple(radii), mu, xc_step)
     summaries = run_sweeps(grid, backends, policies, store, stream=stream or sys.stderr,

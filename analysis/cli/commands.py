@@ -7,12 +7,11 @@ import sys
 import time
 
 from compliant_grasp import sim
-from compliant_grasp.analysis import solver
 from pathlib import Path
 
 from compliant_grasp.analysis.jobs import report_videos, run_sweeps, validate
 from compliant_grasp.analysis.report import build_report
-from compliant_grasp.analysis.runs import make_executor
+from compliant_grasp.analysis.runs import backend_module, make_executor
 from compliant_grasp.analysis.store import ResultStore, StoreError, atomic_output
 from compliant_grasp.models import (
     PAPER_GRID, QUICK_GRID, EngineScan, FingerDesign, GraspObject, JamRule, Link1Policy, ParameterError, Scenario,
@@ -51,12 +50,7 @@ def cmd_model(args):
         print(path)
 
 
-_BACKENDS = {solver.BACKEND: solver, sim.BACKEND: sim}  # both implement models.Backend
-
-
-def _backend(name: str):
-    """The backend module of a name (``--backend``): both take the same arguments."""
-    return _BACKENDS[name]
+_backend = backend_module  # the module of a --backend name: both take the same arguments
 
 
 def cmd_trial(args):

@@ -10,10 +10,19 @@ from dataclasses import dataclass
 from compliant_grasp import sim
 from compliant_grasp.analysis import solver
 from compliant_grasp.models import (
-    TWO_POINT, ClosureReading, EngineOptions, FingersOption, Spec, TrialResult,
+    TWO_POINT, ClosureReading, EngineOptions, FingersOption, ParameterError, Spec, TrialResult,
 )
 
 from .pool import Unfinished, guarded_map
+
+BACKEND_MODULES = {solver.BACKEND: solver, sim.BACKEND: sim}  # both implement models.Backend
+
+
+def backend_module(name: str):
+    """The backend module of a name ('analytic', 'engine'): both take the same arguments (models.Backend)."""
+    if name not in BACKEND_MODULES:
+        raise ParameterError(f"backend={name!r}; valid: {', '.join(BACKEND_MODULES)}")
+    return BACKEND_MODULES[name]
 
 # The (reading, fingers) whose first success ends a streamed scan by default: the paper's scan under the
 # default readings (problem.md section 5); every weaker reading succeeds there too.
