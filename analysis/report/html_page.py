@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from compliant_grasp.analysis.evaluation import LABELS
+from compliant_grasp.analysis.evaluation import LABELS, NAMED_DESIGNS
 from compliant_grasp.models import PAPER_GRID
 
 from .collect import BACKENDS, ReportData
@@ -51,6 +51,14 @@ def _by_speed(counts: dict) -> str:
     return (parts[0].replace(" at ", " trials at ", 1) + "".join(f", {p}" for p in parts[1:])) if parts else "no trials"
 
 
+def _no_curves(grid) -> str:
+    """Why the reading study has no threshold curves: its named designs off the grid, or their scans not stored."""
+    off = all(any(a % grid.phi_step_deg for a in design) for design in NAMED_DESIGNS)
+    why = (f"none of the paper's named designs (25/45, 10/25, 25/40 deg) lies on this grid's phi step of "
+           f"{grid.phi_step_deg:g} deg" if off else "the store lacks the named designs' whole scans")
+    return f"<p>Threshold curves: none drawn, since {why}.</p>"
+
+
 def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, beyond_html: str, summaries,
                 videos, version: str, store_path: str, size_bytes: int, generated: str, snap_figs=()) -> str:
     """The whole HTML page (a string); every number comes from ``d`` and the arguments.
@@ -74,7 +82,9 @@ def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, 
     if summaries:
         parts.append("<h2>Sweeps of this run</h2>" + table(
             ["backend", "link1_policy", "scans", "trials run", "skipped as stored", "reused from push", "errors", "wall [s]"],
-            [[esc(s.backend), esc(s.link1_policy + (f", {s.note}" if s.note else "")), s.cells, s.trials_run, s.skipped_stored, s.reused_push, s.errors,
+            [[esc(s.backend), esc(s.link1_policy + (f", {s.note}" if s.note else "")
+                                  + (": none of the named designs lies on this grid" if not s.cells and "named" in s.note
+                                     else "")), s.cells, s.trials_run, s.skipped_stored, s.reused_push, s.errors,
               f"{s.wall_s:.1f}"] for s in summaries]))
 
     parts.append("<h2 id='agreement'>Agreement between the backends</h2>")
@@ -125,7 +135,7 @@ def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, 
         rows = [r for r in d.study if r.jam_rule is rule]
         parts.append(f"<h3>jam_rule={esc(rule.value)} ({esc(', '.join(dict.fromkeys(r.backend for r in rows)))})</h3>")
         parts.append(study_html(rows, d.study_agreement if rule.value == "snap" else {}))
-    parts.append(figure_html(threshold_fig))
+    parts.append(figure_html(threshold_fig) if threshold_fig is not None else _no_curves(d.grid))
 
     parts.append("<h2 id='claims'>The paper's claims (problem.md section 6)</h2>")
     parts.append("<p>Default reading (closure=two_point, link1_policy=push, fingers=independent). The optimum region "

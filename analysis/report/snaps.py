@@ -45,7 +45,7 @@ def strata_figure(d: ReportData, folder, name: str = "strata") -> FigureFile | N
     ax.set_xticks(x, [s.name.replace("_", "-") for s in st.strata])
     ax.set_ylim(0, 112)
     ax.set_ylabel("agreement [%]")
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)  # beside the bars, over none
     ax.set_title(f"Engine against analytic per stratum (analytic jam_rule={st.jam_rule})", fontsize=9)
     caption = (f"Stratified agreement: share of matched trials whose outcomes agree (blue) and of designs whose "
                f"(xc)max agrees within 0.02 (orange, hatched) per stratum: quasi-static (no snap in either "
