@@ -54,7 +54,8 @@ def _by_speed(counts: dict) -> str:
 def _no_curves(grid) -> str:
     """Why the reading study has no threshold curves: its named designs off the grid, or their scans not stored."""
     off = all(any(a % grid.phi_step_deg for a in design) for design in NAMED_DESIGNS)
-    why = (f"none of the paper's named designs (25/45, 10/25, 25/40 deg) lies on this grid's phi step of "
+    named = ", ".join(f"{a:g}/{b:g}" for a, b in NAMED_DESIGNS)
+    why = (f"none of the paper's named designs ({named} deg) lies on this grid's phi step of "
            f"{grid.phi_step_deg:g} deg" if off else "the store lacks the named designs' whole scans")
     return f"<p>Threshold curves: none drawn, since {why}.</p>"
 
