@@ -10,6 +10,7 @@ import numpy as np
 from .errors import ParameterError
 from .geometry import rest_reach
 from .outcomes import Outcome
+from .bounds import BOUNDS
 from .params import FingerDesign, _check, _finite, _reals
 
 
@@ -37,13 +38,16 @@ class SweepGrid:
         n = 90.0 / s if s > 0 else math.nan
         _check(o, "phi_step_deg", s, math.isfinite(n) and abs(n - round(n)) < 1e-9 and s <= 90,
                "a step > 0 that divides 90")
-        ks = _reals(o, "k_ratios", self.k_ratios, None, "a tuple of values > 0")
-        _check(o, "k_ratios", self.k_ratios, bool(ks) and all(k > 0 for k in ks), "a tuple of values > 0")
-        rs = _reals(o, "radii", self.radii, None, "a tuple of values > 0")
-        _check(o, "radii", self.radii, bool(rs) and all(r > 0 for r in rs), "a tuple of values > 0")
-        mu = _finite(o, "mu", self.mu)
-        _check(o, "mu", mu, mu >= 0, "mu >= 0")
-        check_xc_step(self.xc_step, "SweepGrid.xc_step")
+        ks = _reals(o, "k_ratios", self.k_ratios, None, "a non-empty tuple of numbers")
+        rs = _reals(o, "radii", self.radii, None, "a non-empty tuple of numbers")
+        _check(o, "k_ratios", self.k_ratios, bool(ks), BOUNDS["k_ratio"].text("each k_ratio"))
+        _check(o, "radii", self.radii, bool(rs), BOUNDS["r"].text("each r"))
+        for k in ks:
+            BOUNDS["k_ratio"].check(o, "k_ratios", k)
+        for r in rs:
+            BOUNDS["r"].check(o, "radii", r)
+        BOUNDS["mu"].check(o, "mu", _finite(o, "mu", self.mu))
+        BOUNDS["xc_step"].check(o, "xc_step", self.xc_step)
         object.__setattr__(self, "k_ratios", ks)
         object.__setattr__(self, "radii", rs)
 
@@ -57,15 +61,10 @@ class SweepGrid:
         return [FingerDesign(p1, p2, k) for k in self.k_ratios for p1, p2 in self.angles()]
 
 
-XC_STEP_MIN, XC_STEP_MAX = 1e-6, 0.5  # [l]: a scan of at most a few million values, at least a few per link
-
-
 def check_xc_step(step, name: str = "step") -> float:
-    """The xc scan step as a float, or ParameterError naming name and the valid range."""
-    valid = f"{XC_STEP_MIN:g} <= {name} <= {XC_STEP_MAX:g} l"
-    if isinstance(step, bool) or not isinstance(step, (int, float)) or not XC_STEP_MIN <= step <= XC_STEP_MAX:
-        raise ParameterError(f"{name}={step!r} is out of range; valid: {valid}")
-    return float(step)
+    """The xc scan step of one design as a float, or ParameterError naming name and the valid range
+    (``bounds.BOUNDS['scan_step']``)."""
+    return BOUNDS["scan_step"].check("", name, step)
 
 
 def xc_scan(design: FingerDesign, r: float, step: float = 0.01) -> np.ndarray:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
+from .bounds import BOUNDS
 from .errors import ParameterError
 from .options import JamRule, Link1Policy
 
@@ -54,7 +55,7 @@ class FingerDesign(_Params):
     Attributes:
         phi1_deg: rest angle of link 1 from +x [deg], phi1 >= 0.
         phi2_deg: rest angle of link 2 relative to link 1 [deg], phi2 >= 0, phi1 + phi2 <= 90.
-        k_ratio: joint stiffness ratio k1/k2 [-], > 0.
+        k_ratio: joint stiffness ratio k1/k2 [-], in ``bounds.BOUNDS['k_ratio']`` (1e-3..1e3).
         k2: stiffness of joint 2 [torque per rad]; scales forces only.
         link_length: length l of each link [length unit]; everything else is normalised by it.
     """
@@ -72,8 +73,7 @@ class FingerDesign(_Params):
         _check(o, "phi1_deg", p1, p1 >= 0.0, "phi1_deg >= 0 and phi1_deg + phi2_deg <= 90")
         _check(o, "phi2_deg", p2, p2 >= 0.0, "phi2_deg >= 0 and phi1_deg + phi2_deg <= 90")
         _check(o, "phi1_deg + phi2_deg", p1 + p2, p1 + p2 <= 90.0 + 1e-12, "phi1_deg + phi2_deg <= 90")
-        k = _finite(o, "k_ratio", self.k_ratio)
-        _check(o, "k_ratio", k, k > 0.0, "k_ratio > 0")
+        BOUNDS["k_ratio"].check(o, "k_ratio", _finite(o, "k_ratio", self.k_ratio))
         k2 = _finite(o, "k2", self.k2)
         _check(o, "k2", k2, k2 > 0.0, "k2 > 0")
         ll = _finite(o, "link_length", self.link_length)
@@ -109,9 +109,9 @@ class GraspObject(_Params):
     """The fixed circular object, in link lengths.
 
     Attributes:
-        r: radius [l], > 0.
+        r: radius [l], in ``bounds.BOUNDS['r']`` (0.001..4).
         xc: distance of the centre from the grasper centreline [l]; the right
-            finger sees xc, the left finger sees -xc.
+            finger sees xc, the left finger sees -xc; in ``bounds.BOUNDS['xc']`` (-10..10).
     """
 
     r: float
@@ -119,9 +119,8 @@ class GraspObject(_Params):
 
     def __post_init__(self):
         o = "GraspObject"
-        r = _finite(o, "r", self.r)
-        _check(o, "r", r, r > 0.0, "r > 0")
-        _finite(o, "xc", self.xc)
+        BOUNDS["r"].check(o, "r", _finite(o, "r", self.r))
+        BOUNDS["xc"].check(o, "xc", _finite(o, "xc", self.xc))
 
 
 @dataclass(frozen=True)
@@ -129,8 +128,8 @@ class Scenario(_Params):
     """The push: friction, speed, how far it may go, and the link-1 policy.
 
     Attributes:
-        mu: Coulomb friction coefficient, static = kinetic [-], >= 0 (paper: 2).
-        push_speed: engine base speed [l/s], > 0.
+        mu: Coulomb friction coefficient, static = kinetic [-], 0..10 (paper: 2).
+        push_speed: engine base speed [l/s], 0.001..10.
         travel_limit: the largest travel after first contact considered [l], > 0;
             the object reaches the face long before the default.
         link1_policy: 'push' or 'actuate' (problem.md section 2, item 3).
@@ -145,10 +144,8 @@ class Scenario(_Params):
 
     def __post_init__(self):
         o = "Scenario"
-        mu = _finite(o, "mu", self.mu)
-        _check(o, "mu", mu, mu >= 0.0, "mu >= 0")
-        v = _finite(o, "push_speed", self.push_speed)
-        _check(o, "push_speed", v, v > 0.0, "push_speed > 0")
+        BOUNDS["mu"].check(o, "mu", _finite(o, "mu", self.mu))
+        BOUNDS["push_speed"].check(o, "push_speed", _finite(o, "push_speed", self.push_speed))
         t = _finite(o, "travel_limit", self.travel_limit)
         _check(o, "travel_limit", t, t > 0.0, "travel_limit > 0")
         object.__setattr__(self, "link1_policy", Link1Policy.parse(self.link1_policy))
@@ -172,7 +169,7 @@ class EngineOptions(_Params):
     """MuJoCo settings of the engine model (problem.md section 7).
 
     Attributes:
-        timestep: simulation time step [s], > 0.
+        timestep: simulation time step [s], 1e-6..0.1.
         integrator: one of INTEGRATORS.
         cone: friction cone, 'elliptic' or 'pyramidal'.
         impratio: frictional-to-normal impedance ratio [-], >= 1.
@@ -256,7 +253,7 @@ class EngineOptions(_Params):
     def __post_init__(self):
         o = "EngineOptions"
         dt = _finite(o, "timestep", self.timestep)
-        _check(o, "timestep", dt, 0.0 < dt <= 0.1, "0 < timestep <= 0.1 s")
+        BOUNDS["timestep"].check(o, "timestep", dt)
         _check(o, "integrator", self.integrator, self.integrator in INTEGRATORS, ", ".join(INTEGRATORS))
         _check(o, "cone", self.cone, self.cone in CONES, ", ".join(CONES))
         _check(o, "solver", self.solver, self.solver in SOLVERS, ", ".join(SOLVERS))

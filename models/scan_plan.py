@@ -47,10 +47,10 @@ scan from a store) both call :func:`replay`.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from .bounds import BOUNDS
 from .errors import ParameterError
 from .outcomes import Outcome
 from .params import FingerDesign
@@ -71,7 +71,7 @@ class EngineScan:
         kind: 'single' (every value at the scenario's push speed, to the first success: the reference and
             the default) or 'multi' (a fast scan, re-run at the scenario's speed where it decides; see the
             module docstring).
-        fast_speed: the fast scan's push speed [l/s], 0 < fast_speed <= 2; above the scenario's speed.
+        fast_speed: the fast scan's push speed [l/s], 0.01..2 (``bounds.BOUNDS``); above the scenario's speed.
         margin: certified values just outside the first success, 1 <= margin <= 10.
         chunk: certified values queued at a time where the scan goes on inward, 1 <= chunk <= 32.
         recheck: outcomes (values of :class:`.outcomes.Outcome`) whose fast trials are always re-run.
@@ -86,9 +86,7 @@ class EngineScan:
     def __post_init__(self):
         if self.kind not in SCAN_KINDS:
             raise ParameterError(f"EngineScan.kind={self.kind!r} is out of range; valid: {', '.join(SCAN_KINDS)}")
-        v = self.fast_speed
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and 0 < v <= 2):
-            raise ParameterError(f"EngineScan.fast_speed={v!r} is out of range; valid: 0 < fast_speed <= 2 l/s")
+        BOUNDS["fast_speed"].check("EngineScan", "fast_speed", self.fast_speed)
         for name, low, high in (("margin", 1, 10), ("chunk", 1, 32)):
             n = getattr(self, name)
             if isinstance(n, bool) or not isinstance(n, int) or not low <= n <= high:

@@ -36,7 +36,7 @@ DESIGN = ["--phi1", "25", "--phi2", "45", "--k-ratio", "0.1", "--r", "0.9"]
         (["convergence", "--levels", "1"], ["levels", "1", "2 <= n <= 8"]),
         (["convergence", "--grid-step", "7"], ["--grid-step", "7", "divides 90"]),
         (["convergence", "--grid-step", "15", "--speeds", "0.2"], ["--speeds", "two or more"]),
-        (["convergence", "--grid-step", "15", "--speeds", "0.2,0"], ["0.2,0", "0 < value <= 10 l/s"]),
+        (["convergence", "--grid-step", "15", "--speeds", "0.2,0"], ["0.2,0", "0.001 <= value <= 10 l/s"]),
         (["convergence", "--grid-step", "15", "--timesteps", "0.005,0.5"], ["--timesteps", "0.5", "<= 0.1"]),
     ],
 )

@@ -37,7 +37,7 @@ def one_line_exit_2(argv, capsys, *words):
 
 BAD_INPUTS = [
     (["xcmax", *DESIGN, "--r", "1e308"], ["--r", "0.001 <= value <= 4 l"]),
-    (["sweep", "--r", "1e308"], ["--r", "0 < value <= 4 l"]),
+    (["sweep", "--r", "1e308"], ["--r", "0.001 <= value <= 4 l"]),
     (["sweep", "--r", "1e5"], ["--r", "4 l"]),
     (["sweep", "--phi-step", "1e-9"], ["--phi-step", "divides 90"]),
     (["sweep", "--phi-step", "7"], ["--phi-step", "divides 90"]),

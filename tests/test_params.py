@@ -16,8 +16,8 @@ from compliant_grasp.sim import xc_max as engine_xc_max
         (dict(phi1_deg=50, phi2_deg=45), ["phi1_deg + phi2_deg", "95", "<= 90"]),
         (dict(phi1_deg=-1, phi2_deg=45), ["phi1_deg", "-1", ">= 0"]),
         (dict(phi1_deg=10, phi2_deg=-5), ["phi2_deg", "-5", ">= 0"]),
-        (dict(phi1_deg=10, phi2_deg=20, k_ratio=0), ["k_ratio", "0", "> 0"]),
-        (dict(phi1_deg=10, phi2_deg=20, k_ratio=-1), ["k_ratio", "-1", "> 0"]),
+        (dict(phi1_deg=10, phi2_deg=20, k_ratio=0), ["k_ratio", "0", "0.001 <= FingerDesign.k_ratio <= 1000"]),
+        (dict(phi1_deg=10, phi2_deg=20, k_ratio=-1), ["k_ratio", "-1", "0.001 <= FingerDesign.k_ratio"]),
         (dict(phi1_deg=math.nan, phi2_deg=20), ["phi1_deg", "nan", "finite"]),
         (dict(phi1_deg=10, phi2_deg=math.inf), ["phi2_deg", "inf", "finite"]),
         (dict(phi1_deg=10, phi2_deg=20, k_ratio=math.inf), ["k_ratio", "inf", "finite"]),
@@ -33,11 +33,11 @@ def test_design_rejects(kwargs, words):
 @pytest.mark.parametrize(
     "make, words",
     [
-        (lambda: GraspObject(0.0, 0.1), ["r", "0", "r > 0"]),
-        (lambda: GraspObject(-0.5, 0.1), ["r", "-0.5", "r > 0"]),
+        (lambda: GraspObject(0.0, 0.1), ["r", "0", "0.001 <= GraspObject.r <= 4 l"]),
+        (lambda: GraspObject(-0.5, 0.1), ["r", "-0.5", "0.001 <= GraspObject.r"]),
         (lambda: GraspObject(math.nan, 0.1), ["r", "nan", "finite"]),
         (lambda: GraspObject(0.5, math.inf), ["xc", "inf", "finite"]),
-        (lambda: Scenario(mu=-0.1), ["mu", "-0.1", "mu >= 0"]),
+        (lambda: Scenario(mu=-0.1), ["mu", "-0.1", "0 <= Scenario.mu <= 10"]),
         (lambda: Scenario(mu=math.nan), ["mu", "nan", "finite"]),
         (lambda: Scenario(link1_policy="hold"), ["link1_policy", "hold", "push, actuate"]),
         (lambda: EngineOptions(eps=0), ["eps", "0", "0 < eps"]),
@@ -140,12 +140,12 @@ def test_the_speed_certificate_refuses_an_unresolved_time_step_in_one_line(capsy
 # The Python API names the field for a value of the wrong type, and the xc step's range.
 
 @pytest.mark.parametrize("make, words", [
-    (lambda: SweepGrid(k_ratios="0.1"), ["SweepGrid.k_ratios='0.1'", "a tuple of values > 0"]),
-    (lambda: SweepGrid(radii=0.9), ["SweepGrid.radii=0.9", "a tuple of values > 0"]),
+    (lambda: SweepGrid(k_ratios="0.1"), ["SweepGrid.k_ratios='0.1'", "a non-empty tuple of numbers"]),
+    (lambda: SweepGrid(radii=0.9), ["SweepGrid.radii=0.9", "a non-empty tuple of numbers"]),
     (lambda: SweepGrid(phi_step_deg="5"), ["SweepGrid.phi_step_deg='5'", "real number"]),
-    (lambda: SweepGrid(k_ratios=()), ["SweepGrid.k_ratios=()", "values > 0"]),
+    (lambda: SweepGrid(k_ratios=()), ["SweepGrid.k_ratios=()", "each k_ratio <= 1000"]),
     (lambda: SweepGrid(mu="2"), ["SweepGrid.mu='2'", "real number"]),
-    (lambda: SweepGrid(xc_step=0), ["SweepGrid.xc_step=0", "1e-06 <= SweepGrid.xc_step <= 0.5 l"]),
+    (lambda: SweepGrid(xc_step=0), ["SweepGrid.xc_step=0", "0.001 <= SweepGrid.xc_step <= 0.5 l"]),
     (lambda: EngineOptions(solref=0.01), ["EngineOptions.solref=0.01", "(timeconst > 0, dampratio > 0)"]),
     (lambda: EngineOptions(solref=(0.01, 1.0, 2.0)), ["EngineOptions.solref=(0.01, 1.0, 2.0)", "dampratio"]),
     (lambda: EngineOptions(solimp=0.9), ["EngineOptions.solimp=0.9", "dmin"]),

@@ -11,6 +11,7 @@ import math
 import re
 import sys
 
+from compliant_grasp.models.bounds import BOUNDS, Bound
 from compliant_grasp.models import (
     SCAN_KINDS, ClosureReading, EngineScan, FingersOption, JamRule, Link1Policy, ParameterError,
 )
@@ -65,21 +66,23 @@ pixels = _typed(int, lambda v: 16 <= v <= 4096, "an integer 16 <= px <= 4096")
 frames_per_s = _typed(float, lambda v: 1.0 <= v <= 120.0, "1 <= fps <= 120")
 
 
-# The bounds of every length, ratio, friction and step (lengths in link lengths l): beyond them a trial is
-# outside the grasper's reach (r, xc), the springs' ratio is degenerate, or a grid would not fit in memory.
-R_RANGE, XC_RANGE, K_RANGE, MU_RANGE = (1e-3, 4.0), (-10.0, 10.0), (1e-3, 1e3), (0.0, 10.0)
-
-
 def _between(low, high, unit="", kind=float, open_low=False):
     text = f"{low:g} {'<' if open_low else '<='} value <= {high:g}{unit}"
     return _typed(kind, lambda v: math.isfinite(v) and (v > low if open_low else v >= low) and v <= high, text)
 
 
-radius = _between(*R_RANGE, " l")
-centre = _between(*XC_RANGE, " l")
-k_ratio = _between(*K_RANGE)
-friction = _between(*MU_RANGE)
-xc_step = _between(1e-3, 0.5, " l")
+def _bounded(name: str, kind=float):
+    """An argparse type for a quantity of the one table of bounds (``models.bounds.BOUNDS``)."""
+    b = BOUNDS[name]
+    return _typed(kind, b.holds, b.text())
+
+
+radius = _bounded("r")
+centre = _bounded("xc")
+k_ratio = _bounded("k_ratio")
+friction = _bounded("mu")
+xc_step = _bounded("xc_step")
+fast_speed = _bounded("fast_speed")
 seconds = _between(0.1, 60.0, " s")
 
 
@@ -163,31 +166,34 @@ def _add_readings(p):
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def _number_list(text, low=0.0, high=math.inf, unit=""):
-    valid = f"one or more numbers {low:g} {'<=' if low > 0 else '<'} value <= {high:g}{unit}, comma-separated"
+def _number_list(text, b):
+    """One or more comma-separated numbers, each within bound b; an empty item is refused, never dropped."""
+    valid = f"one or more numbers {b.text()}, comma-separated"
+    items = text.split(",")
+    if any(not v.strip() for v in items):
+        raise argparse.ArgumentTypeError(f"{text!r} has an empty item; valid: {valid}")
     try:
-        values = tuple(float(v) for v in text.split(",") if v.strip())
+        values = tuple(float(v) for v in items)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of numbers; valid: {valid}") from None
-    if not values or not all(math.isfinite(v) and (v >= low if low > 0 else v > 0) and v <= high
-                                 for v in values):
+    if not all(b.holds(v) for v in values):
         raise argparse.ArgumentTypeError(f"{text!r} is out of range; valid: {valid}")
     return values
 
 
-def _list_of(low, high, unit="", name="list"):
+def _list_of(quantity, name="list"):
     def convert(text):
-        return _number_list(text, low, high, unit)
+        return _number_list(text, quantity if isinstance(quantity, Bound) else BOUNDS[quantity])
 
     convert.__name__ = name
     return convert
 
 
-k_ratios = _list_of(*K_RANGE, name="k_ratios")
-radii = _list_of(0.0, R_RANGE[1], " l", name="radii")
-frictions = _list_of(0.0, MU_RANGE[1], name="frictions")
-speeds = _list_of(0.0, 10.0, " l/s", name="speeds")
-timesteps = _list_of(0.0, 0.1, " s", name="timesteps")
+k_ratios = _list_of("k_ratio", name="k_ratios")
+radii = _list_of("r", name="radii")
+frictions = _list_of(Bound(0.0, BOUNDS["mu"].high, open_low=True), name="frictions")  # a study's mu: > 0
+speeds = _list_of("push_speed", name="speeds")
+timesteps = _list_of("timestep", name="timesteps")
 
 
 def _add_sweep_grid(p):
@@ -199,10 +205,10 @@ def _add_sweep_grid(p):
 
 def _add_grid(p):
     p.add_argument("--phi-step", type=phi_step, default=5.0,
-                   help="phi1, phi2 grid step [deg], >= 1, dividing 90 (default 5)")
+                   help="phi1, phi2 grid step [deg], 1..45, dividing 90 (default 5)")
     p.add_argument("--k-ratio", type=k_ratios, default=(0.1, 1.0, 10.0),
                    help="k1/k2 values, each 1e-3..1e3 (default 0.1,1,10)")
-    p.add_argument("--r", type=radii, default=(0.1, 0.5, 0.9), help="object radii [l], each 0 < r <= 4 (default 0.1,0.5,0.9)")
+    p.add_argument("--r", type=radii, default=(0.1, 0.5, 0.9), help="object radii [l], each 0.001..4 (default 0.1,0.5,0.9)")
     p.add_argument("--mu", type=friction, default=2.0, help="friction coefficient, 0..10 (default 2)")
     p.add_argument("--xc-step", type=xc_step, default=0.01, help="xc scan step [l], 0.001..0.5 (default 0.01)")
 
@@ -216,8 +222,8 @@ def _add_engine_scan(p):
 
 
 def _add_fast_speed(p):
-    p.add_argument("--fast-speed", type=_between(0.0, 2.0, " l/s", open_low=True), default=EngineScan().fast_speed,
-                   help=f"the multi-fidelity scan's fast push speed [l/s], 0 < v <= 2 (default {EngineScan().fast_speed:g})")
+    p.add_argument("--fast-speed", type=fast_speed, default=EngineScan().fast_speed,
+                   help=f"the multi-fidelity scan's fast push speed [l/s], 0.01..2 (default {EngineScan().fast_speed:g})")
 
 
 def _add_executor(p):
@@ -264,7 +270,7 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--quick", action="store_true", help="a coarser grid, labelled as such")
         if name == "report":
             p.add_argument("--phi-step", type=report_phi_step, default=None,
-                           help="report on this phi sub-grid [deg] of the paper's grid, a multiple of 5 dividing 90 "
+                           help="report on this phi sub-grid [deg] of the paper's grid, 5..45, a multiple of 5 dividing 90 "
                                 "(labelled as a sub-grid)")
             p.add_argument("--videos", action="store_true", help="also render the sample videos into the report")
 
@@ -293,13 +299,13 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("optimum", help="the continuous design optimum per panel (analytic, confirmed in the engine)")
     p.add_argument("--k-ratio", type=k_ratios, default=(0.1, 1.0, 10.0),
                    help="k1/k2 values, each 1e-3..1e3 (default 0.1,1,10)")
-    p.add_argument("--r", type=radii, default=(0.1, 0.5, 0.9), help="object radii [l], each 0 < r <= 4 (default 0.1,0.5,0.9)")
+    p.add_argument("--r", type=radii, default=(0.1, 0.5, 0.9), help="object radii [l], each 0.001..4 (default 0.1,0.5,0.9)")
     p.add_argument("--mu", type=friction, default=2.0, help="friction coefficient, 0..10 (default 2)")
     p.add_argument("--closure", type=_closure, action="append", default=None,
                    help="closure reading, repeatable (default: two_point and equator)")
     p.add_argument("--link1-policy", type=_choice_of(Link1Policy, "link1_policy"), default=Link1Policy.PUSH)
     p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT)
-    p.add_argument("--grid-step", type=phi_step, default=5.0, help="first grid step [deg], >= 1, dividing 90 (default 5)")
+    p.add_argument("--grid-step", type=phi_step, default=5.0, help="first grid step [deg], 1..45, dividing 90 (default 5)")
     p.add_argument("--margin-deg", type=_between(0.0, 30.0, " deg"), default=0.0,
                    help="keep phi1, phi2 >= this [deg], away from the degenerate edges (default 0)")
     p.add_argument("--no-engine", action="store_true",
@@ -324,7 +330,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("study", help="the friction study or the width-normalised workspace (analytic, via the store)")
     p.add_argument("which", choices=("friction", "width"))
     p.add_argument("--phi-step", type=phi_step, default=10.0,
-                   help="phi1, phi2 grid step [deg], >= 1, dividing 90 (default 10)")
+                   help="phi1, phi2 grid step [deg], 1..45, dividing 90 (default 10)")
     p.add_argument("--mu", type=frictions, default=(0.2, 0.5, 1.0, 2.0),
                    help="friction: the mu values, each 0 < mu <= 10 (default 0.2,0.5,1,2; the reference 2 is always added)")
     p.add_argument("--closure", type=_closure, default=ClosureReading(None), help="closure reading (default two_point)")
