@@ -4,7 +4,9 @@ Bad arguments, library errors (:class:`ParameterError`), a path that is not a
 usable result store (:class:`StoreError`) and an output or input file that
 cannot be written or read (``OSError``: a read-only folder, a full disk) exit
 with status 2 and one line on stderr; any other error of this package exits 1
-with one line.
+with one line. A Ctrl-C exits 130 with one line saying what was kept and how
+to resume, a closed output pipe 141 quietly (:mod:`.interrupts`). Every output
+path and option combination is checked before any work (:mod:`.preflight`).
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import sys
 from compliant_grasp.analysis.store import StoreError
 from compliant_grasp.models import CompliantGraspError, ParameterError
 
-from . import commands, sample_commands, study_commands
+from . import commands, interrupts, preflight, sample_commands, study_commands
 from .parser import build_parser
 
 COMMANDS = {
@@ -37,10 +39,25 @@ COMMANDS = {
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    given = preflight.given_options(build_parser(), argv)
+    with interrupts.sigint_flagged():
+        try:
+            return _run(args, given)
+        except BaseException as e:  # a Ctrl-C, however the interrupted code reported it
+            if isinstance(e, KeyboardInterrupt) or interrupts.interrupted():
+                return interrupts.interrupted_exit(args.command, args)
+            raise
+
+
+def _run(args, given: set[str]) -> int:
     try:
         if None not in (getattr(args, "phi1", None), getattr(args, "phi2", None)):
             commands._params(args)  # validate the design before any work, for every command
+        preflight.check(args, given)
         rc = COMMANDS[args.command](args)
+        sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's exit
+    except BrokenPipeError:
+        return interrupts.broken_pipe_exit()
     except (ParameterError, StoreError) as e:
         sys.stderr.write(f"compliant-grasp {args.command}: error: {e}\n")
         return 2

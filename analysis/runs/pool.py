@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import collections
 import multiprocessing as mp
+import os
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+
+from .workers import init_worker
 
 
 @dataclass(frozen=True)
@@ -32,12 +35,13 @@ def guarded_map(fn: Callable[[list], list], chunks: list[list], workers: int, ti
     already done are kept, the other submitted ones retried item by item, the
     unsubmitted ones as they are; an item that times out alone, or for which
     ``skip(item)`` is then true, yields ``[on_timeout(item)]`` instead. One
-    hanging item therefore cannot stall a sweep.
+    hanging item therefore cannot stall a sweep. Workers ignore Ctrl-C and die with
+    this process (:mod:`.workers`): an interrupted or killed sweep leaves none behind.
     """
     queue = collections.deque(c for c in chunks if c)
     while queue:
         retry: list[list] = []
-        with mp.get_context("fork").Pool(workers) as pool:
+        with mp.get_context("fork").Pool(workers, init_worker, (os.getpid(),)) as pool:
             inflight: collections.deque = collections.deque()
             while queue or inflight:
                 while queue and len(inflight) < ahead * workers:
