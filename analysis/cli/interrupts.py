@@ -84,7 +84,8 @@ def broken_pipe_exit() -> int:
 
 @contextlib.contextmanager
 def starting():
-    """Loading the CLI's modules (seconds: MuJoCo, numba): a Ctrl-C then exits 130 with one line."""
+    """Loading the CLI's modules (seconds: MuJoCo, numba): a Ctrl-C then exits 130 with one line (a module
+    interrupted half-loaded cannot be used, so the process ends at once)."""
     with sigint_flagged():
         try:
             yield
@@ -92,4 +93,5 @@ def starting():
             if not interrupted():
                 raise
             sys.stderr.write("compliant-grasp: interrupted while starting; nothing was stored or written\n")
-            raise SystemExit(EXIT_INTERRUPTED) from None
+            sys.stderr.flush()
+            os._exit(EXIT_INTERRUPTED)  # nothing is open yet; a SystemExit here would end as a SIGINT death
