@@ -129,7 +129,7 @@ def cmd_sweep(args):
         summaries = run_sweeps(grid, backends, policies, args.store, executor=executor, jam_rule=args.jam_rule,
                                engine_scan=_engine_scan(args))
         sys.stderr.write(executor.line() + "\n")
-    return 1 if any(s.errors for s in summaries) else 0
+    return 1 if any(s.failed for s in summaries) else 0  # follows what the store holds (see sweep --help)
 
 
 def cmd_report(args):

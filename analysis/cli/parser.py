@@ -19,6 +19,12 @@ from compliant_grasp.models import (
 from .sample_commands import add_parser as add_samples_parser
 
 BACKENDS = ("analytic", "engine")
+EXIT_STATUS = ("exit status: 0 done; 1 a library error, or (sweep) trial errors; 2 a bad argument, an unusable store "
+               "or output; 130 interrupted by Ctrl-C (what was kept is said in one line); 141 the output pipe closed")
+SWEEP_EXIT_STATUS = ("exit status: 0 when every trial of the grid that the store holds solved; 1 when the store holds "
+                     "trial errors of this grid, run now or by an earlier sweep (the summary line counts both), so a "
+                     "rerun on the same store exits as the first run did; 2 a bad argument or an unusable store; "
+                     "130 interrupted (every committed trial is kept: rerun to resume)")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -240,7 +246,8 @@ def _add_executor(p):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="compliant-grasp", description="compliant-grasp: the compliant grasper's analytic solver against MuJoCo")
+    parser = _Parser(prog="compliant-grasp", description="compliant-grasp: the compliant grasper's analytic solver against MuJoCo",
+                     epilog=EXIT_STATUS)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("model", help="write the MJCF model of one trial")
@@ -274,6 +281,7 @@ def build_parser() -> argparse.ArgumentParser:
                                 "(labelled as a sub-grid)")
             p.add_argument("--videos", action="store_true", help="also render the sample videos into the report")
 
+    sub.choices["sweep"].epilog = SWEEP_EXIT_STATUS
     p = sub.add_parser("export", help="export the result store (paths left out)")
     p.add_argument("--format", choices=("csv",), default="csv")
     p.add_argument("--store", default="results/results.sqlite", help="SQLite result store")

@@ -61,6 +61,7 @@ class SweepSummary:
     reused_push: int = 0
     certified_run: int = 0
     errors: int = 0
+    stored_errors: int = 0
     wall_s: float = 0.0
     substeps: int = 0
     batch_full: float | None = None
@@ -72,7 +73,15 @@ class SweepSummary:
         certified = f" ({self.certified_run} at the certified speed)" if self.certified_run else ""
         return (f"{self.backend} ({self.link1_policy}{note}): {self.cells} scans, {self.trials_run} trials run{certified}, "
                 f"{self.skipped_stored} skipped as stored, {self.reused_push} reused from push, "
-                f"{self.errors} errors, wall time {self.wall_s:.1f} s{self._engine_work()}")
+                f"{self.errors} errors{self._stored_errors()}, wall time {self.wall_s:.1f} s{self._engine_work()}")
+
+    def _stored_errors(self) -> str:
+        return f" (and {self.stored_errors} trial errors stored earlier)" if self.stored_errors else ""
+
+    @property
+    def failed(self) -> bool:
+        """Whether this sweep's trials, in the store now, include errors (run now or earlier)."""
+        return bool(self.errors or self.stored_errors)
 
     def _engine_work(self) -> str:
         if not self.substeps:
@@ -169,7 +178,11 @@ class _Sweep:
             return push, True
         return None, False
 
-    def _skipped(self, reused: bool) -> None:
+    def _skipped(self, hit: StoredTrial, reused: bool) -> None:
+        t = hit.trial()
+        if t.status is Status.ERROR:
+            self.summary.stored_errors += 1
+            self.summary.error_messages.append(f"{t.design} {t.obj}: {t.message} (stored earlier)")
         if reused:
             self.summary.reused_push += 1
         else:
@@ -220,7 +233,7 @@ class _Sweep:
             if hit is None:
                 self._queue(i, j, self.first)
                 continue
-            self._skipped(reused)
+            self._skipped(hit, reused)
             outcome = outcome_under(hit, self.runner.stop) if streaming else None
             if self.plan is not None:
                 scan.fast[j] = outcome
@@ -244,7 +257,7 @@ class _Sweep:
         hit, reused = self.known(scan.design, GraspObject(scan.r, scan.xcs[j]), self.scenario)
         if hit is None:
             return MISSING
-        self._skipped(reused)
+        self._skipped(hit, reused)
         label = scan.certified[j] = outcome_under(hit, self.runner.stop)
         return label
 

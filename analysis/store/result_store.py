@@ -54,7 +54,8 @@ from compliant_grasp.models import (
     GraspObject, Scenario, Status, TrialResult, package_version,
 )
 
-from .opening import StoreError, connect
+from . import creation
+from .opening import StoreError, begin_write, connect
 from .packing import DEFAULT_PATH_POINTS, _contacts_text, _snaps_text, pack_path, parse_contacts, parse_snaps, unpack_path
 from .versions import version_of
 
@@ -218,6 +219,9 @@ class ResultStore:
             self._write_schema()
             return
         required = set(_ALL_COLUMNS) - {"right_snaps", "left_snaps"}
+        if not self.readonly and creation.unfinished(self._db, tables, columns, required, version):
+            creation.finish(self._db, self.path, _schema_sql(), SCHEMA)
+            return
         if version > SCHEMA or (version and version < SCHEMA):
             raise StoreError(f"{self.path}: store schema {version}, this version reads {SCHEMA}; "
                              f"use a new --store (the file is left unchanged)")
@@ -230,25 +234,12 @@ class ResultStore:
             self._add_snaps_columns(columns)
 
     def _write_schema(self) -> None:
-        try:
-            self._db.execute("PRAGMA journal_mode=WAL")
-            self._db.executescript(_schema_sql() + f"PRAGMA user_version = {SCHEMA};")
-        except sqlite3.Error as e:
-            raise StoreError(f"{self.path}: the store cannot be created ({e})") from None
+        creation.create(self._db, self.path, _schema_sql(), SCHEMA)
 
     def _add_snaps_columns(self, have: set[str]) -> None:
-        """Give a schema-4 store made before the snaps columns existed those columns (NULL: no snaps), the view
-        and the schema marker."""
+        """Give a schema-4 store made before the snaps columns existed those columns (NULL: no snaps)."""
         missing = [f"{side}_snaps" for side in ("right", "left") if f"{side}_snaps" not in have]
-        try:
-            with self._db:
-                for c in missing:
-                    self._db.execute(f"ALTER TABLE trials ADD COLUMN {c} TEXT")
-                if missing:
-                    self._db.execute("DROP VIEW IF EXISTS trials_readable")
-            self._db.executescript(_schema_sql() + f"PRAGMA user_version = {SCHEMA};")
-        except sqlite3.Error as e:
-            raise StoreError(f"{self.path}: the store cannot be updated ({e})") from None
+        creation.add_columns(self._db, self.path, missing, _schema_sql(), SCHEMA)
 
     def _texts(self) -> dict[int, str]:
         """Every interned text by id, read now (another process may have added some)."""
@@ -338,7 +329,7 @@ class ResultStore:
         at = [columns.index(c) for c in _TEXT_COLUMNS]
         sql = f"INSERT OR IGNORE INTO trials ({', '.join(columns)}) VALUES ({', '.join('?' * len(columns))})"
         db = self._db
-        db.execute("BEGIN IMMEDIATE")
+        begin_write(db, self.path)
         try:
             ids = self._intern(row[i] or "" for row in rows for i in at)
             for row in rows:
