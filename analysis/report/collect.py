@@ -23,8 +23,10 @@ from compliant_grasp.analysis.runs import STOP
 from compliant_grasp.analysis.store import ResultStore, StoredTrial
 from compliant_grasp.models import (
     QUICK_GRID, ClosureReading, ContactSite, EngineScan, Finger, FingerDesign, FingersOption, GraspObject, JamRule,
-    Link1Policy, Outcome, Scenario, SweepGrid, grid_label,
+    Link1Policy, Outcome, Scenario, SweepGrid,
 )
+
+from .held_grid import held_label
 
 BACKENDS = ("analytic", "engine")
 STREAMED = ("engine",)  # backends whose sweeps stream, each scan stopping at its first success under runs.STOP
@@ -273,7 +275,7 @@ def collect(store: ResultStore, grid: SweepGrid, rerun_overlays: bool = True,
     study = reading_study([s for s in by_rule.values() if s.n_trials])
     engine = push.get("engine")
     return ReportData(
-        grid=grid, label=grid_label(grid), quick=grid == QUICK_GRID, reading=reading, fingers=fingers, rows=rows,
+        grid=grid, label=held_label(rows, grid), quick=grid == QUICK_GRID, reading=reading, fingers=fingers, rows=rows,
         push=push, default=default, conf=conf, agreement=agreement, conf_nd=conf_nd, agreement_nd=agreement_nd,
         claims=claims, head=head, explanation=explanation, study=study,
         study_agreement=_study_agreement(study) if both else {},

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from compliant_grasp.analysis.evaluation import LABELS
-from compliant_grasp.models import PAPER_GRID
+from compliant_grasp.models import PAPER_GRID, grid_label
 
 from .collect import BACKENDS, ReportData
 from .snaps import jams_html, snaps_html, strata_html
@@ -57,7 +57,7 @@ def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, 
     parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>compliant-grasp validation report"
              f"</title><style>{CSS}</style></head><body>"]
     parts.append("<h1>compliant-grasp: does MuJoCo reproduce the compliant grasper's quasi-static mechanics?</h1>")
-    if d.grid != PAPER_GRID:
+    if d.label != grid_label(PAPER_GRID):
         parts.append(f'<p class="quick">This report was made on a {esc(d.label)}.</p>')
     parts.append(f'<div class="verdict" id="verdict"><p class="head">{esc(d.head)}</p><p>{esc(d.explanation)}</p>'
                  f"<p>Claims of the paper under the default reading (closure=two_point, link1_policy=push, "
