@@ -1,11 +1,11 @@
 """A killed and resumed engine sweep reports what an uninterrupted one reports, under either engine scan.
 
 A streamed engine scan ends at its first success (problem.md section 5); the
-trials a sweep happens to store beyond it depend on scheduling and do not
-belong to the scan. A multi-fidelity scan (problem.md section 7.8) is made of
-the trials its plan asks for, whatever else ran. So the evaluated scans, the
-comparison and the report's summary are the same however the sweep was
-interrupted.
+trials that happened to run beyond it depend on scheduling, do not belong to
+the scan, and are not stored. A multi-fidelity scan (problem.md section 7.8)
+stores the trials its plan reads, whatever else ran. So the stored rows, the
+evaluated scans, the comparison and the report's summary (its store counts
+included) are the same however the sweep was interrupted.
 """
 
 from __future__ import annotations
@@ -60,14 +60,15 @@ def _engine_rows(store, where: str = "") -> int:
 
 
 def _summary(store_path, kind) -> dict:
-    """summary.json's content less what describes the run or the file rather than the result: the time it was
-    generated, the store block (path, size in bytes, rows held) and the count of stored engine rows."""
+    """summary.json's content less what describes the file rather than the result: the time it was generated,
+    the store's path and its size in bytes (its rows are part of the result)."""
     with ResultStore(store_path) as store:
         d = collect(store, REPORT_GRID, rerun_overlays=False, engine_scan=EngineScan(kind))
         out = summary_json(d, store, [], (), None, {}, "")
     out.pop("generated")
-    out["engine_scan"]["trials_by_push_speed"].pop("stored")
-    return out | {"store": {"scan_trials": out["store"]["scan_trials"]}}
+    out["store"].pop("path")
+    out["store"].pop("size_bytes")
+    return out
 
 
 @pytest.fixture(scope="module", params=["single", "multi"])
@@ -98,12 +99,17 @@ def stores(request, tmp_path_factory):
     return clean, resumed, killed_rows, kind
 
 
-def test_killed_sweep_was_interrupted(stores):
-    """The kill left trials to run, and the resumed sweep stored another set of trials than the clean one
-    (fewer inside the first successes stored before the kill: their scans stop there on resuming)."""
+def _keys(store) -> set[str]:
+    with sqlite3.connect(f"file:{store}?mode=ro", uri=True) as db:
+        return {k for (k,) in db.execute("SELECT key FROM trials")}
+
+
+def test_killed_sweep_resumes_to_the_clean_rows(stores):
+    """The kill left trials to run, and the resumed sweep stored exactly the clean sweep's trials (the trials
+    its scans read), though other trials ran after the kill than in the clean run."""
     clean, resumed, killed_rows, _ = stores
     assert 0 < killed_rows < _engine_rows(clean)
-    assert _engine_rows(resumed) < _engine_rows(clean)
+    assert _keys(resumed) == _keys(clean)
 
 
 def test_resumed_report_equals_clean(stores):
@@ -117,8 +123,8 @@ def test_resumed_report_equals_clean(stores):
 
 def test_scans_end_at_first_success(stores):
     """Every cut scan holds its xc values down to its first success under the stop reading and none inside it,
-    and the clean sweep stored trials beyond it (its whole scans were in flight), which the cut leaves out; a
-    multi-fidelity scan's trials come from both speeds, its first success from the certified one."""
+    and the sweep stored nothing beyond it (though its whole scans were in flight); a multi-fidelity scan's
+    trials come from both speeds, its first success from the certified one."""
     clean, _, _, kind = stores
     plan = EngineScan(kind)
     with ResultStore(clean) as store:
@@ -133,7 +139,7 @@ def test_scans_end_at_first_success(stores):
         assert cut.n_trials < _engine_rows(clean)
         return
     assert set(cut.cells) == set(CELLS)
-    assert cut.n_trials < whole.n_trials
+    assert cut.n_trials == whole.n_trials == _engine_rows(clean)
     for cell, scan in cut.cells.items():
         xcs = sorted(scan, reverse=True)
         wins = [x for x in xcs if scan[x].trial().outcome_under(*STOP)[0] is Outcome.SUCCESS]

@@ -8,7 +8,7 @@ later), or streams (the engine): each cell keeps a few xc values in flight on
 one queue that the backend reads while it runs, the next xc of a cell joining
 as one of its trials fails, and the cell stops at its first success under the
 runner's ``stop`` reading, as the paper's scan does (the trials still in flight
-then finish and are stored too). Every weaker reading succeeds there too, so
+then finish; only those the scan reads are stored, see :mod:`.read_set`). Every weaker reading succeeds there too, so
 the stored trials give the ``(xc)max`` of the stop reading and of every weaker
 one, and the outcome just outside it; stricter readings need whole scans (``stop=None``), which
 :func:`run_sweep` can run for chosen cells only.
@@ -35,6 +35,7 @@ from compliant_grasp.models.scan_plan import MISSING
 
 from .pool import Unfinished
 from .progress import Progress
+from .read_set import ReadSet
 from .runners import Runner, lookahead
 
 
@@ -114,7 +115,8 @@ class _Scan:
     probed: certified values looked up in the store or queued; planned: the
     plan asks for nothing more; ahead: certified values a walk queued ahead of
     its plan's rounds, which no round has asked for yet. Streaming only:
-    queued: the tickets of the trials in flight, by (value, push speed).
+    queued: the tickets of the trials in flight, by (value, push speed); reads: the finished trials held
+    until the scan reads them (:mod:`.read_set`).
     """
 
     design: FingerDesign
@@ -131,6 +133,7 @@ class _Scan:
     planned: bool = False
     queued: dict[tuple[int, float], Ticket] = field(default_factory=dict)
     ahead: set[int] = field(default_factory=set)
+    reads: ReadSet = field(default_factory=ReadSet)
 
     def streaming(self, multi: bool) -> bool:
         first_pass = not self.finished and self.pos < len(self.xcs)
@@ -164,6 +167,7 @@ class _Sweep:
         self.queue = TrialQueue()
         self.owner: dict[str, tuple[int, int]] = {}  # streaming only: (scan, value) of each queued trial
         self.running = len(self.scans)  # scans that stream, for the lookahead
+        self.kept: list[TrialResult] = []  # streaming only: finished trials the scans read, to store
 
     def key(self, design: FingerDesign, obj: GraspObject, scenario: Scenario) -> str:
         return self.store.key(self.runner.name, design, obj, scenario, self.runner.options)
@@ -235,6 +239,8 @@ class _Sweep:
                 continue
             self._skipped(hit, reused)
             outcome = outcome_under(hit, self.runner.stop) if streaming else None
+            if streaming:
+                self.kept += scan.reads.first_pass(j, outcome)
             if self.plan is not None:
                 scan.fast[j] = outcome
             if outcome is Outcome.SUCCESS:
@@ -265,8 +271,8 @@ class _Sweep:
         """Replay scan i's plan (:func:`models.replay`); queue the certified values it lacks."""
         scan = self.scans[i]
         queued = set(scan.probed) - set(scan.certified)
-        state = replay(len(scan.xcs), lambda j: scan.fast.get(j, MISSING), lambda j: self._certified(i, j), self.plan,
-                       scan.design)
+        state = replay(len(scan.xcs), lambda j: scan.fast.get(j, MISSING), lambda j: self._plan_reads(i, j),
+                       self.plan, scan.design)
         if state.fast_missing is not None:
             return
         for j in state.missing:
@@ -278,6 +284,13 @@ class _Sweep:
             self._walk_ahead(i, max(state.missing) + 1)  # a walk with a known success ends there
         scan.planned = state.done
         scan.walks = state.walking and not state.done
+        if state.done:
+            scan.reads.plan_done()
+
+    def _plan_reads(self, i: int, j: int):
+        """The plan of scan i reads its certified value j: stored once finished (:mod:`.read_set`)."""
+        self.kept += self.scans[i].reads.plan_read(j)
+        return self._certified(i, j)
 
     def _walk_ahead(self, i: int, j: int) -> None:
         """A scan walked at the certified speed keeps as many values in flight as a single-speed scan does
@@ -300,6 +313,7 @@ class _Sweep:
         """A streaming trial has ended: its scan may stop, or queue its next xc."""
         owner = self.owner.pop(self.key(t.design, t.obj, t.scenario), None)
         if owner is None:
+            self.kept.append(t)
             return
         i, j = owner
         scan = self.scans[i]
@@ -309,12 +323,15 @@ class _Sweep:
         outcome = outcome_under(t, self.runner.stop)
         if outcome is Outcome.SUCCESS:
             self._withdraw_inward(i, j, t.scenario)
+        if fast_pass:
+            self.kept += scan.reads.first_pass(j, outcome, t)
         if self.plan is not None:
             if fast_pass:
                 scan.fast[j] = outcome
             if t.scenario == self.scenario:
                 scan.certified[j] = outcome
                 self.summary.certified_run += 1
+                self.kept += scan.reads.certified_done(j, t, asked=False)
         scan.finished = scan.finished or (fast_pass and outcome is Outcome.SUCCESS)
         self.fill(i)
 
@@ -329,9 +346,11 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
               note: str = "", plan: EngineScan | None = None) -> SweepSummary:
     """Run every trial of the grid the store lacks; commit finished results at least every commit_s seconds.
 
-    A kill loses at most the trials in flight and those finished in the last
+    A kill loses at most the trials in flight, those finished in the last
     commit_s seconds (one transaction per commit keeps a 300k-trial sweep from
-    spending its time in commits).
+    spending its time in commits) and, in a streaming sweep, those held until
+    their scan reads them (:mod:`.read_set`: the store holds what the scans
+    read, whatever the timing); a Ctrl-C commits what finished first.
 
     grid: the designs, radii and xc step; its mu overrides the scenario's.
     scenario: push speed, travel limit, link-1 policy and jam rule (default: the paper's).
@@ -351,27 +370,36 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
     for i in range(len(sweep.scans)):
         sweep.fill(i)
     pending: list[TrialResult] = []
-    last = time.monotonic()
-    for results in sweep.results():
-        for t in results:
-            summary.trials_run += 1
-            if isinstance(t, Unfinished):
-                summary.errors += 1
-                design, obj, _ = t.item
-                summary.error_messages.append(f"{design} {obj}: {t.message}")
-                continue
-            pending.append(t)
-            if t.status is Status.ERROR:
-                summary.errors += 1
-                summary.error_messages.append(f"{t.design} {t.obj}: {t.message}")
-            if runner.streaming:
-                sweep.finished(t)
-        if time.monotonic() - last >= commit_s:
-            store.put(pending, runner.options)
-            sweep.progress.advance(len(pending))
-            pending, last = [], time.monotonic()
+    last, done = time.monotonic(), 0
+    try:
+        for results in sweep.results():
+            for t in results:
+                summary.trials_run += 1
+                if isinstance(t, Unfinished):
+                    summary.errors += 1
+                    design, obj, _ = t.item
+                    summary.error_messages.append(f"{design} {obj}: {t.message}")
+                    continue
+                done += 1
+                if runner.streaming:
+                    sweep.finished(t)
+                else:
+                    sweep.kept.append(t)
+            for t in sweep.kept:  # what the scans read: stored, and its errors counted
+                if t.status is Status.ERROR:
+                    summary.errors += 1
+                    summary.error_messages.append(f"{t.design} {t.obj}: {t.message}")
+            pending += sweep.kept
+            sweep.kept = []
+            if time.monotonic() - last >= commit_s:
+                store.put(pending, runner.options)
+                sweep.progress.advance(done)
+                pending, last, done = [], time.monotonic(), 0
+    except KeyboardInterrupt:
+        store.put(pending, runner.options)  # what finished is kept: a rerun resumes after it
+        raise
     store.put(pending, runner.options)
-    sweep.progress.advance(len(pending))
+    sweep.progress.advance(done)
     sweep.progress.finish()
     summary.wall_s = time.monotonic() - t0
     if runner.stats is not None and runner.stats.get("capacity", 0) > before.get("capacity", 0):
