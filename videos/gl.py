@@ -82,8 +82,15 @@ def use_backend(name: str) -> None:
 
 def _probe_context(context, name: str) -> None:
     """Create and free a 1x1 context: a library that imports but cannot make a context fails here, clearly."""
+    class Probe(context):
+        def __del__(self):  # a context whose creation failed half-way has nothing to free: no traceback
+            try:
+                super().__del__()
+            except Exception:
+                pass
+
     try:
-        ctx = context(1, 1)
+        ctx = Probe(1, 1)
         try:
             ctx.make_current()
         finally:
