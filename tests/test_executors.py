@@ -181,7 +181,8 @@ def test_ray_sweep_equals_local_sweep(tmp_path):
     print(f"ray: {stats['tasks']} tasks, {stats['trials']} trials, {t_ray:.1f} s (local {t_local:.1f} s)")
     with ResultStore(local) as s:
         assert s.count("analytic") > 50 and s.count("engine") >= 4
-    assert stats["tasks"] > 4 and stats["trials"] == len(rows)
+    # every trial stored was solved by a task; an engine scan's trials past its first success are solved, not stored
+    assert stats["tasks"] > 4 and stats["trials"] >= len(rows)
     assert _table(remote) == rows
     assert not left, f"processes of the shut-down Ray instance still running 15 s later: {sorted(left)}"
 

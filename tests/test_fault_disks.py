@@ -168,3 +168,16 @@ def test_a_store_in_a_read_only_folder_is_read_but_not_swept_into(tmp_path, caps
             assert rc == 2 and err and "\n" not in err and "Traceback" not in err, err
             assert str(store) in err or "read-only" in err, err
     assert {p.name: p.read_bytes() for p in folder.iterdir()} == before
+
+
+def test_a_sweep_onto_a_full_disk_exits_2_and_its_rerun_goes_on(tmp_path, capsys):
+    """A store on a 64 KiB disk: the sweep that fills it exits 2 with one line, and so does the rerun (the
+    store was created whole, so the rerun opens it rather than refusing a half-made file)."""
+    sweep = ["sweep", "--backend", "analytic", "--phi-step", "45", "--xc-step", "0.5", "--r", "0.5",
+             "--k-ratio", "1"]
+    with _tmpfs(tmp_path / "disk") as disk:
+        for _ in range(2):
+            rc = main([*sweep, "--store", str(disk / "s.sqlite")])
+            err = [ln for ln in capsys.readouterr().err.splitlines() if "error" in ln or "Traceback" in ln]
+            assert rc == 2 and len(err) == 1, err
+            assert "s.sqlite" in err[0] and ("full" in err[0] or "No space" in err[0]), err

@@ -339,9 +339,11 @@ class ResultStore:
             db.executemany(sql, rows)
             added = db.total_changes - before
             db.execute("COMMIT")
-        except BaseException:
+        except BaseException as e:
             if db.in_transaction:
                 db.execute("ROLLBACK")
+            if isinstance(e, sqlite3.Error):  # a full disk, an I/O error: the rows committed before stay
+                raise StoreError(f"{self.path}: cannot be written ({e}); every trial committed before is kept") from None
             raise
         self._text_ids.update(ids)
         return added
