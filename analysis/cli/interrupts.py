@@ -62,7 +62,7 @@ def kept_line(command: str, args) -> str:
                      f"(stored trials are not solved again)")
     output = getattr(args, "output", None)
     if output and output != "-":
-        parts.append(f"-o {output}: nothing partial was written (outputs are renamed into place only when whole)")
+        parts.append(f"-o {output}: no partial file (each is renamed into place only when whole)")
     if not parts:
         parts.append("nothing was stored or written; rerun the command")
     return f"compliant-grasp {command}: interrupted; " + "; ".join(parts)
