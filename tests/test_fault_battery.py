@@ -19,7 +19,7 @@ import pytest
 
 from compliant_grasp.analysis.cli.main import main
 from compliant_grasp.analysis.store import ResultStore, opening
-from compliant_grasp.models import FingerDesign, GraspObject, Scenario
+from compliant_grasp.models import EngineOptions, EngineScan, FingerDesign, GraspObject, Scenario, SweepGrid
 
 from fake_backend import fake_trial
 
@@ -223,3 +223,38 @@ def test_no_traceback_after_the_osmesa_line(tmp_path):
         pytest.skip("OSMesa is installed here: the render succeeded")
     assert done.stderr.count("\n") == 1 and "Traceback" not in done.stderr, done.stderr
     assert "osmesa" in done.stderr.lower() and not (tmp_path / "c.gif").exists()
+
+
+API = {  # a quantity of models.bounds.BOUNDS -> (the Python API taking it, the CLI arguments giving it)
+    "r": (lambda v: GraspObject(v, 0.0), lambda v: ["sweep", "--r", v]),
+    "xc": (lambda v: GraspObject(0.5, v), lambda v: ["trial", *DESIGN, "--xc", v]),
+    "k_ratio": (lambda v: FingerDesign(25, 45, v), lambda v: ["sweep", "--k-ratio", v]),
+    "mu": (lambda v: Scenario(mu=v), lambda v: ["sweep", "--mu", v]),
+    "xc_step": (lambda v: SweepGrid(xc_step=v), lambda v: ["sweep", "--xc-step", v]),
+    "push_speed": (lambda v: Scenario(push_speed=v), lambda v: ["convergence", "--grid-step", "45", "--speeds", f"{v},{v}"]),
+    "fast_speed": (lambda v: EngineScan("multi", fast_speed=v), lambda v: ["sweep", "--fast-speed", v]),
+    "timestep": (lambda v: EngineOptions(timestep=v), lambda v: ["convergence", "--grid-step", "45", "--timesteps", v]),
+}
+
+
+@pytest.mark.parametrize("name", sorted(API))
+def test_the_cli_and_the_api_share_one_table_of_bounds(name, capsys):
+    """Just outside a bound both refuse the value; at the bound the CLI accepts what the API accepts."""
+    from compliant_grasp.analysis.cli.parser import build_parser
+    from compliant_grasp.models import ParameterError
+    from compliant_grasp.models.bounds import BOUNDS
+
+    make, argv = API[name]
+    b = BOUNDS[name]
+    outside = [b.high * 1.001, (b.low - 1e-3 * max(abs(b.low), 1e-3)), 1e-300 if b.low > 0 else -1e300]
+    for v in outside:
+        with pytest.raises(ParameterError):
+            make(v)
+        with pytest.raises(SystemExit) as exit_:
+            build_parser().parse_args([str(a) for a in argv(repr(v))])
+        assert exit_.value.code == 2
+    for v in (b.low, b.high):
+        build_parser().parse_args([str(a) for a in argv(repr(v))])
+        if name != "timestep" or v <= 0.01:  # a coarse time step is refused for the model's time constants
+            make(v)
+    capsys.readouterr()

@@ -11,6 +11,7 @@ path and option combination is checked before any work (:mod:`.preflight`).
 
 from __future__ import annotations
 
+import sqlite3
 import sys
 
 from compliant_grasp.analysis.store import StoreError
@@ -60,6 +61,10 @@ def _run(args, given: set[str]) -> int:
         return interrupts.broken_pipe_exit()
     except (ParameterError, StoreError) as e:
         sys.stderr.write(f"compliant-grasp {args.command}: error: {e}\n")
+        return 2
+    except sqlite3.DatabaseError as e:  # a store SQLite cannot use in a way the checks at opening did not see
+        store = getattr(args, "store", None) or getattr(args, "store_dir", None) or "the store"
+        sys.stderr.write(f"compliant-grasp {args.command}: error: {store}: {e}\n")
         return 2
     except OSError as e:  # a file this command reads or writes; outputs are renamed into place only when whole
         where = f"{e.filename}: " if e.filename else ""
