@@ -60,7 +60,9 @@ def test_both_speeds_are_stored_and_each_row_says_which(clean):
     speeds = {t.scenario.push_speed for t in store.trials("engine")}
     assert speeds == {0.1, 0.4}
     assert 0 < summary.certified_run < summary.trials_run
-    assert summary.certified_run == sum(t.scenario.push_speed == 0.1 for t in store.trials("engine"))
+    # every certified trial the plan read is stored; one a walk queued ahead and the plan never read ran, unstored
+    stored = sum(t.scenario.push_speed == 0.1 for t in store.trials("engine"))
+    assert 0 < stored <= summary.certified_run
 
 
 def test_a_straight_finger_runs_at_the_certified_speed_only(clean):
