@@ -45,7 +45,8 @@ def test_certificate_compares_each_cell_of_its_own_stores(tmp_path):
     # each setting is swept once, even when the time-step halving reuses a speed level
     settings = [(r["push_speed"], r["timestep"]) for r in result["runs"]]
     assert len(settings) == len(set(settings)) == 3
-    assert all(r["stored_trials"] == r["trials_run"] > 0 for r in result["runs"])
+    # a streamed scan stores the trials it reads: at most those it ran (analysis/runs/read_set.py)
+    assert all(0 < r["stored_trials"] <= r["trials_run"] for r in result["runs"])
 
 
 def test_a_rerun_resumes_from_the_stores(tmp_path):

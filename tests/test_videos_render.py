@@ -130,7 +130,7 @@ def test_cli_renders_an_mp4_of_the_requested_size(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv, words", [
     (["--gl", "vulkan", "-o", "x.mp4"], ["--gl", "invalid choice", "egl", "osmesa"]),
-    (["-o", "/proc/no/such/dir/clip.mp4"], ["cannot be created", "/proc/no/such/dir"]),
+    (["-o", "/proc/no/such/dir/clip.mp4"], ["cannot be written", "/proc/no/such/dir"]),
     (["-o", "clip.avi"], ["extension", ".mp4, .gif"]),
     (["-o", "clip.mp4", "--width", "161"], ["even"]),
     (["-o", "clip.mp4", "--width", "8"], ["--width", "16 <= px <= 4096"]),
