@@ -24,7 +24,14 @@ def test_editing_a_helper_module_changes_the_cache_key(tmp_path):
     assert kernel.cache_dir(copy).parent == kernel.CACHE_DIR.parent
 
 
-def test_the_compiled_functions_cache_in_the_keyed_folder():
+def test_the_compiled_functions_cache_in_the_keyed_folder_and_only_they():
+    import os
+
+    from compliant_grasp.sim import detect
+
     assert kernel.CACHE_DIR.name == code_version()
     for fn in (kernel.push, kernel.flow, kernel.first_contact):
         assert fn._cache.cache_path.startswith(str(kernel.CACHE_DIR)), fn
+    assert os.environ.get("NUMBA_CACHE_DIR") != str(kernel.CACHE_DIR)
+    engine = [f for f in vars(detect).values() if hasattr(f, "_cache") and hasattr(f._cache, "cache_path")]
+    assert engine and not any(f._cache.cache_path.startswith(str(kernel.CACHE_DIR)) for f in engine)

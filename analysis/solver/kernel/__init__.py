@@ -24,9 +24,11 @@ the old callee after that module is edited. The cache therefore lives in a
 folder named by the solver's code version (:func:`..version.code_version`, a
 hash over every module of the solver and this package): any edit starts a
 fresh cache. :data:`CACHE_DIR` is that folder, under ``$COMPLIANT_GRASP_NUMBA_CACHE``
-(default: this package's ``__pycache__/numba``); ``NUMBA_CACHE_DIR`` is set to it
-before numba is imported (or its configuration reloaded, where another module
-imported numba first), so worker processes inherit it.
+(default: this package's ``__pycache__/numba``): ``NUMBA_CACHE_DIR`` is set to it
+before numba is imported (or numba's configuration reloaded, where another
+module imported numba first) while the kernel's functions are decorated, and
+restored after, so other compiled code (the engine's detection) keeps numba's
+own cache rule. A worker process that imports the kernel keys it the same way.
 """
 
 from __future__ import annotations
@@ -46,15 +48,29 @@ def cache_dir(root: Path | None = None) -> Path:
     return Path(base) / (code_version(root) if root is not None else code_version())
 
 
-CACHE_DIR = cache_dir()
-os.environ[CACHE_ROOT_ENV] = str(CACHE_DIR.parent)
-os.environ["NUMBA_CACHE_DIR"] = str(CACHE_DIR)
-if "numba" in sys.modules:  # imported before this package: read NUMBA_CACHE_DIR again
-    sys.modules["numba"].core.config.reload_config()
+def _reload_numba_config() -> None:
+    """Make numba read NUMBA_CACHE_DIR again (where numba is imported already; else it reads it on import)."""
+    if "numba" in sys.modules:
+        sys.modules["numba"].core.config.reload_config()
 
+
+CACHE_DIR = cache_dir()
+os.environ[CACHE_ROOT_ENV] = str(CACHE_DIR.parent)  # worker processes key under the same root
+_OUTER_CACHE_DIR = os.environ.get("NUMBA_CACHE_DIR")
+os.environ["NUMBA_CACHE_DIR"] = str(CACHE_DIR)
+_reload_numba_config()
+
+# numba fixes a function's cache folder where it is decorated: every kernel function is decorated here
 from .continuation import REVERSAL_PROBE, push  # noqa: E402
 from .flow import flow  # noqa: E402
 from .geometry import first_contact, gap, next_touch  # noqa: E402
 from .jump import CHATTER, CHATTER_TRAVEL  # noqa: E402
 from .tables import *  # noqa: E402,F401,F403
 from .tables import params  # noqa: E402
+
+# other compiled code (the engine's detection) keeps numba's own cache rule
+if _OUTER_CACHE_DIR is None:
+    del os.environ["NUMBA_CACHE_DIR"]
+else:
+    os.environ["NUMBA_CACHE_DIR"] = _OUTER_CACHE_DIR
+_reload_numba_config()
