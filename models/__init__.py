@@ -13,9 +13,15 @@ from .params import EngineOptions, FingerDesign, GraspObject, Scenario
 from .queue import TrialQueue
 from .scan_plan import SCAN_KINDS, EngineScan, Replay, replay
 from .versioning import package_version, source_version
+from .grasp import (
+    FACE, GRASPED_ENDINGS, ClosedContact, ClosedFinger, ClosedGrasp, GraspOptions, GraspResult, HoldResult, HoldVerdict,
+    verdict_of,
+)
 from .results import ContactPoint, Ending, FingerPath, FingerResult, SnapEvent, TrialResult, actuate_reusable, combine_fingers
 
 __all__ = [
+    "FACE", "GRASPED_ENDINGS", "ClosedContact", "ClosedFinger", "ClosedGrasp", "GraspOptions", "GraspResult",
+    "HoldResult", "HoldVerdict", "verdict_of",
     "BASE_LEVER_MAX", "Backend", "FACE_GAP_MAX", "PAPER_GRID", "QUICK_GRID", "Spec", "grid_label", "pressed_into_face",
     "ClosureReading", "CompliantGraspError", "ContactPoint", "ContactSite", "ContactState",
     "EQUATOR", "Ending", "EngineOptions", "Finger", "FingerDesign", "FingerPath", "FingerResult",
