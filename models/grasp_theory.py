@@ -1,4 +1,4 @@
-"""Rigid-body closure theory of a disc held by point contacts (problem.md section 8, theory side).
+"""Rigid-body closure theory of a disc held by point contacts: the grasp test judged by theory.
 
 The object is a disc of radius r [l] with centre c; each contact i is a point
 p_i (shape (n, 2) [l]) and an inward unit normal n_i (shape (n, 2)): the
@@ -38,18 +38,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
-LP_TOL = 1e-9  # least margin n * w [-] counted as strictly positive
-RANK_TOL = 1e-9  # singular value [-] below which the unit vectors' span loses a dimension
-MU_CEILING = 1e3  # critical_mu reports inf where even this mu gives no force closure
-BISECTIONS = 32  # critical_mu's halvings of the cone half-angle bracket [0, atan(MU_CEILING)]: < 4e-10 rad
-
-
 class Verdict(str, enum.Enum):
-    """The rigid verdict of a contact set: form-closed, else force-closed at the given mu, else none."""
+    """The rigid verdict of a contact set: form-closed, else force-closed at the given mu, else none.
+
+    The values are those of the engine hold's ``models.grasp.HoldVerdict``
+    (a separate enum: ``closure`` imports this module, and ``grasp`` imports
+    ``results``, which imports ``closure``); compare the two by ``.value``.
+    """
 
     FORM = "form"
     FORCE = "force"
     NONE = "none"
+
+
+LP_TOL = 1e-9  # least margin n * w [-] counted as strictly positive
+RANK_TOL = 1e-9  # singular value [-] below which the unit vectors' span loses a dimension
+MU_CEILING = 1e3  # critical_mu reports inf where even this mu gives no force closure
+BISECTIONS = 32  # critical_mu's halvings of the cone half-angle bracket [0, atan(MU_CEILING)]: < 4e-10 rad
 
 
 @dataclass(frozen=True)

@@ -64,21 +64,31 @@ class ClosureReading:
     A two-point contact passes when ``max(beta) > beta_min`` and
     ``min(beta) < 90 deg``; ``beta_min=None`` is the paper's shorthand
     ``two_point`` (any two-point contact passes), ``beta_min=90`` is ``equator``.
+    ``force`` (``friction=True``, no beta_min) passes when the contacts and
+    their mirror image are force-closed at the scenario's mu.
 
     Attributes:
         beta_min_deg: threshold on the largest contact angle [deg], in [0, 90], or None.
+        friction: the ``force`` reading: friction-cone closure of the mirrored contacts.
     """
 
     beta_min_deg: float | None = None
+    friction: bool = False
 
     def __post_init__(self):
         b = self.beta_min_deg
         if b is not None and (not isinstance(b, (int, float)) or not math.isfinite(b) or not 0.0 <= b <= 90.0):
             raise ParameterError(f"closure beta_min={b!r} deg is out of range; valid: 0 <= beta_min <= 90")
+        if self.friction is not False and self.friction is not True:
+            raise ParameterError(f"closure friction={self.friction!r} must be True or False")
+        if self.friction and b is not None:
+            raise ParameterError(f"closure force takes no beta_min (got beta_min={b!r})")
 
     @property
     def name(self) -> str:
         """The reading's name as the CLI and the reports write it."""
+        if self.friction:
+            return "force"
         if self.beta_min_deg is None:
             return "two_point"
         if self.beta_min_deg == 90.0:
@@ -87,7 +97,7 @@ class ClosureReading:
 
     @classmethod
     def parse(cls, text: "str | ClosureReading") -> "ClosureReading":
-        """Parse ``two_point``, ``equator`` or ``beta_min=B`` (B in degrees)."""
+        """Parse ``two_point``, ``equator``, ``beta_min=B`` (B in degrees) or ``force``."""
         if isinstance(text, ClosureReading):
             return text
         t = str(text).strip()
@@ -95,6 +105,8 @@ class ClosureReading:
             return cls(None)
         if t == "equator":
             return cls(90.0)
+        if t == "force":
+            return cls(None, friction=True)
         if t.startswith("beta_min="):
             try:
                 value = float(t.split("=", 1)[1])
@@ -102,9 +114,10 @@ class ClosureReading:
                 value = float("nan")
             return cls(value)
         raise ParameterError(
-            f"closure={text!r} is not valid; choose one of: two_point, equator, beta_min=B (0 <= B <= 90 deg)"
+            f"closure={text!r} is not valid; choose one of: two_point, equator, beta_min=B (0 <= B <= 90 deg), force"
         )
 
 
 TWO_POINT = ClosureReading(None)
 EQUATOR = ClosureReading(90.0)
+FORCE = ClosureReading(None, friction=True)

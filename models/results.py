@@ -159,13 +159,16 @@ class FingerResult:
     message: str = ""
     snaps: tuple[SnapEvent, ...] = ()
 
-    def outcome(self, reading: ClosureReading) -> Outcome | None:
-        """The problem.md section 4 outcome under a closure reading (None for an engine error)."""
+    def outcome(self, reading: ClosureReading, mu: float | None = None) -> Outcome | None:
+        """The problem.md section 4 outcome under a closure reading (None for an engine error).
+
+        mu: the scenario's friction coefficient, which the ``force`` reading needs.
+        """
         if self.status is Status.ERROR:
             return None
         if self.ending is Ending.TWO_POINT:
             betas = [c.beta_rad for c in self.contacts]
-            return Outcome.SUCCESS if closure_holds(betas, reading) else Outcome.INCOMPLETE_CLOSURE
+            return Outcome.SUCCESS if closure_holds(betas, reading, mu) else Outcome.INCOMPLETE_CLOSURE
         return Outcome(self.ending.value)
 
     @property
@@ -174,7 +177,7 @@ class FingerResult:
         return self.first_contact_yc - self.travel
 
 
-def _judged_at_stop(f: FingerResult, stop_yc: float, reading: ClosureReading) -> Outcome | None:
+def _judged_at_stop(f: FingerResult, stop_yc: float, reading: ClosureReading, mu: float | None) -> Outcome | None:
     """A finger judged when the robot stops with the object's centre at stop_yc (common_stop).
 
     A finger whose push had already ended keeps its outcome; one still in a
@@ -182,9 +185,9 @@ def _judged_at_stop(f: FingerResult, stop_yc: float, reading: ClosureReading) ->
     touched is no_contact.
     """
     if f.status is Status.ERROR or f.ending is Ending.NO_CONTACT:
-        return f.outcome(reading)
+        return f.outcome(reading, mu)
     if f.end_yc >= stop_yc - 1e-12:
-        return f.outcome(reading)
+        return f.outcome(reading, mu)
     y = f.first_contact_yc - stop_yc
     if y < 0:
         return Outcome.NO_CONTACT
@@ -192,8 +195,10 @@ def _judged_at_stop(f: FingerResult, stop_yc: float, reading: ClosureReading) ->
 
 
 def combine_fingers(right: FingerResult, left: FingerResult, reading: ClosureReading,
-                    fingers: FingersOption) -> tuple[Outcome | None, Finger]:
+                    fingers: FingersOption, mu: float | None = None) -> tuple[Outcome | None, Finger]:
     """The trial outcome from both fingers, and the finger it is credited to (problem.md section 4).
+
+    mu: the scenario's friction coefficient, which the ``force`` reading needs.
 
     Success if either finger succeeds (the right one first on a tie). Otherwise
     the failure of the finger that touched the object first (the larger
@@ -207,9 +212,9 @@ def combine_fingers(right: FingerResult, left: FingerResult, reading: ClosureRea
     if fingers is FingersOption.COMMON_STOP:
         ended = [f for f in (right, left) if f.ending is not Ending.NO_CONTACT]
         stop_yc = max((f.end_yc for f in ended), default=math.nan)
-        outcomes = {f.finger: _judged_at_stop(f, stop_yc, reading) for f in (right, left)}
+        outcomes = {f.finger: _judged_at_stop(f, stop_yc, reading, mu) for f in (right, left)}
     else:
-        outcomes = {f.finger: f.outcome(reading) for f in (right, left)}
+        outcomes = {f.finger: f.outcome(reading, mu) for f in (right, left)}
     for f in (Finger.RIGHT, Finger.LEFT):
         if outcomes[f] is Outcome.SUCCESS:
             return Outcome.SUCCESS, f
@@ -237,7 +242,7 @@ class TrialResult:
 
     def outcome_under(self, reading: ClosureReading, fingers: FingersOption | None = None):
         """(outcome or None for an error, deciding finger) under another reading."""
-        return combine_fingers(self.right, self.left, reading, fingers or self.fingers)
+        return combine_fingers(self.right, self.left, reading, fingers or self.fingers, self.scenario.mu)
 
     @property
     def outcome(self) -> Outcome | None:

@@ -18,6 +18,12 @@ def contacts(*betas_deg):
     return disc_contacts([D(b) for b in betas_deg], C, R)
 
 
+def test_theory_and_engine_verdicts_share_their_values():
+    from compliant_grasp.models.grasp import HoldVerdict
+
+    assert [v.value for v in Verdict] == [v.value for v in HoldVerdict]
+
+
 def test_disc_contacts_follow_the_beta_convention():
     p, n = contacts(0.0, 90.0)
     np.testing.assert_allclose(p, [[0.3, 1.7 - 0.9], [0.3 + 0.9, 1.7]], atol=1e-15)

@@ -116,7 +116,7 @@ def _closure(text):
             b = math.nan
         if not (math.isfinite(b) and 0.0 <= b <= 90.0):
             raise argparse.ArgumentTypeError(f"{text!r} is out of range; valid: two_point, equator, beta_min=B "
-                                             f"(0 <= B <= 90 deg)")
+                                             f"(0 <= B <= 90 deg), force")
     try:
         return ClosureReading.parse(text)
     except ParameterError as e:
@@ -155,7 +155,8 @@ def _add_jam_rule(p):
 def _add_readings(p):
     p.add_argument("--backend", choices=BACKENDS, default="analytic")
     p.add_argument("--closure", type=_closure, default=ClosureReading(None),
-                   help="two_point (default) | equator | beta_min=B (B in deg)")
+                   help="two_point (default) | equator | beta_min=B (B in deg) | force (friction-cone closure of the "
+                        "contacts and their mirror at the scenario's mu)")
     p.add_argument("--link1-policy", type=_choice_of(Link1Policy, "link1_policy"), default=Link1Policy.PUSH,
                    help="push (default) | actuate")
     p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT,

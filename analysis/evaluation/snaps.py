@@ -63,7 +63,7 @@ def snap_counts(scans: Scans, reading: ClosureReading = ClosureReading(None)) ->
                     snapped += 1
                     events += len(f.snaps)
                     landed.update(e.landed.value for e in f.snaps)
-                    ended[_label(f.outcome(reading))] += 1
+                    ended[_label(f.outcome(reading, t.scenario.mu))] += 1
     return SnapCounts(scans.backend, scans.jam_rule.value, pushes, snapped, events, dict(sorted(landed.items())),
                       dict(sorted(ended.items())))
 
