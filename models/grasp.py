@@ -63,12 +63,15 @@ class GraspOptions:
             pulleys: both joints of a finger get the same torque. Default 1: the
             torque of a spring deflected by one radian, the scale of the push's own
             spring torques.
-        close_time: the time over which the actuator torque ramps from 0 to
-            grip_torque [s], in (0, 60]. Default 2: twenty times the joints'
-            relaxation time (EngineOptions.joint_damping = 0.1 s), so the close is
-            quasi-static.
-        settle_time: time held at grip_torque before the closed state is read [s],
-            in (0, 60]. Default 1: ten relaxation times.
+        close_speed: the rate at which a finger joint driven by grip_torque turns
+            while nothing stops it [rad/s], in (0, 10]: the close's joints carry a
+            damping grip_torque / close_speed. Default 0.5: a free tip meets the
+            object at about 1 l/s and dents it by about penetration_tol for a few
+            contact time constants (only the settled state must stay within it).
+        close_time: how long grip_torque is applied [s], in (0, 60]. Default 5:
+            a joint that meets nothing turns 2.5 rad, and link 2 twice that.
+        settle_time: time added to the close before the closed state is read [s],
+            in (0, 60]. Default 1.
         directions: number of disturbance directions, evenly spaced from +x,
             integer in [12, 360]. Default 16 (the issue asks for at least 12; 16
             puts a direction on both axes and both diagonals).
@@ -107,7 +110,7 @@ class GraspOptions:
     """
 
     grip_torque: float = 1.0
-    close_time: float = 2.0
+    close_time: float = 5.0
     settle_time: float = 1.0
     directions: int = 16
     residual_grip: float = 0.0
@@ -120,6 +123,7 @@ class GraspOptions:
     force_rate: float = 1.0
     escape_distance: float = 2.0
     object_mass: float = 0.01
+    close_speed: float = 0.5
 
     def __post_init__(self):
         d = self.directions
@@ -127,7 +131,8 @@ class GraspOptions:
             raise ParameterError(f"GraspOptions.directions={d!r} is out of range; valid: an integer in [12, 360]")
         limits = {"grip_torque": 10.0, "close_time": 60.0, "settle_time": 60.0, "unload_time": 60.0,
                   "test_force": 100.0, "hold_distance": 0.5, "rigid_ramp_time": 60.0, "rigid_hold_time": 60.0,
-                  "max_force": 100.0, "force_rate": 100.0, "escape_distance": 10.0, "object_mass": 10.0}
+                  "max_force": 100.0, "force_rate": 100.0, "escape_distance": 10.0, "object_mass": 10.0,
+                  "close_speed": 10.0}
         for name, high in limits.items():
             object.__setattr__(self, name, _positive(name, getattr(self, name), 0.0, high))
         object.__setattr__(self, "residual_grip", _positive("residual_grip", self.residual_grip, 0.0, 1.0,
@@ -209,6 +214,8 @@ class ClosedGrasp:
     push_ending: how the push under test ended (one of GRASPED_ENDINGS).
     travel: the robot's travel since the tested finger's first contact at the stop [l].
     fingers: (right, left) after the close.
+    reached_stop: False where the base drive saturated (jam_force) before the push reached the stop; the
+        grasp then starts where the robot could push no further.
     """
 
     centre: tuple[float, float]
@@ -217,6 +224,7 @@ class ClosedGrasp:
     push_ending: Ending
     travel: float
     fingers: tuple[ClosedFinger, ClosedFinger]
+    reached_stop: bool = True
 
     def points(self) -> np.ndarray:
         """The contact points, (n, 2) [l]."""
@@ -231,7 +239,7 @@ class ClosedGrasp:
 
     def to_json(self) -> dict:
         return {"centre": list(self.centre), "r": self.r, "push_ending": self.push_ending.value,
-                "travel": self.travel, "fingers": [f.to_json() for f in self.fingers],
+                "travel": self.travel, "reached_stop": self.reached_stop, "fingers": [f.to_json() for f in self.fingers],
                 "contacts": [c.to_json() for c in self.contacts]}
 
 
