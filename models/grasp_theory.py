@@ -22,6 +22,13 @@ length scale and states it.
   ``t`` the normal turned +90 deg, so the linear programme over the 2n edge
   wrenches is exact (no linearisation). Force closure: the edge wrenches
   positively span R^3.
+- The engine's hold pushes through the centre and applies no torque; its
+  question is :func:`forces_resisted` (the wrench cone holds the plane
+  tz = 0). On a disc whose normals are radial it is force closure for every
+  mu > 0: a convex cone that holds that plane but not R^3 is a half-space
+  bounded by it, whose plane must be positively spanned by cone edges of zero
+  torque, and a rim contact's edges ``n +- mu t`` have torque ``-+ mu r``.
+  At mu = 0 it is form closure. (Tested on random sets.)
 - A set of vectors positively spans R^d exactly when it has rank d and a
   strictly positive combination of it vanishes; the LP maximises the least
   weight ``w`` of a zero-sum combination of the unit vectors with weights
@@ -326,7 +333,6 @@ class GraspTheory:
     forces_resisted: every force through the centre resisted with zero torque at mu.
     mu: the friction coefficient asked [-].
     critical_mu: mu* [-] of force closure (inf when none up to MU_CEILING).
-    critical_mu_forces: the least mu at which every force through the centre is resisted [-].
     form_gap_rad: the largest angular gap between consecutive normal directions [rad]
         (form closure exactly when below pi; 2 pi for one contact).
     ferrari_canny: epsilon at mu [unit normal force, torque / r].
@@ -340,7 +346,6 @@ class GraspTheory:
     forces_resisted: bool
     mu: float
     critical_mu: float
-    critical_mu_forces: float
     form_gap_rad: float
     ferrari_canny: float
     force_ball: float
@@ -367,7 +372,6 @@ def grasp_theory(points, normals, centre, r: float, mu: float) -> GraspTheory:
     message = {Verdict.FORM: form.message, Verdict.FORCE: f"force-closed at mu = {mu:g} (mu* = {mu_star:.4g})",
                Verdict.NONE: f"neither closure at mu = {mu:g}: {force.message}"}[verdict]
     return GraspTheory(verdict, form, force, forces_resisted(points, normals, centre, r, mu), mu, mu_star,
-                       critical_mu(points, normals, centre, r, torque=False),
                        normal_gap(_contacts(points, normals, centre, r)[1]),
                        ferrari_canny(points, normals, centre, r, mu), force_ball(points, normals, centre, r, mu),
                        message)

@@ -116,8 +116,7 @@ def _rotated(p, n, c, angle):
 
 def _summary(p, n, c, r, mu):
     g = grasp_theory(p, n, c, r, mu)
-    return g.verdict, g.forces_resisted, (g.critical_mu, g.critical_mu_forces, g.form_gap_rad, g.ferrari_canny,
-                                          g.force_ball)
+    return g.verdict, g.forces_resisted, (g.critical_mu, g.form_gap_rad, g.ferrari_canny, g.force_ball)
 
 
 @pytest.mark.parametrize("betas, mu", [((-20.0, 35.0, 150.0), 0.3), ((-70.0, 70.0), 0.5), ((5.0, 100.0), 2.0),
@@ -178,6 +177,17 @@ def test_bad_inputs_name_the_problem():
         force_closed(p, n, C, 0.0, 1.0)
     with pytest.raises(ValueError, match="non-zero"):
         form_closed(p, np.zeros_like(n), C, R)
+
+
+def test_forces_through_the_centre_are_force_closure_on_a_disc():
+    """Radial normals, mu > 0: resisting every force through the centre is force closure (module docstring);
+    at mu = 0 it is form closure while force closure never holds."""
+    rng = np.random.default_rng(13)
+    for _ in range(60):
+        p, n = contacts(*rng.uniform(-180.0, 180.0, size=rng.integers(2, 5)))
+        mu = float(rng.uniform(0.05, 2.0))
+        assert forces_resisted(p, n, C, R, mu) is force_closed(p, n, C, R, mu).closed
+        assert forces_resisted(p, n, C, R, 0.0) is form_closed(p, n, C, R).closed
 
 
 def test_directions_resisted_by_a_wedge():

@@ -6,7 +6,12 @@ design under any reading, from the store, without solving),
 :func:`evaluate` (the paper's claims on a workspace) and
 :func:`reading_study` / :func:`threshold_curves` (how the results depend on
 the named readings); :func:`strata` (the agreement per stratum: quasi-static,
-snap, degenerate) and the snap statistics of :mod:`.snaps`.
+snap, degenerate) and the snap statistics of :mod:`.snaps`. The grasp test
+judged by theory: :func:`verdict_agreement` (engine rigid verdicts against the
+closure LP on the engine's closed contacts, disagreements classed),
+:func:`critical_friction_cases` / :func:`score_critical_friction`,
+:func:`strength_correlation`, :func:`reading_predictions` (the closure
+readings as predictions of the hold) and :func:`mirror_statistics`.
 """
 
 from .claims import ClaimResult, evaluate
@@ -21,6 +26,15 @@ from .snaps import (
     SNAP_TRAVEL_TOL, JamClass, SnapCounts, SnapDecided, SnapMatches, SnapReport, collect_snaps, jam_classes,
     snap_counts, snap_decided, snap_matches,
 )
+from .grasp_agreement import CAUSES, VerdictAgreement, VerdictRow, near_links, theories, verdict_agreement
+from .grasp_friction import (
+    FrictionCase, FrictionScore, StrengthCorrelation, critical_friction_cases, score_critical_friction,
+    strength_correlation,
+)
+from .grasp_readings import (
+    GRASP_READINGS, MIRROR_CLASSES, MirrorStatistics, ReadingTable, mirror_class, mirror_statistics,
+    reading_predictions,
+)
 from .strata import STRATA, Strata, Stratum, strata, strata_headline
 
 __all__ = [
@@ -31,4 +45,8 @@ __all__ = [
     "SNAP_TRAVEL_TOL", "JamClass", "SnapCounts", "SnapDecided", "SnapMatches", "SnapReport", "collect_snaps",
     "jam_classes", "snap_counts", "snap_decided", "snap_matches", "STRATA", "Strata", "Stratum", "strata",
     "strata_headline",
+    "CAUSES", "VerdictAgreement", "VerdictRow", "near_links", "theories", "verdict_agreement", "FrictionCase",
+    "FrictionScore", "StrengthCorrelation", "critical_friction_cases", "score_critical_friction",
+    "strength_correlation", "GRASP_READINGS", "MIRROR_CLASSES", "MirrorStatistics", "ReadingTable", "mirror_class",
+    "mirror_statistics", "reading_predictions",
 ]
