@@ -75,15 +75,14 @@ class GraspOptions:
         directions: number of disturbance directions, evenly spaced from +x,
             integer in [12, 360]. Default 16 (the issue asks for at least 12; 16
             puts a direction on both axes and both diagonals).
-        residual_grip: share of the grip's contact load kept when the fingers are
-            welded for the rigid hold, in [0, 1]. Default 0: the preload is
-            removed (each joint's actuator is set to cancel its spring at the
-            closed angle, and the contacts push the fingers back until they carry
-            no force; the fingers are welded where they come to rest). 1 welds at
-            the closed angles with the full grip stored in the contacts'
-            penetration, which wedges the object by friction.
-        unload_time: time the fingers settle at residual_grip before welding [s],
-            in (0, 60]. Default 0.5: fifty contact time constants (solref[0] = 0.01 s).
+        residual_grip: share of the grip's preload kept when the fingers are welded
+            at their closed angles for the rigid hold, in [0, 1]. The grip is
+            stored in the soft contacts' penetration; each contact's rest distance
+            (its pair margin) is set to (1 - residual_grip) x its penetration at the
+            close, so it pushes with residual_grip x its closed force. Default 0: no
+            preload, and no gap (backing the fingers off instead opens a gap at
+            one contact of a finger that touches twice). 1 keeps the full grip,
+            which wedges the object by friction.
         test_force: the rigid hold's disturbance magnitude [grip_torque / l], in
             (0, 100]. Default 1: the order of the grip's own contact forces.
         hold_distance: the rigid hold holds in a direction when the centre moves
@@ -107,6 +106,11 @@ class GraspOptions:
             enough that an unheld object leaves within a tenth of a second, heavy
             enough that the soft contacts' displacement under test_force stays
             near 1e-4 l.
+        object_damping: the freed object's viscous drag on x and y [k2 s / l^2],
+            in (0, 10] (on its turn: object_damping r^2 / 2). Default 0.1: it damps
+            the slow mode of the light object between the soft fingers (without it
+            the object sways between the compliant fingers for seconds), yet an
+            unheld object under test_force still leaves at about 10 l/s.
     """
 
     grip_torque: float = 1.0
@@ -114,7 +118,6 @@ class GraspOptions:
     settle_time: float = 1.0
     directions: int = 16
     residual_grip: float = 0.0
-    unload_time: float = 0.5
     test_force: float = 1.0
     hold_distance: float = 0.01
     rigid_ramp_time: float = 0.5
@@ -124,15 +127,16 @@ class GraspOptions:
     escape_distance: float = 2.0
     object_mass: float = 0.01
     close_speed: float = 0.5
+    object_damping: float = 0.1
 
     def __post_init__(self):
         d = self.directions
         if isinstance(d, bool) or not isinstance(d, int) or not 12 <= d <= 360:
             raise ParameterError(f"GraspOptions.directions={d!r} is out of range; valid: an integer in [12, 360]")
-        limits = {"grip_torque": 10.0, "close_time": 60.0, "settle_time": 60.0, "unload_time": 60.0,
+        limits = {"grip_torque": 10.0, "close_time": 60.0, "settle_time": 60.0,
                   "test_force": 100.0, "hold_distance": 0.5, "rigid_ramp_time": 60.0, "rigid_hold_time": 60.0,
                   "max_force": 100.0, "force_rate": 100.0, "escape_distance": 10.0, "object_mass": 10.0,
-                  "close_speed": 10.0}
+                  "close_speed": 10.0, "object_damping": 10.0}
         for name, high in limits.items():
             object.__setattr__(self, name, _positive(name, getattr(self, name), 0.0, high))
         object.__setattr__(self, "residual_grip", _positive("residual_grip", self.residual_grip, 0.0, 1.0,

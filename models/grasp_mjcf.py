@@ -118,9 +118,10 @@ def _free_object(spec: mujoco.MjSpec, r: float, grasp: GraspOptions) -> None:
     body.mass = m
     body.ipos = [0.0, 0.0, 0.0]
     body.inertia = [m * r * r / 4.0, m * r * r / 4.0, m * r * r / 2.0]  # a uniform disc about its axis (z)
-    body.add_joint(name="object_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
-    body.add_joint(name="object_y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0])
-    body.add_joint(name="object_turn", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1])
+    c = grasp.object_damping
+    body.add_joint(name="object_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0], damping=[c, 0, 0])
+    body.add_joint(name="object_y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0], damping=[c, 0, 0])
+    body.add_joint(name="object_turn", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1], damping=[c * r * r / 2, 0, 0])
     for axis in ("x", "y"):
         motor = spec.add_actuator(name=f"object_f{axis}", target=f"object_{axis}", trntype=mujoco.mjtTrn.mjTRN_JOINT)
         motor.set_to_motor()

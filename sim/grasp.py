@@ -73,10 +73,13 @@ def _contacts(row: np.ndarray, adr: dict, centre: np.ndarray, r: float, theta: n
 def _run_chunk(items, engine: EngineOptions, options: GraspOptions, nthread: int) -> list[GraspResult]:
     grasps = [g for _, _, g in items]
     theta, cy, err_push = push_to_stop(grasps, engine, nthread)
-    closed, sensed, welded, adr, err_close = close(grasps, theta, cy, engine, options, nthread)
+    closed, sensed, adr, err_close = close(grasps, theta, cy, engine, options, nthread)
     centres = np.stack([[g.xc for g in grasps], cy], axis=1)
-    d_form, err_form = rigid_hold(grasps, welded, centres, engine, options, frictionless=True, nthread=nthread)
-    d_force, err_force = rigid_hold(grasps, welded, centres, engine, options, frictionless=False, nthread=nthread)
+    # each contact's distance at the close (found contacts only): the rigid hold removes its preload
+    dists = np.stack([np.where(sensed[:, adr[s]] > 0, sensed[:, adr[s] + 4], 0.0) for s in SENSORS], axis=1)
+    d_form, err_form = rigid_hold(grasps, closed, dists, centres, engine, options, frictionless=True, nthread=nthread)
+    d_force, err_force = rigid_hold(grasps, closed, dists, centres, engine, options, frictionless=False,
+                                    nthread=nthread)
     strength, err_comp = compliant_hold(grasps, closed, centres, engine, options, nthread)
     results = []
     for i, (trial, finger, g) in enumerate(items):

@@ -1,7 +1,7 @@
 """The grasp test's phases in the engine, each one batch of simulations (problem.md section 8).
 
 :func:`push_to_stop` re-runs the push with both fingers up to the stop,
-:func:`close` closes them on the fixed object and unloads the grip,
+:func:`close` closes them on the fixed object,
 :func:`rigid_hold` and :func:`compliant_hold` free the object and push it in
 every direction. Each takes the grasps of one chunk and returns arrays with one
 row per grasp (per grasp and direction for the holds) plus an error text per
@@ -156,11 +156,10 @@ def _ramp_steps(seconds: float, engine: EngineOptions) -> int:
 
 def close(grasps: Sequence[Grasp], theta, centre_y, engine: EngineOptions, options: GraspOptions,
           nthread: int = 0):
-    """Close both fingers on the fixed object (grip_torque on every joint), then unload the grip to
-    residual_grip x grip_torque and let the fingers settle.
+    """Close both fingers on the fixed object: grip_torque on every joint, until every joint is at rest.
 
-    Returns (closed deflections (n, 4), closed sensordata rows (n, nsensordata), unloaded deflections
-    (n, 4), the close model's sensor addresses by name, errors).
+    Returns (closed deflections (n, 4), closed sensordata rows (n, nsensordata), the close model's sensor
+    addresses by name, errors).
     """
     bt = _Batch([phase_model(g.design, g.r, g.scenario, engine, options, "close") for g in grasps], nthread)
     qs = [bt.q(j) for j in JOINTS]
@@ -191,10 +190,8 @@ def close(grasps: Sequence[Grasp], theta, centre_y, engine: EngineOptions, optio
         active[i] = False
     closed = bt.qpos[:, qs].copy()
     sensed = bt.sensordata.copy()
-    # unloaded: the torque on each link falls to residual_grip x grip_torque, and the contacts push the links back
-    run(_ramp_steps(options.unload_time, engine), options.residual_grip * grip, "the unloading")
     names = {s: bt.s(s) for s in SENSORS}
-    return closed, sensed, bt.qpos[:, qs].copy(), names, bt.error
+    return closed, sensed, names, bt.error
 
 
 def _directions(options: GraspOptions) -> np.ndarray:
@@ -202,9 +199,15 @@ def _directions(options: GraspOptions) -> np.ndarray:
     return np.stack([np.cos(t), np.sin(t)], axis=1)
 
 
-def _welded(template: mujoco.MjModel, design: FingerDesign, theta: np.ndarray) -> mujoco.MjModel:
-    """A copy of a rigid-phase model with both fingers welded at deflections theta (JOINTS order)."""
+def _welded(template: mujoco.MjModel, design: FingerDesign, theta: np.ndarray, dists: np.ndarray,
+            residual: float) -> mujoco.MjModel:
+    """A copy of a rigid-phase model with both fingers welded at deflections theta (JOINTS order) and the grip's
+    preload removed: each contact pair's rest distance (its margin) is (1 - residual) x its closed penetration,
+    so at the welded state a contact carries residual x its stored force and no gap opens."""
     m = copy.copy(template)
+    for name, dist in zip(SENSORS, dists):
+        pair = m.pair(name.replace("_contact", "_object")).id
+        m.pair_margin[pair] = (1.0 - residual) * min(0.0, float(dist))
     for f, (t1, t2) in zip(FINGERS, (theta[0:2], theta[2:4])):
         q1, q2 = link_quats(design, float(t1), float(t2))
         m.body_quat[m.body(f"{f.value}_link1").id] = q1
@@ -220,17 +223,18 @@ def _free_start(bt: _Batch, centres: np.ndarray) -> tuple[int, int, list[int]]:
     return ox, oy, [bt.u("object_fx"), bt.u("object_fy")]
 
 
-def rigid_hold(grasps: Sequence[Grasp], welded_theta, centres, engine: EngineOptions, options: GraspOptions,
-               frictionless: bool, nthread: int = 0):
-    """The rigid hold: fingers welded at welded_theta (n, 4), the object freed at centres (n, 2) and pushed by
-    test_force (in grip_torque / l) ramped in every direction. Returns (the centre's largest displacement
-    (n, directions) [l], errors per grasp)."""
+def rigid_hold(grasps: Sequence[Grasp], closed_theta, dists, centres, engine: EngineOptions,
+               options: GraspOptions, frictionless: bool, nthread: int = 0):
+    """The rigid hold: fingers welded at closed_theta (n, 4), each contact's preload removed (dists: (n, 5)
+    closed contact distances in SENSORS order [l], positive or 0 where none), the object freed at centres
+    (n, 2) and pushed by test_force (in grip_torque / l) ramped in every direction. Returns (the centre's
+    largest displacement (n, directions) [l], errors per grasp)."""
     dirs = _directions(options)
     nd = len(dirs)
     models = []
-    for g, th in zip(grasps, welded_theta):
+    for g, th, ds in zip(grasps, closed_theta, dists):
         template = phase_model(g.design, g.r, g.scenario, engine, options, "rigid", 0.0 if frictionless else None)
-        models += [_welded(template, g.design, th)] * nd
+        models += [_welded(template, g.design, th, ds, options.residual_grip)] * nd
     bt = _Batch(models, nthread)
     c = np.repeat(np.asarray(centres, dtype=float), nd, axis=0)
     ox, oy, us = _free_start(bt, c)
