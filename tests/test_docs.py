@@ -163,5 +163,5 @@ def test_the_checks_catch_stale_references():
     assert _is_repo_path("results/certificate.json") and not _is_repo_path("k1/k2") and not _is_repo_path("beta_min=B")
     assert _exists("docs/problem.md") and _exists("results/") is (REPO / "results").exists()
     assert "section-2-4" in _anchors("docs/problem.md") and "section-2-9" not in _anchors("docs/problem.md")
-    assert "2.4" in _sections() and "2.6" not in _sections() and "8" not in _sections()
+    assert "2.4" in _sections() and "2.6" not in _sections() and "9" not in _sections()
     assert _slug("2. The scenario") == "2-the-scenario"
