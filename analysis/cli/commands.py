@@ -20,6 +20,7 @@ from compliant_grasp.models import (
 from compliant_grasp.models.mjcf import write_model
 from compliant_grasp.videos import render_gallery, render_trial
 
+from .grasp_commands import cmd_trial_grasp
 from .parser import BACKENDS
 
 def _params(args):
@@ -59,6 +60,8 @@ def _backend(name: str):
 
 def cmd_trial(args):
     design, scenario = _params(args)
+    if getattr(args, "grasp", False):
+        return cmd_trial_grasp(args, design, scenario)
     result = _backend(args.backend).run_trial(
         design, GraspObject(args.r, args.xc), scenario, reading=args.closure, fingers=args.fingers)
     _print(result.to_json(), args.json)

@@ -15,6 +15,7 @@ from compliant_grasp.models import (
     SCAN_KINDS, ClosureReading, EngineScan, FingersOption, JamRule, Link1Policy, ParameterError,
 )
 
+from .grasp_commands import add_grasp_arguments
 from .sample_commands import add_parser as add_samples_parser
 
 BACKENDS = ("analytic", "engine")
@@ -244,6 +245,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("trial", help="run one trial (both fingers) with one backend")
     _add_design(p)
     _add_readings(p)
+    add_grasp_arguments(p)
 
     p = sub.add_parser("xcmax", help="scan xc from outside in for the workspace (xc)max of one design")
     _add_design(p, xc=False)
