@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from compliant_grasp.analysis.evaluation.grasp_agreement import CAUSES, near_links, verdict_agreement
-from compliant_grasp.models import Finger, HoldResult
+from compliant_grasp.models import Finger, HoldResult, verdict_of
 
 from grasp_records import CENTRE, R, contact, failed, record, wedge
 
@@ -55,22 +55,35 @@ def test_mu_near_critical_is_near_degenerate():
     assert (row.theory, row.cause) == ("force", "near_degenerate")
 
 
-def _let_go_in_the_first_direction(displacement):
-    rec = wedge(45.0, verdict="none")  # mu* = 1, mu = 2: far from the boundary, normal gap 270 deg
+DOWN = 12  # the direction 270 deg: the disturbance pushes the disc into the wedge, held frictionless by theory
+
+
+def _let_go_downwards(displacement):
+    rec = wedge(45.0)  # mu* = 1, mu = 2: far from the boundary, normal gap 270 deg
     h = rec.hold
-    force = (displacement,) + h.displacement_force[1:]
-    return rec.__class__(**{**rec.__dict__, "hold": HoldResult(h.angles, h.displacement_form, force, h.held_form,
-                                                                 h.held_force, h.verdict, h.strength, h.strength_min)})
+    force = tuple(displacement if k == DOWN else d for k, d in enumerate(h.displacement_force))
+    held = tuple(k != DOWN for k in range(len(h.angles)))
+    hold = HoldResult(h.angles, h.displacement_form, force, h.held_form, held, verdict_of(h.held_form, held),
+                      h.strength, h.strength_min)
+    return rec.__class__(**{**rec.__dict__, "hold": hold})
+
+
+def test_a_wedge_let_go_where_only_friction_holds_is_preload():
+    """The wedge let go sideways (direction 0, which theory holds only with friction): the preload cause."""
+    rec = wedge(45.0, verdict="none")
+    assert not rec.hold.held_force[0] and all(rec.hold.held_force[1:])
+    (row,) = verdict_agreement([rec]).rows
+    assert (row.engine, row.theory, row.cause) == ("none", "force", "preload")
 
 
 def test_a_direction_just_over_the_hold_distance_is_threshold():
-    (row,) = verdict_agreement([_let_go_in_the_first_direction(0.015)]).rows
+    (row,) = verdict_agreement([_let_go_downwards(0.015)]).rows
     assert (row.engine, row.theory, row.cause) == ("none", "force", "threshold")
     assert row.directions_agree == pytest.approx(1.0 - 1.0 / 32.0)
 
 
 def test_a_direction_far_over_the_hold_distance_is_unexplained():
-    a = verdict_agreement([_let_go_in_the_first_direction(0.5)])
+    a = verdict_agreement([_let_go_downwards(0.5)])
     assert a.rows[0].cause == "unexplained" and a.causes["unexplained"] == 1 and a.share == 0.0
     assert "unexplained" in "\n".join(a.lines())
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from compliant_grasp.models.grasp_theory import (
-    LP_TOL, MU_CEILING, Verdict, critical_mu, directions_resisted, disc_contacts, ferrari_canny, force_ball, force_closed, forces_resisted,
-    form_closed, grasp_theory, normal_gap, rigid_verdict,
+    LP_TOL, MU_CEILING, Verdict, critical_mu, directions_resisted, disc_contacts, ferrari_canny, force_ball,
+    force_closed, forces_resisted, form_closed, grasp_theory, normal_gap, rigid_verdict,
 )
 
 D = math.radians

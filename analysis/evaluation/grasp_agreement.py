@@ -29,6 +29,9 @@ CAUSES = {
                        "object, not touching it, makes theory agree",
     "near_degenerate": "the contact set is within the stated margin of a closure boundary (largest normal gap "
                        "near 180 deg, or mu near mu*)",
+    "preload": "theory is force-closed, the engine let go, and only in directions that theory resists by "
+               "friction alone: friction on a welded contact needs a normal force that a hold without the grip's "
+               "preload (residual_grip = 0) must first build by displacement",
     "threshold": "a direction on which engine and theory differ moved within a factor of the hold distance",
     "unexplained": "none of the above",
 }
@@ -145,7 +148,12 @@ def disagreement_cause(g: GraspResult, t: GraspTheory, near_gap_deg: float = NEA
         return "contact_missing"
     if _near_boundary(t, g.scenario.mu, near_gap_deg, near_mu):
         return "near_degenerate"
-    if _threshold(g, *_per_direction(g), near_distance):
+    form, force = _per_direction(g)
+    if engine == "none" and t.verdict.value == "force":
+        let_go = ~np.asarray(g.hold.held_force, dtype=bool)
+        if np.all(force[let_go] & ~form[let_go]):
+            return "preload"
+    if _threshold(g, form, force, near_distance):
         return "threshold"
     return "unexplained"
 

@@ -50,7 +50,8 @@ def critical_friction_cases(results: Sequence[GraspResult], theory: Sequence[Gra
     for i in judged(results):
         t = theory[i]
         if mu_range[0] <= t.critical_mu <= mu_range[1]:
-            cases.append(FrictionCase(i, label(results[i]), t.critical_mu, below * t.critical_mu, above * t.critical_mu))
+            star = t.critical_mu
+            cases.append(FrictionCase(i, label(results[i]), star, below * star, above * star))
     return cases
 
 
@@ -125,7 +126,8 @@ def score_critical_friction(cases: Sequence[FrictionCase], holds_low: Sequence[H
         rows.append(FrictionRow(case, low, high, not cause, cause))
     errors = sum(r.cause == "error" for r in rows)
     causes = Counter(r.cause for r in rows if r.cause and r.cause != "error")
-    return FrictionScore(tuple(rows), len(rows) - errors, sum(r.passed for r in rows), errors, dict(sorted(causes.items())))
+    return FrictionScore(tuple(rows), len(rows) - errors, sum(r.passed for r in rows), errors,
+                         dict(sorted(causes.items())))
 
 
 @dataclass(frozen=True)
