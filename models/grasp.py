@@ -99,8 +99,13 @@ class GraspOptions:
             (0, 100]. Default 1: the fingers relax in 0.1 s, so the force at
             release overshoots the quasi-static strength by about 0.1 grip_torque / l.
         escape_distance: in the compliant hold the object has left when no finger
-            touches it (within EngineOptions.touch_margin) or its centre has moved
-            more than this [l], in (0, 10]. Default 2: beyond a finger's reach.
+            touches it (within EngineOptions.touch_margin) and its centre has moved
+            more than release_distance, or its centre has moved more than
+            escape_distance [l], in (0, 10]. Default 2: beyond a finger's reach.
+        release_distance: see escape_distance [l], in (0, 1]. Default 0.05: a
+            sliding contact lifts off for a step or two without letting go (see
+            EngineOptions.touch_margin), and an object pressed on the face by the
+            disturbance, touching no finger, has not left.
         object_mass: the freed object's mass [k2 s^2 / l^2], in (0, 10]; its
             moment of inertia is that of a uniform disc. Default 0.01: light
             enough that an unheld object leaves within a tenth of a second, heavy
@@ -128,6 +133,7 @@ class GraspOptions:
     object_mass: float = 0.01
     close_speed: float = 0.5
     object_damping: float = 0.1
+    release_distance: float = 0.05
 
     def __post_init__(self):
         d = self.directions
@@ -136,7 +142,8 @@ class GraspOptions:
         limits = {"grip_torque": 10.0, "close_time": 60.0, "settle_time": 60.0,
                   "test_force": 100.0, "hold_distance": 0.5, "rigid_ramp_time": 60.0, "rigid_hold_time": 60.0,
                   "max_force": 100.0, "force_rate": 100.0, "escape_distance": 10.0, "object_mass": 10.0,
-                  "close_speed": 10.0, "object_damping": 10.0}
+                  "close_speed": 10.0, "object_damping": 10.0,
+                  "release_distance": 1.0}
         for name, high in limits.items():
             object.__setattr__(self, name, _positive(name, getattr(self, name), 0.0, high))
         object.__setattr__(self, "residual_grip", _positive("residual_grip", self.residual_grip, 0.0, 1.0,

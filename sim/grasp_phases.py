@@ -76,6 +76,7 @@ class _Batch:
             setattr(self, name, self.b.bind(name))
         self.mocap = self.b.bind("mocap_pos") if self.model.nmocap else None
         self.error = [""] * self.n
+        self.trace: list | None = None  # where given, every step appends (qpos, ctrl) of every simulation
 
     def q(self, joint: str) -> int:
         return int(self.model.joint(joint).qposadr[0])
@@ -105,6 +106,8 @@ class _Batch:
         for i in np.flatnonzero(active & (warned | ~finite)):
             self.fail(int(i), "MuJoCo warning" if warned[i] else "non-finite state")
             active[i] = False
+        if self.trace is not None:
+            self.trace.append((self.qpos.copy(), self.ctrl.copy()))
 
     def fail(self, i: int, reason: str) -> None:
         if not self.error[i]:
@@ -117,13 +120,14 @@ class _Batch:
         return np.maximum(0.0, -np.min(np.stack(dists, axis=1), axis=1))
 
 
-def push_to_stop(grasps: Sequence[Grasp], engine: EngineOptions, nthread: int = 0):
+def push_to_stop(grasps: Sequence[Grasp], engine: EngineOptions, nthread: int = 0, trace: list | None = None):
     """Push both fingers together to each grasp's stop: the centre at stop_yc, or the base drive saturated.
 
     Returns (joint deflections (n, 4) in JOINTS order [rad], the centre's height reached
     (n,) [l], errors). The fingers never meet and the object is fixed, so each finger's push is its own.
     """
     bt = _Batch([push_model(g.design, g.r, g.scenario, engine) for g in grasps], nthread)
+    bt.trace = trace
     base_q, base_v, base_u = bt.q("base_slide"), bt.v("base_slide"), bt.u("base_drive")
     speed = np.array([g.scenario.push_speed for g in grasps])
     y0 = np.array([g.y0 for g in grasps])
@@ -155,13 +159,14 @@ def _ramp_steps(seconds: float, engine: EngineOptions) -> int:
 
 
 def close(grasps: Sequence[Grasp], theta, centre_y, engine: EngineOptions, options: GraspOptions,
-          nthread: int = 0):
+          nthread: int = 0, trace: list | None = None):
     """Close both fingers on the fixed object: grip_torque on every joint, until every joint is at rest.
 
     Returns (closed deflections (n, 4), closed sensordata rows (n, nsensordata), the close model's sensor
     addresses by name, errors).
     """
     bt = _Batch([phase_model(g.design, g.r, g.scenario, engine, options, "close") for g in grasps], nthread)
+    bt.trace = trace
     qs = [bt.q(j) for j in JOINTS]
     us = [bt.u(f"{j}_drive") for j in JOINTS]
     bt.qpos[:, qs] = theta
@@ -252,7 +257,7 @@ def rigid_hold(grasps: Sequence[Grasp], closed_theta, dists, centres, engine: En
 
 
 def compliant_hold(grasps: Sequence[Grasp], closed_theta, centres, engine: EngineOptions, options: GraspOptions,
-                   nthread: int = 0):
+                   nthread: int = 0, trace: list | None = None):
     """The compliant hold: fingers as built, each joint's rest angle where the close wound it, the object freed at centres
     and pushed by a force ramped at force_rate in every direction until it leaves. Returns (the force at which
     it left (n, directions) [grip_torque / l], inf where it held to max_force; errors per grasp)."""
@@ -260,6 +265,7 @@ def compliant_hold(grasps: Sequence[Grasp], closed_theta, centres, engine: Engin
     nd = len(dirs)
     bt = _Batch([phase_model(g.design, g.r, g.scenario, engine, options, "compliant")
                  for g in grasps for _ in range(nd)], nthread)
+    bt.trace = trace
     c = np.repeat(np.asarray(centres, dtype=float), nd, axis=0)
     ox, oy, us = _free_start(bt, c)
     bt.qpos[:, [bt.q(j) for j in JOINTS]] = np.repeat(np.asarray(closed_theta), nd, axis=0)
@@ -277,8 +283,8 @@ def compliant_hold(grasps: Sequence[Grasp], closed_theta, centres, engine: Engin
         bt.ctrl[:, us] = unit * (level * options.grip_torque)
         bt.step(active)
         touching = (bt.sensordata[:, finger_found] > 0).any(axis=1)
-        far = np.hypot(bt.qpos[:, ox] - c[:, 0], bt.qpos[:, oy] - c[:, 1]) > options.escape_distance
-        left = active & (~touching | far)
+        moved = np.hypot(bt.qpos[:, ox] - c[:, 0], bt.qpos[:, oy] - c[:, 1])
+        left = active & ((~touching & (moved > options.release_distance)) | (moved > options.escape_distance))
         strength[left] = level
         active &= ~left
         if not active.any():

@@ -20,7 +20,7 @@ from compliant_grasp.models import (
 from compliant_grasp.models.mjcf import write_model
 from compliant_grasp.videos import render_gallery, render_trial
 
-from .grasp_commands import cmd_trial_grasp
+from .grasp_commands import cmd_render_grasp, cmd_trial_grasp
 from .parser import BACKENDS
 
 def _params(args):
@@ -99,6 +99,8 @@ def cmd_render(args):
     if missing:
         raise ParameterError(f"{', '.join(missing)} required unless --gallery is given")
     design, scenario = _params(args)
+    if args.grasp:
+        return cmd_render_grasp(args, design, scenario)
     out = render_trial(design, GraspObject(args.r, args.xc), args.output, scenario, reading=args.closure,
                        fingers=args.fingers, **kw)
     print(f"{out.path}: {out.frames} frames {out.width}x{out.height} at {out.fps:g} fps in {out.seconds:.1f} s; "

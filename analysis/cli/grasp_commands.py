@@ -1,4 +1,5 @@
-"""The grasp test on the command line (problem.md section 8): ``trial --backend engine --grasp`` and its options.
+"""The grasp test on the command line (problem.md section 8): ``trial --backend engine --grasp``,
+``render --grasp`` and their options.
 
 The flags map one to one onto :class:`models.GraspOptions` fields; a value out
 of range is reported with the flag the user typed and its valid range.
@@ -11,6 +12,7 @@ import math
 
 from compliant_grasp import sim
 from compliant_grasp.models import GraspObject, GraspOptions, GraspResult, ParameterError, Status
+from compliant_grasp.videos import render_grasp
 
 # flag -> GraspOptions field, type
 FLAGS = {
@@ -99,3 +101,14 @@ def cmd_trial_grasp(args, design, scenario) -> int:
             print("\n".join(describe(g)))
     errors = trial.status is Status.ERROR or any(g.status is Status.ERROR for g in grasps)
     return 1 if errors else 0
+
+
+def cmd_render_grasp(args, design, scenario) -> int:
+    """``render --grasp``: the push to the stop, the close and the compliant hold's weakest direction."""
+    out = render_grasp(design, GraspObject(args.r, args.xc), args.output, scenario, grasp=grasp_options(args),
+                       fps=args.fps, width=args.width, height=args.height, gl=args.gl, seconds=args.seconds)
+    h = out.result.hold
+    strength = "inf" if math.isinf(h.strength_min) else f"{h.strength_min:.2f}"
+    print(f"{out.path}: {out.frames} frames; grasp after the {out.result.finger.value} finger's push "
+          f"({out.result.push_ending.value}): rigid {h.verdict.value}, strength {strength} grip_torque/l")
+    return 0

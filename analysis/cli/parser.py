@@ -291,6 +291,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--closure", type=_closure, default=ClosureReading(None), help="closure reading (default two_point)")
     p.add_argument("--link1-policy", type=_choice_of(Link1Policy, "link1_policy"), default=Link1Policy.PUSH)
     p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT)
+    add_grasp_arguments(p)
 
     p = sub.add_parser("optimum", help="the continuous design optimum per panel (analytic, confirmed in the engine)")
     p.add_argument("--k-ratio", type=k_ratios, default=(0.1, 1.0, 10.0),
