@@ -56,6 +56,11 @@ def _verdicts(sample, options: GraspOptions) -> list[HoldVerdict]:
 
 
 @pytest.fixture(scope="module")
+def base_verdicts(sample):
+    return _verdicts(sample, OPTIONS)
+
+
+@pytest.fixture(scope="module")
 def centred():
     """The paper's optimum with the object on the centreline: both grasp tests, in full (compliant hold too)."""
     trial, results = grasp_trial(FingerDesign(25, 45, 0.1), GraspObject(0.9, 0.0), Scenario(), ENGINE, OPTIONS)
@@ -94,9 +99,9 @@ def test_mirror_symmetric_grasp_gives_mirror_symmetric_displacements(centred):
     np.testing.assert_allclose(right.closed.points(), left.closed.points(), atol=1e-9)
 
 
-def test_fewer_than_three_contacts_never_form_close(sample):
+def test_fewer_than_three_contacts_never_form_close(sample, base_verdicts):
     """Translations in the plane need at least three normals to span them positively."""
-    verdicts = _verdicts(sample, OPTIONS)
+    verdicts = base_verdicts
     fewer = 0
     for verdict, row in zip(verdicts, sample["sensed"]):
         if sum(row[sample["adr"][s]] > 0 for s in phases.SENSORS) < 3:
@@ -105,8 +110,8 @@ def test_fewer_than_three_contacts_never_form_close(sample):
     assert fewer >= 1  # the sample has such grasps: the flattened finger's
 
 
-def test_the_flattened_finger_captures_at_the_bottom_and_does_not_form_close(sample):
-    for (trial, finger, g), verdict in zip(sample["items"], _verdicts(sample, OPTIONS)):
+def test_the_flattened_finger_captures_at_the_bottom_and_does_not_form_close(sample, base_verdicts):
+    for (trial, finger, g), verdict in zip(sample["items"], base_verdicts):
         if (g.design.phi1_deg, g.design.phi2_deg, g.xc) != (FLAT[0], FLAT[1], FLAT[4]):
             continue
         pushed = trial.right if finger is Finger.RIGHT else trial.left
@@ -117,8 +122,8 @@ def test_the_flattened_finger_captures_at_the_bottom_and_does_not_form_close(sam
     pytest.fail("the flattened finger's push was not grasp-tested")
 
 
-def test_halved_and_doubled_force_and_threshold_flip_few_verdicts(sample):
-    base = _verdicts(sample, OPTIONS)
+def test_halved_and_doubled_force_and_threshold_flip_few_verdicts(sample, base_verdicts):
+    base = base_verdicts
     n = len(base)
     for change in (dict(test_force=0.5), dict(test_force=2.0), dict(hold_distance=0.005), dict(hold_distance=0.02)):
         changed = _verdicts(sample, OPTIONS.replace(**change))
@@ -126,9 +131,9 @@ def test_halved_and_doubled_force_and_threshold_flip_few_verdicts(sample):
         assert flips / n <= FLIP_SHARE_MAX, (change, base, changed)
 
 
-def test_removing_the_preload_changes_no_verdict(sample):
+def test_removing_the_preload_changes_no_verdict(sample, base_verdicts):
     """residual_grip 0 (no preload) against 0.05: the removal itself decides no verdict."""
-    assert _verdicts(sample, OPTIONS) == _verdicts(sample, OPTIONS.replace(residual_grip=0.05))
+    assert base_verdicts == _verdicts(sample, OPTIONS.replace(residual_grip=0.05))
 
 
 def test_grasp_trials_are_deterministic_and_independent_of_the_chunk(sample):
