@@ -1,4 +1,4 @@
-"""Rigid-body closure theory of a disc held by point contacts: the grasp test judged by theory.
+"""Rigid-body closure theory of a disc on point contacts: the grasp test (problem.md section 8) judged by theory.
 
 The object is a disc of radius r [l] with centre c; each contact i is a point
 p_i (shape (n, 2) [l]) and an inward unit normal n_i (shape (n, 2)): the
@@ -28,7 +28,10 @@ length scale and states it.
   mu > 0: a convex cone that holds that plane but not R^3 is a half-space
   bounded by it, whose plane must be positively spanned by cone edges of zero
   torque, and a rim contact's edges ``n +- mu t`` have torque ``-+ mu r``.
-  At mu = 0 it is form closure. (Tested on random sets.)
+  At mu = 0 it is form closure. (Tested on random sets.) Force closure
+  presumes that the grasp can press its contacts (an internal squeeze); a
+  hold without preload loads friction only where it is pushed in
+  (docs/grasp_theory.md).
 - A set of vectors positively spans R^d exactly when it has rank d and a
   strictly positive combination of it vanishes; the LP maximises the least
   weight ``w`` of a zero-sum combination of the unit vectors with weights
@@ -44,6 +47,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
 
 class Verdict(str, enum.Enum):
     """The rigid verdict of a contact set: form-closed, else force-closed at the given mu, else none.
