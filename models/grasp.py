@@ -75,14 +75,20 @@ class GraspOptions:
         directions: number of disturbance directions, evenly spaced from +x,
             integer in [12, 360]. Default 16 (the issue asks for at least 12; 16
             puts a direction on both axes and both diagonals).
-        residual_grip: share of the grip's preload kept when the fingers are welded
-            at their closed angles for the rigid hold, in [0, 1]. The grip is
-            stored in the soft contacts' penetration; each contact's rest distance
-            (its pair margin) is set to (1 - residual_grip) x its penetration at the
-            close, so it pushes with residual_grip x its closed force. Default 0: no
-            preload, and no gap (backing the fingers off instead opens a gap at
-            one contact of a finger that touches twice). 1 keeps the full grip,
-            which wedges the object by friction.
+        residual_grip: share of the grip's preload kept in the frictionless (form)
+            rigid hold, in [0, 1]. The fingers are welded at their closed angles,
+            where the grip is stored in the soft contacts' penetration; each
+            contact's rest distance (its pair margin) is set to (1 - share) x its
+            penetration at the close, so it pushes with share x its closed force.
+            Default 0: no preload and no gap (backing the fingers off instead opens
+            a gap at one contact of a finger that touches twice). Without friction
+            a preload resists nothing the normals cannot, so the form verdict does
+            not depend on it (tested against 1).
+        force_preload: the same share for the rigid hold with the scenario's mu,
+            in [0, 1]. Default 1: force closure is the contacts' ability to resist
+            any force once the fingers squeeze, and welded fingers squeeze only
+            with the force stored at the close; with no preload a welded pinch
+            lets a tangential pull through at any mu.
         test_force: the rigid hold's disturbance magnitude [grip_torque / l], in
             (0, 100]. Default 1: the order of the grip's own contact forces.
         hold_distance: the rigid hold holds in a direction when the centre moves
@@ -123,6 +129,7 @@ class GraspOptions:
     settle_time: float = 1.0
     directions: int = 16
     residual_grip: float = 0.0
+    force_preload: float = 1.0
     test_force: float = 1.0
     hold_distance: float = 0.01
     rigid_ramp_time: float = 0.5
@@ -146,8 +153,8 @@ class GraspOptions:
                   "release_distance": 1.0}
         for name, high in limits.items():
             object.__setattr__(self, name, _positive(name, getattr(self, name), 0.0, high))
-        object.__setattr__(self, "residual_grip", _positive("residual_grip", self.residual_grip, 0.0, 1.0,
-                                                            low_open=False))
+        for name in ("residual_grip", "force_preload"):
+            object.__setattr__(self, name, _positive(name, getattr(self, name), 0.0, 1.0, low_open=False))
 
     def replace(self, **changes) -> "GraspOptions":
         values = {f.name: getattr(self, f.name) for f in fields(self)}

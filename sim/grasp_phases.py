@@ -230,8 +230,9 @@ def _free_start(bt: _Batch, centres: np.ndarray) -> tuple[int, int, list[int]]:
 
 def rigid_hold(grasps: Sequence[Grasp], closed_theta, dists, centres, engine: EngineOptions,
                options: GraspOptions, frictionless: bool, nthread: int = 0):
-    """The rigid hold: fingers welded at closed_theta (n, 4), each contact's preload removed (dists: (n, 5)
-    closed contact distances in SENSORS order [l], positive or 0 where none), the object freed at centres
+    """The rigid hold: fingers welded at closed_theta (n, 4), each contact's preload kept at residual_grip
+    (frictionless) or force_preload (dists: (n, 5) closed contact distances in SENSORS order [l], positive or
+    0 where none), the object freed at centres
     (n, 2) and pushed by test_force (in grip_torque / l) ramped in every direction. Returns (the centre's
     largest displacement (n, directions) [l], errors per grasp)."""
     dirs = _directions(options)
@@ -239,7 +240,8 @@ def rigid_hold(grasps: Sequence[Grasp], closed_theta, dists, centres, engine: En
     models = []
     for g, th, ds in zip(grasps, closed_theta, dists):
         template = phase_model(g.design, g.r, g.scenario, engine, options, "rigid", 0.0 if frictionless else None)
-        models += [_welded(template, g.design, th, ds, options.residual_grip)] * nd
+        share = options.residual_grip if frictionless else options.force_preload
+        models += [_welded(template, g.design, th, ds, share)] * nd
     bt = _Batch(models, nthread)
     c = np.repeat(np.asarray(centres, dtype=float), nd, axis=0)
     ox, oy, us = _free_start(bt, c)

@@ -131,9 +131,23 @@ def test_halved_and_doubled_force_and_threshold_flip_few_verdicts(sample, base_v
         assert flips / n <= FLIP_SHARE_MAX, (change, base, changed)
 
 
-def test_removing_the_preload_changes_no_verdict(sample, base_verdicts):
-    """residual_grip 0 (no preload) against 0.05: the removal itself decides no verdict."""
-    assert base_verdicts == _verdicts(sample, OPTIONS.replace(residual_grip=0.05))
+def test_the_preload_changes_no_form_verdict(sample, base_verdicts):
+    """Without friction a stored grip resists nothing the normals cannot: residual_grip 0, 0.05 and 1 agree."""
+    form = [v is HoldVerdict.FORM for v in base_verdicts]
+    for share in (0.05, 1.0):
+        changed = _verdicts(sample, OPTIONS.replace(residual_grip=share))
+        assert [v is HoldVerdict.FORM for v in changed] == form, share
+
+
+def test_friction_holds_only_what_the_normals_hold_without_a_preload(sample, base_verdicts):
+    """Welded fingers squeeze only with the stored grip: with none, mu = 2 adds no direction to mu = 0."""
+    args = (sample["grasps"], sample["closed"], sample["dists"], sample["centres"], ENGINE)
+    free = OPTIONS.replace(force_preload=0.0)
+    d0, _ = phases.rigid_hold(*args, free, frictionless=True)
+    d1, _ = phases.rigid_hold(*args, free, frictionless=False)
+    np.testing.assert_array_equal(d0 < OPTIONS.hold_distance, d1 < OPTIONS.hold_distance)
+    # with the grip's preload, friction holds the captured grasps in every direction (issue 31's prototype)
+    assert sum(v is HoldVerdict.FORCE for v in base_verdicts) >= 3
 
 
 def test_grasp_trials_are_deterministic_and_independent_of_the_chunk(sample):
