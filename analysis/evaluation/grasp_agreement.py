@@ -30,8 +30,8 @@ CAUSES = {
     "near_degenerate": "the contact set is within the stated margin of a closure boundary (largest normal gap "
                        "near 180 deg, or mu near mu*)",
     "preload": "theory is force-closed, the engine let go, and only in directions that theory resists by "
-               "friction alone: friction on a welded contact needs a normal force that a hold without the grip's "
-               "preload (residual_grip = 0) must first build by displacement",
+               "friction alone: force closure presumes a squeeze, and welded fingers squeeze only with the "
+               "grip's preload kept in the hold with friction (GraspOptions.force_preload)",
     "threshold": "a direction on which engine and theory differ moved within a factor of the hold distance",
     "unexplained": "none of the above",
 }

@@ -7,7 +7,7 @@ correlation of the compliant strength with the Ferrari-Canny epsilon.
   closed state); :func:`score_critical_friction` scores what the engine found:
   the hold must let go at 0.8 mu* and hold at 1.25 mu*. Near mu* the cones
   barely hold the grasp's internal force, so the holds are run with the
-  grip's preload kept (``residual_grip`` > 0) and a test force well below it
+  grip's preload kept (``GraspOptions.force_preload`` > 0) and a test force well below it
   (docs/grasp_theory.md has the measurement).
 - :func:`strength_correlation`: Spearman's rho of the compliant hold's
   strength (the minimum over directions) with the Ferrari-Canny epsilon (or
