@@ -193,6 +193,8 @@ def force_closed(points, normals, centre, r: float, mu: float) -> Closure:
 
 def _in_cone(w, target) -> bool:
     """Whether the wrench ``target`` (3,) is a non-negative combination of the rows of w: one LP."""
+    if len(w) == 0:
+        return False
     from scipy.optimize import linprog
 
     res = linprog(np.zeros(len(w)), A_eq=w.T, b_eq=target, bounds=[(0.0, None)] * len(w), method="highs")
@@ -205,6 +207,8 @@ def _forces_without_torque(w) -> bool:
     A convex cone holds the plane exactly when it holds +-x and +-y: four
     independent combinations, solved as one block-diagonal LP.
     """
+    if len(w) == 0:
+        return False
     from scipy.optimize import linprog
 
     targets = ((1.0, 0.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, -1.0, 0.0))

@@ -167,6 +167,14 @@ def test_lp_force_closure_matches_nguyen_on_two_contacts_and_the_hull():
         assert (ferrari_canny(p, n, C, R, mu) > 0.0) is closed
 
 
+def test_no_contact_and_one_contact_close_nothing():
+    for p, n in (disc_contacts([], C, R), contacts(30.0)):
+        g = grasp_theory(p, n, C, R, 2.0)
+        assert g.verdict is Verdict.NONE and not g.forces_resisted and g.critical_mu == math.inf
+        assert g.ferrari_canny == 0.0 and g.force_ball == 0.0 and g.form_gap_rad == pytest.approx(2.0 * math.pi)
+    assert not directions_resisted(*disc_contacts([], C, R), C, R, 2.0, [0.0, 1.0]).any()
+
+
 def test_bad_inputs_name_the_problem():
     p, n = contacts(0.0, 120.0)
     with pytest.raises(ValueError, match="shape"):
