@@ -68,6 +68,12 @@ class GraspOptions:
             damping grip_torque / close_speed. Default 0.5: a free tip meets the
             object at about 1 l/s and dents it by about penetration_tol for a few
             contact time constants (only the settled state must stay within it).
+        close_response: the time constant of a close joint's speed [s], in (0, 1]:
+            its rotor inertia is close_response x grip_torque / close_speed. Default
+            0.05, twenty time steps: with the push model's inertia (a time constant
+            of about 1e-4 s, far below the 2.5e-3 s step) a sliding contact in the
+            close chatters and a third of the closes never came to rest. The closed
+            state is an equilibrium, which inertia does not move.
         close_time: how long grip_torque is applied [s], in (0, 60]. Default 5:
             a joint that meets nothing turns 2.5 rad, and link 2 twice that.
         settle_time: time added to the close before the closed state is read [s],
@@ -84,11 +90,15 @@ class GraspOptions:
             a gap at one contact of a finger that touches twice). Without friction
             a preload resists nothing the normals cannot, so the form verdict does
             not depend on it (tested against 1).
-        force_preload: the same share for the rigid hold with the scenario's mu,
-            in [0, 1]. Default 1: force closure is the contacts' ability to resist
-            any force once the fingers squeeze, and welded fingers squeeze only
-            with the force stored at the close; with no preload a welded pinch
-            lets a tangential pull through at any mu.
+        force_preload: the preload of the rigid hold with the scenario's mu, as a
+            multiple of the grip stored at the close, in [0, 100] (above 1 the
+            contacts' rest distance lies deeper than their closed penetration).
+            Default 10. Force closure is the friction cones' ability to resist any
+            force once the fingers squeeze hard enough; welded fingers squeeze only
+            with a stored force, so the hold squeezes an order above test_force and
+            its verdict is the cones', not the grip's size (measured on a sample of
+            16 grasps: at 10, halving or doubling test_force flips no verdict; at 1,
+            halving flips 2; at 0, friction holds exactly what the normals hold).
         test_force: the rigid hold's disturbance magnitude [grip_torque / l], in
             (0, 100]. Default 1: the order of the grip's own contact forces.
         hold_distance: the rigid hold holds in a direction when the centre moves
@@ -129,7 +139,7 @@ class GraspOptions:
     settle_time: float = 1.0
     directions: int = 16
     residual_grip: float = 0.0
-    force_preload: float = 1.0
+    force_preload: float = 10.0
     test_force: float = 1.0
     hold_distance: float = 0.01
     rigid_ramp_time: float = 0.5
@@ -141,6 +151,7 @@ class GraspOptions:
     close_speed: float = 0.5
     object_damping: float = 0.1
     release_distance: float = 0.05
+    close_response: float = 0.05
 
     def __post_init__(self):
         d = self.directions
@@ -150,11 +161,13 @@ class GraspOptions:
                   "test_force": 100.0, "hold_distance": 0.5, "rigid_ramp_time": 60.0, "rigid_hold_time": 60.0,
                   "max_force": 100.0, "force_rate": 100.0, "escape_distance": 10.0, "object_mass": 10.0,
                   "close_speed": 10.0, "object_damping": 10.0,
-                  "release_distance": 1.0}
+                  "release_distance": 1.0, "close_response": 1.0}
         for name, high in limits.items():
             object.__setattr__(self, name, _positive(name, getattr(self, name), 0.0, high))
-        for name in ("residual_grip", "force_preload"):
-            object.__setattr__(self, name, _positive(name, getattr(self, name), 0.0, 1.0, low_open=False))
+        object.__setattr__(self, "residual_grip", _positive("residual_grip", self.residual_grip, 0.0, 1.0,
+                                                            low_open=False))
+        object.__setattr__(self, "force_preload", _positive("force_preload", self.force_preload, 0.0, 100.0,
+                                                            low_open=False))
 
     def replace(self, **changes) -> "GraspOptions":
         values = {f.name: getattr(self, f.name) for f in fields(self)}

@@ -99,13 +99,16 @@ def _add_joint_motors(spec: mujoco.MjSpec, design: FingerDesign) -> None:
 
 
 def _torque_source(spec: mujoco.MjSpec, grasp: GraspOptions) -> None:
-    """The close's finger joints: no spring (the series actuator winds it to keep grip_torque on the link), and
-    damping grip_torque / close_speed, so that a joint driven by grip_torque turns freely at close_speed."""
+    """The close's finger joints: no spring (the series actuator winds it to keep grip_torque on the link),
+    damping grip_torque / close_speed, so that a joint driven by grip_torque turns freely at close_speed, and a
+    rotor inertia that gives the joint's speed the time constant close_response."""
     for f in FINGERS:
         for j in (1, 2):
             joint = spec.joint(f"{f.value}_joint{j}")
             joint.stiffness = [0.0, 0.0, 0.0]
-            joint.damping = [grasp.grip_torque / grasp.close_speed, 0.0, 0.0]
+            damping = grasp.grip_torque / grasp.close_speed
+            joint.damping = [damping, 0.0, 0.0]
+            joint.armature = damping * grasp.close_response
 
 
 def _free_object(spec: mujoco.MjSpec, r: float, grasp: GraspOptions) -> None:

@@ -233,8 +233,9 @@ def rigid_hold(grasps: Sequence[Grasp], closed_theta, dists, centres, engine: En
     """The rigid hold: fingers welded at closed_theta (n, 4), each contact's preload kept at residual_grip
     (frictionless) or force_preload (dists: (n, 5) closed contact distances in SENSORS order [l], positive or
     0 where none), the object freed at centres
-    (n, 2) and pushed by test_force (in grip_torque / l) ramped in every direction. Returns (the centre's
-    largest displacement (n, directions) [l], errors per grasp)."""
+    (n, 2), left to settle for rigid_hold_time, then pushed by test_force (in grip_torque / l) ramped in every
+    direction. Returns (the centre's largest displacement (n, directions) [l]: the settling drift, or the
+    displacement from the settled place under the force, whichever is larger; errors per grasp)."""
     dirs = _directions(options)
     nd = len(dirs)
     models = []
@@ -247,14 +248,18 @@ def rigid_hold(grasps: Sequence[Grasp], closed_theta, dists, centres, engine: En
     ox, oy, us = _free_start(bt, c)
     bt.b.forward(bt.ids)
     force = options.test_force * options.grip_torque * np.tile(dirs, (len(grasps), 1))
-    ramp = _ramp_steps(options.rigid_ramp_time, engine)
-    total = ramp + _ramp_steps(options.rigid_hold_time, engine)
-    moved = np.zeros(bt.n)
     active = np.ones(bt.n, dtype=bool)
-    for s in range(total):
+    # the fixed object's contact forces need not balance: freed with a preload, it first settles where they do
+    # (a drift beyond hold_distance is a grasp that cannot hold itself: held in no direction)
+    for s in range(_ramp_steps(options.rigid_hold_time, engine)):
+        bt.step(active)
+    settled = np.stack([bt.qpos[:, ox], bt.qpos[:, oy]], axis=1)
+    moved = np.hypot(settled[:, 0] - c[:, 0], settled[:, 1] - c[:, 1])
+    ramp = _ramp_steps(options.rigid_ramp_time, engine)
+    for s in range(ramp + _ramp_steps(options.rigid_hold_time, engine)):
         bt.ctrl[:, us] = force * min(1.0, (s + 1) / ramp)
         bt.step(active)
-        moved = np.maximum(moved, np.hypot(bt.qpos[:, ox] - c[:, 0], bt.qpos[:, oy] - c[:, 1]))
+        moved = np.maximum(moved, np.hypot(bt.qpos[:, ox] - settled[:, 0], bt.qpos[:, oy] - settled[:, 1]))
     return moved.reshape(len(grasps), nd), _per_grasp(bt.error, nd)
 
 
