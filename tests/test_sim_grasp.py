@@ -140,7 +140,8 @@ def test_the_preload_changes_no_form_verdict(sample, base_verdicts):
 
 
 def test_friction_holds_only_what_the_normals_hold_without_a_preload(sample, base_verdicts):
-    """Welded fingers squeeze only with the stored grip: with none, mu = 2 adds no direction to mu = 0."""
+    """Welded fingers squeeze only with a stored grip: with none, mu = 2 adds no direction to mu = 0 on this
+    sample (where the push's own geometry wedges the object it can: 10/25 at xc 0.4, problem.md section 8.6)."""
     args = (sample["grasps"], sample["closed"], sample["dists"], sample["centres"], ENGINE)
     free = OPTIONS.replace(force_preload=0.0)
     d0, _ = phases.rigid_hold(*args, free, frictionless=True)
