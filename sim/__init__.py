@@ -11,10 +11,10 @@ from compliant_grasp.models import EngineOptions
 
 from .api import run_trial, run_trials, xc_max
 from .driver import BACKEND
-from .grasp import grasp_trial, grasp_trials
+from .grasp import grasp_code_version, grasp_trial, grasp_trials
 from .model import RESULT_SOURCES, code_version
 
 DEFAULT_OPTIONS = EngineOptions()
 
-__all__ = ["BACKEND", "DEFAULT_OPTIONS", "RESULT_SOURCES", "code_version", "grasp_trial", "grasp_trials", "run_trial", "run_trials",
-           "xc_max"]
+__all__ = ["BACKEND", "DEFAULT_OPTIONS", "RESULT_SOURCES", "code_version", "grasp_code_version", "grasp_trial",
+           "grasp_trials", "run_trial", "run_trials", "xc_max"]

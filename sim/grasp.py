@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Iterator
+from pathlib import Path
 
 import numpy as np
 
@@ -21,13 +22,23 @@ from compliant_grasp.models import (
     FingersOption, GraspObject, GraspOptions, GraspResult, HoldResult, Link1Policy, ParameterError, Scenario, Status,
     TrialResult, TWO_POINT, verdict_of,
 )
+from compliant_grasp.models import source_version
 from compliant_grasp.models.mjcf import start_height
 
 from . import driver
 from .detect import TIP_TOL
 from .grasp_phases import FINGERS, SENSORS, Grasp, at_range, close, compliant_hold, push_to_stop, rigid_hold
+from .model import RESULT_SOURCES
 
 CHUNK = 32  # grasps per batch of each phase (the holds run 3 x directions simulations per grasp)
+_HERE = Path(__file__).resolve().parent
+# the files that decide a grasp result, beside the push's (models/ is part of every source version)
+GRASP_SOURCES = RESULT_SOURCES + (_HERE / "grasp.py", _HERE / "grasp_phases.py")
+
+
+def grasp_code_version() -> str:
+    """The version to store with every grasp result: the package version and a hash of GRASP_SOURCES."""
+    return source_version(GRASP_SOURCES)
 
 
 def _grasps_of(trial: TrialResult, engine: EngineOptions) -> list[tuple[Finger, Grasp]]:

@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 from mujoco import batch as mjbatch
 
-from compliant_grasp.models import EngineOptions, Finger, FingerDesign, GraspObject, GraspOptions, Scenario
+from compliant_grasp.models import EngineOptions, FingerDesign, GraspObject, GraspOptions, Scenario
 from compliant_grasp.models.grasp_mjcf import FINGERS, FOLD_MIN, grasp_model, link_quats
 from compliant_grasp.models.mjcf import build_model
 
@@ -318,5 +318,5 @@ def at_range(design: FingerDesign, theta: np.ndarray, tol: float) -> tuple[bool,
     return out[0], out[1]
 
 
-__all__ = ["Finger", "Grasp", "JOINTS", "SENSORS", "at_range", "close", "compliant_hold", "push_to_stop",
+__all__ = ["Grasp", "JOINTS", "SENSORS", "at_range", "close", "compliant_hold", "push_to_stop",
            "rigid_hold"]

@@ -1,6 +1,5 @@
 """The grasp video (problem.md section 8): push, close and hold, the disturbance drawn red; render --grasp."""
 
-import numpy as np
 import pytest
 
 from compliant_grasp.analysis.cli.main import main
