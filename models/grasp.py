@@ -74,6 +74,10 @@ class GraspOptions:
             of about 1e-4 s, far below the 2.5e-3 s step) a sliding contact in the
             close chatters and a third of the closes never came to rest. The closed
             state is an equilibrium, which inertia does not move.
+        hold_mu: the friction coefficient of the rigid hold with friction, in [0, 10],
+            or None (default) for the scenario's mu. The push and the close always
+            use the scenario's mu; this lets the critical-friction test hold the
+            same closed grasp at 0.8 and 1.25 times its critical mu.
         close_time: how long grip_torque is applied [s], in (0, 60]. Default 5:
             a joint that meets nothing turns 2.5 rad, and link 2 twice that.
         settle_time: time added to the close before the closed state is read [s],
@@ -91,14 +95,17 @@ class GraspOptions:
             a preload resists nothing the normals cannot, so the form verdict does
             not depend on it (tested against 1).
         force_preload: the preload of the rigid hold with the scenario's mu, as a
-            multiple of the grip stored at the close, in [0, 100] (above 1 the
+            multiple of the grip stored at the close, in [0, 1000] (above 1 the
             contacts' rest distance lies deeper than their closed penetration).
-            Default 10. Force closure is the friction cones' ability to resist any
-            force once the fingers squeeze hard enough; welded fingers squeeze only
-            with a stored force, so the hold squeezes an order above test_force and
-            its verdict is the cones', not the grip's size (measured on a sample of
-            16 grasps: at 10, halving or doubling test_force flips no verdict; at 1,
-            halving flips 2; at 0, friction holds exactly what the normals hold).
+            Default 100. Force closure is the friction cones' ability to resist
+            any force once the fingers squeeze hard enough; welded fingers squeeze
+            only with a stored force, and the squeeze a force needs grows without
+            bound as mu falls to the grasp's critical friction mu*. At 100 the
+            closed grasps of the sample (problem.md section 8.6) hold at 1.25 mu*
+            and let go at 0.8 mu*, as theory says (at 10 they held only from about
+            4 mu*; at 1 the verdict depends on test_force; at 0 friction holds
+            what the normals hold). The stored forces act through penetrations
+            near 1e-3 l, below hold_distance.
         test_force: the rigid hold's disturbance magnitude [grip_torque / l], in
             (0, 100]. Default 1: the order of the grip's own contact forces.
         hold_distance: the rigid hold holds in a direction when the centre moves
@@ -139,7 +146,7 @@ class GraspOptions:
     settle_time: float = 1.0
     directions: int = 16
     residual_grip: float = 0.0
-    force_preload: float = 10.0
+    force_preload: float = 100.0
     test_force: float = 1.0
     hold_distance: float = 0.01
     rigid_ramp_time: float = 0.5
@@ -152,6 +159,7 @@ class GraspOptions:
     object_damping: float = 0.1
     release_distance: float = 0.05
     close_response: float = 0.05
+    hold_mu: float | None = None
 
     def __post_init__(self):
         d = self.directions
@@ -164,9 +172,11 @@ class GraspOptions:
                   "release_distance": 1.0, "close_response": 1.0}
         for name, high in limits.items():
             object.__setattr__(self, name, _positive(name, getattr(self, name), 0.0, high))
+        if self.hold_mu is not None:
+            object.__setattr__(self, "hold_mu", _positive("hold_mu", self.hold_mu, 0.0, 10.0, low_open=False))
         object.__setattr__(self, "residual_grip", _positive("residual_grip", self.residual_grip, 0.0, 1.0,
                                                             low_open=False))
-        object.__setattr__(self, "force_preload", _positive("force_preload", self.force_preload, 0.0, 100.0,
+        object.__setattr__(self, "force_preload", _positive("force_preload", self.force_preload, 0.0, 1000.0,
                                                             low_open=False))
 
     def replace(self, **changes) -> "GraspOptions":

@@ -205,14 +205,16 @@ def _directions(options: GraspOptions) -> np.ndarray:
 
 
 def _welded(template: mujoco.MjModel, design: FingerDesign, theta: np.ndarray, dists: np.ndarray,
-            residual: float) -> mujoco.MjModel:
+            residual: float, hold_distance: float) -> mujoco.MjModel:
     """A copy of a rigid-phase model with both fingers welded at deflections theta (JOINTS order) and the grip's
     preload removed: each contact pair's rest distance (its margin) is (1 - residual) x its closed penetration,
     so at the welded state a contact carries residual x its stored force and no gap opens."""
     m = copy.copy(template)
     for name, dist in zip(SENSORS, dists):
         pair = m.pair(name.replace("_contact", "_object")).id
-        m.pair_margin[pair] = (1.0 - residual) * min(0.0, float(dist))
+        # above a share of 1 the rest distance lies outside the touching surface; capped at a tenth of
+        # hold_distance, so that a strongly loaded contact's squeeze cannot itself move the object that far
+        m.pair_margin[pair] = min((1.0 - residual) * min(0.0, float(dist)), hold_distance / 10.0)
     for f, (t1, t2) in zip(FINGERS, (theta[0:2], theta[2:4])):
         q1, q2 = link_quats(design, float(t1), float(t2))
         m.body_quat[m.body(f"{f.value}_link1").id] = q1
@@ -240,9 +242,10 @@ def rigid_hold(grasps: Sequence[Grasp], closed_theta, dists, centres, engine: En
     nd = len(dirs)
     models = []
     for g, th, ds in zip(grasps, closed_theta, dists):
-        template = phase_model(g.design, g.r, g.scenario, engine, options, "rigid", 0.0 if frictionless else None)
+        template = phase_model(g.design, g.r, g.scenario, engine, options, "rigid",
+                               0.0 if frictionless else options.hold_mu)
         share = options.residual_grip if frictionless else options.force_preload
-        models += [_welded(template, g.design, th, ds, share)] * nd
+        models += [_welded(template, g.design, th, ds, share, options.hold_distance)] * nd
     bt = _Batch(models, nthread)
     c = np.repeat(np.asarray(centres, dtype=float), nd, axis=0)
     ox, oy, us = _free_start(bt, c)
