@@ -20,6 +20,7 @@ from compliant_grasp.models import (
 from compliant_grasp.models.mjcf import write_model
 from compliant_grasp.videos import render_gallery, render_trial
 
+from .grasp_commands import cmd_render_grasp, cmd_trial_grasp
 from .parser import BACKENDS
 from .tables import trial_text, xcmax_text
 
@@ -55,6 +56,8 @@ _backend = backend_module  # the module of a --backend name: both take the same 
 
 def cmd_trial(args):
     design, scenario = _params(args)
+    if getattr(args, "grasp", False):
+        return cmd_trial_grasp(args, design, scenario)
     result = _backend(args.backend).run_trial(
         design, GraspObject(args.r, args.xc), scenario, reading=args.closure, fingers=args.fingers)
     print(json.dumps(result.to_json(), default=str) if args.json else trial_text(result))
@@ -105,6 +108,8 @@ def cmd_render(args):
     if missing:
         raise ParameterError(f"{', '.join(missing)} required unless --gallery is given")
     design, scenario = _params(args)
+    if args.grasp:
+        return cmd_render_grasp(args, design, scenario)
     out = render_trial(design, GraspObject(args.r, args.xc), args.output, scenario, reading=args.closure,
                        fingers=args.fingers, **kw)
     print(f"{out.path}: {out.frames} frames {out.width}x{out.height} at {out.fps:g} fps in {out.seconds:.1f} s; "

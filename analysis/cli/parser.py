@@ -17,6 +17,7 @@ from compliant_grasp.models import (
     SCAN_KINDS, ClosureReading, EngineScan, FingersOption, JamRule, Link1Policy, ParameterError, package_version,
 )
 
+from .grasp_commands import add_grasp_arguments
 from .sample_commands import add_parser as add_samples_parser
 
 BACKENDS = ("analytic", "engine")
@@ -152,7 +153,7 @@ def _closure(text):
             b = math.nan
         if not (math.isfinite(b) and 0.0 <= b <= 90.0):
             raise argparse.ArgumentTypeError(f"{text!r} is out of range; valid: two_point, equator, beta_min=B "
-                                             f"(0 <= B <= 90 deg)")
+                                             f"(0 <= B <= 90 deg), force")
     try:
         return ClosureReading.parse(text)
     except ParameterError as e:
@@ -196,7 +197,8 @@ BACKEND_HELP = "analytic: the quasi-static solver | engine: MuJoCo"
 def _add_readings(p):
     p.add_argument("--backend", choices=BACKENDS, default="analytic", help=BACKEND_HELP)
     p.add_argument("--closure", type=_closure, default=ClosureReading(None),
-                   help="two_point (default) | equator | beta_min=B (B in deg)")
+                   help="two_point (default) | equator | beta_min=B (B in deg) | force (friction-cone closure of the "
+                        "contacts and their mirror at the scenario's mu)")
     p.add_argument("--link1-policy", type=_choice_of(Link1Policy, "link1_policy"), default=Link1Policy.PUSH,
                    help="push (default) | actuate")
     p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT,
@@ -290,6 +292,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("trial", help="run one trial (both fingers) with one backend")
     _add_design(p)
     _add_readings(p)
+    add_grasp_arguments(p)
 
     p = sub.add_parser("xcmax", help="scan xc from outside in for the workspace (xc)max of one design")
     _add_design(p, xc=False)
@@ -338,6 +341,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help=LINK1_HELP)
     p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT,
                    help=FINGERS_HELP)
+    add_grasp_arguments(p)
 
     p = sub.add_parser("optimum", help="the continuous design optimum per panel (analytic, confirmed in the engine)")
     p.add_argument("--k-ratio", type=k_ratios, default=(0.1, 1.0, 10.0),
