@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import replace
 
 from compliant_grasp.models import (
@@ -14,12 +14,16 @@ from compliant_grasp.models.backend import Spec
 from . import driver
 
 SCAN_CHUNK = 8  # xc values simulated together by xc_max: a scan usually ends within the first few
+# runs (specs, options) on one batch, yielding groups of finished trials: the C driver's, or another
+# implementation's (sim.mjwarp)
+TrialRunner = Callable[..., Iterator[list[TrialResult]]]
 
 
 def run_trial(design: FingerDesign, obj: GraspObject, scenario: Scenario, reading: ClosureReading = TWO_POINT,
-              fingers: FingersOption = FingersOption.INDEPENDENT, options: EngineOptions | None = None) -> TrialResult:
+              fingers: FingersOption = FingersOption.INDEPENDENT, options: EngineOptions | None = None,
+              *, trials: TrialRunner = driver.run_trials) -> TrialResult:
     """Both fingers' pushes of one trial in the engine, on one thread."""
-    (result,) = [t for group in driver.run_trials([(design, obj, scenario)], options, nthread=1) for t in group]
+    (result,) = [t for group in trials([(design, obj, scenario)], options, nthread=1) for t in group]
     return replace(result, reading=ClosureReading.parse(reading), fingers=FingersOption.parse(fingers))
 
 
@@ -32,7 +36,7 @@ def run_trials(specs: Iterable[Spec], options: EngineOptions | None = None,
 
 def xc_max(design: FingerDesign, r: float, scenario: Scenario, reading: ClosureReading = TWO_POINT,
            fingers: FingersOption = FingersOption.INDEPENDENT, options: EngineOptions | None = None,
-           step: float = 0.01) -> XcMax:
+           step: float = 0.01, *, trials: TrialRunner = driver.run_trials) -> XcMax:
     """The engine's (xc)max: xc scanned from outside in, SCAN_CHUNK values per batch, to the first success."""
     reading, fingers = ClosureReading.parse(reading), FingersOption.parse(fingers)
     xcs = list(xc_scan(design, r, step))
@@ -40,7 +44,7 @@ def xc_max(design: FingerDesign, r: float, scenario: Scenario, reading: ClosureR
     for start in range(0, len(xcs), SCAN_CHUNK):
         part = xcs[start:start + SCAN_CHUNK]
         specs = [(design, GraspObject(r, float(x)), scenario) for x in part]
-        results = {t.obj.xc: t for g in driver.run_trials(specs, options) for t in g}
+        results = {t.obj.xc: t for g in trials(specs, options) for t in g}
         for x in part:
             done.append(x)
             outcomes.append(results[float(x)].outcome_under(reading, fingers)[0])

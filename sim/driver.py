@@ -54,7 +54,7 @@ from __future__ import annotations
 import collections
 import itertools
 import math
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 
 import mujoco
@@ -79,6 +79,10 @@ PATH_ROWS = 2000  # recorded path points per push, at most
 SNAP_ROWS = 16  # recorded snaps per push, at most
 MAX_SIMS = 2048  # simulations per batch
 REFILL_SHARE = 32  # refill when 1/REFILL_SHARE of the slots (or every waiting push) are free
+# makes the simulations of a batch from (template model, slots, threads): mujoco.batch.Batch by default; another
+# engine implementation gives an object with the same interface (set_models, reset, forward, bind, warning, step,
+# error), so that loading, detection and results stay this module's
+BatchFactory = Callable[[mujoco.MjModel, int, int], object]
 
 
 @dataclass
@@ -108,10 +112,14 @@ class _Slots:
     slot, its neighbours or the thread count (bit-identical to a plain loop, tested).
     """
 
-    def __init__(self, nsim: int, template: mujoco.MjModel, engine: EngineOptions, nthread: int, plain: bool = False):
+    def __init__(self, nsim: int, template: mujoco.MjModel, engine: EngineOptions, nthread: int, plain: bool = False,
+                 batch: BatchFactory | None = None):
         self.engine = engine
         lay = self.lay = layout(template)
-        self.batch = _PlainData(template) if plain else mjbatch.Batch(template, nsim, nthread)
+        if batch is not None:
+            self.batch = batch(template, nsim, nthread)
+        else:
+            self.batch = _PlainData(template) if plain else mjbatch.Batch(template, nsim, nthread)
         self.models = [template] * nsim
         self.pushes: list[_Push | None] = [None] * nsim
         b = self.batch
@@ -302,7 +310,8 @@ def _pushes_of(t: int, spec: Spec, engine: EngineOptions) -> tuple[list[_Push], 
 
 
 def run_trials(specs: Iterable[Spec] | TrialQueue, engine: EngineOptions | None = None, nthread: int = 0,
-               max_sims: int = MAX_SIMS, plain: bool = False, stats: dict | None = None) -> Iterator[list[TrialResult]]:
+               max_sims: int = MAX_SIMS, plain: bool = False, stats: dict | None = None,
+               batch: BatchFactory | None = None, backend: str = BACKEND) -> Iterator[list[TrialResult]]:
     """Run trials on one batch of slots; yield each group of trials as soon as both their pushes have ended.
 
     specs: (design, object, scenario) triples, or a TrialQueue, read as slots
@@ -311,6 +320,8 @@ def run_trials(specs: Iterable[Spec] | TrialQueue, engine: EngineOptions | None 
         threads (0: all CPUs).
     max_sims: batch slots; a slot takes the next push as soon as its push ends.
     plain: run each push alone in a Python loop over mj_step instead (the reference).
+    batch, backend: another engine implementation's batch (see BatchFactory) and the backend
+        name its results carry (default: MuJoCo's C engine, ``BACKEND``).
     stats: if given, ``stats['steps']`` accumulates the substeps simulated,
         ``stats['capacity']`` the substeps a full batch would have simulated in
         the same control steps, and, where the caller put a dict at
@@ -333,7 +344,7 @@ def run_trials(specs: Iterable[Spec] | TrialQueue, engine: EngineOptions | None 
     def made(t: int) -> TrialResult:
         design, obj, scenario = trials.pop(t)
         done = results.pop(t)
-        return TrialResult(BACKEND, design, obj, scenario, done[Finger.RIGHT], done[Finger.LEFT])
+        return TrialResult(backend, design, obj, scenario, done[Finger.RIGHT], done[Finger.LEFT])
 
     def pull(room: int) -> list[TrialResult]:
         """Read trials until room pushes wait (or the queue is empty); return the trials geometry decides."""
@@ -362,7 +373,7 @@ def run_trials(specs: Iterable[Spec] | TrialQueue, engine: EngineOptions | None 
             return
         if slots is None:
             p = waiting[0]
-            slots = _Slots(size, finger_model(p.design, p.r, p.scenario, engine), engine, nthread, plain=plain)
+            slots = _Slots(size, finger_model(p.design, p.r, p.scenario, engine), engine, nthread, plain=plain, batch=batch)
             free = slots.free()
         running = size - free.size
         # slots are refilled a few dozen at a time (each refill hands the batch every slot's model), or with

@@ -6,6 +6,7 @@ import json
 import sys
 
 from compliant_grasp import sim
+from compliant_grasp.sim import mjwarp
 from compliant_grasp.analysis import solver
 from pathlib import Path
 
@@ -52,14 +53,14 @@ def cmd_model(args):
 _BACKENDS = {solver.BACKEND: solver, sim.BACKEND: sim}  # both implement models.Backend
 
 
-def _backend(name: str):
-    """The backend module of a name (``--backend``): both take the same arguments."""
-    return _BACKENDS[name]
+def _backend(name: str, engine_impl: str = "c"):
+    """The backend module of a name (``--backend``, the engine's ``--engine-impl``): all take the same arguments."""
+    return mjwarp if name == sim.BACKEND and engine_impl == "mjwarp" else _BACKENDS[name]
 
 
 def cmd_trial(args):
     design, scenario = _params(args)
-    result = _backend(args.backend).run_trial(
+    result = _backend(args.backend, args.engine_impl).run_trial(
         design, GraspObject(args.r, args.xc), scenario, reading=args.closure, fingers=args.fingers)
     _print(result.to_json(), args.json)
     return 0 if result.status is Status.OK else 1
@@ -67,9 +68,10 @@ def cmd_trial(args):
 
 def cmd_xcmax(args):
     design, scenario = _params(args)
-    scan = _backend(args.backend).xc_max(design, args.r, scenario, reading=args.closure, fingers=args.fingers)
+    backend = _backend(args.backend, args.engine_impl)
+    scan = backend.xc_max(design, args.r, scenario, reading=args.closure, fingers=args.fingers)
     out = {
-        "backend": args.backend,
+        "backend": backend.BACKEND,
         "xc_max": scan.xc_max,
         "outcome_beyond": scan.outcome_beyond.value if scan.outcome_beyond is not None else None,
         "closure": args.closure.name, "link1_policy": scenario.link1_policy.value, "fingers": args.fingers.value,
@@ -127,7 +129,7 @@ def cmd_sweep(args):
     with make_executor(args.executor, args.ray_address, args.ray_cpus, args.ray_task_trials,
                        args.ray_task_cpus) as executor:
         summaries = run_sweeps(grid, backends, policies, args.store, executor=executor, jam_rule=args.jam_rule,
-                               engine_scan=_engine_scan(args))
+                               engine_scan=_engine_scan(args), engine_impl=args.engine_impl)
         sys.stderr.write(executor.line() + "\n")
     return 1 if any(s.errors for s in summaries) else 0
 

@@ -12,7 +12,8 @@ from __future__ import annotations
 import sys
 
 from compliant_grasp.analysis.store import StoreError
-from compliant_grasp.models import CompliantGraspError, ParameterError
+from compliant_grasp.models import CompliantGraspError, MissingDependencyError, ParameterError
+from compliant_grasp.sim import mjwarp
 
 from . import commands, sample_commands, study_commands
 from .parser import build_parser
@@ -40,8 +41,10 @@ def main(argv=None) -> int:
     try:
         if None not in (getattr(args, "phi1", None), getattr(args, "phi2", None)):
             commands._params(args)  # validate the design before any work, for every command
+        if getattr(args, "engine_impl", "c") == "mjwarp":
+            mjwarp.require()  # one line naming the install command, before any work
         rc = COMMANDS[args.command](args)
-    except (ParameterError, StoreError) as e:
+    except (ParameterError, StoreError, MissingDependencyError) as e:
         sys.stderr.write(f"compliant-grasp {args.command}: error: {e}\n")
         return 2
     except OSError as e:  # a file this command reads or writes; outputs are renamed into place only when whole

@@ -152,8 +152,15 @@ def _add_jam_rule(p):
                         "(the push ends jammed)")
 
 
+def _add_engine_impl(p):
+    p.add_argument("--engine-impl", choices=("c", "mjwarp"), default="c",
+                   help="the engine's implementation: c (default: MuJoCo's C engine) | mjwarp (MuJoCo Warp, float32, "
+                        "on a GPU where there is one; needs the [warp] extra); stored and reported as its own backend")
+
+
 def _add_readings(p):
     p.add_argument("--backend", choices=BACKENDS, default="analytic")
+    _add_engine_impl(p)
     p.add_argument("--closure", type=_closure, default=ClosureReading(None),
                    help="two_point (default) | equator | beta_min=B (B in deg)")
     p.add_argument("--link1-policy", type=_choice_of(Link1Policy, "link1_policy"), default=Link1Policy.PUSH,
@@ -255,6 +262,7 @@ def build_parser() -> argparse.ArgumentParser:
         p = sub.add_parser(name, help=text)
         if name == "sweep":
             p.add_argument("--backend", choices=BACKENDS + ("both",), default="both")
+            _add_engine_impl(p)
             _add_sweep_grid(p)
             _add_executor(p)
         p.add_argument("--store", default="results/results.sqlite", help="SQLite result store")
@@ -321,8 +329,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="SQLite result store (default: its own, so that no setting reloads the main sweep's rows)")
     p.add_argument("-o", "--output", default="results/sensitivity.json", help="JSON output (the report reads it)")
 
-    p = sub.add_parser("study", help="the friction study or the width-normalised workspace (analytic, via the store)")
-    p.add_argument("which", choices=("friction", "width"))
+    p = sub.add_parser("study", help="the friction study or the width-normalised workspace (analytic, via the store); "
+                                     "engines: MJWarp against the C engine and the analytic solver (stored sweeps)")
+    p.add_argument("which", choices=("friction", "width", "engines"))
+    p.add_argument("--xc-step", type=xc_step, default=0.01, help="engines: the sweeps' xc step [l] (default 0.01)")
     p.add_argument("--phi-step", type=phi_step, default=10.0,
                    help="phi1, phi2 grid step [deg], >= 1, dividing 90 (default 10)")
     p.add_argument("--mu", type=frictions, default=(0.2, 0.5, 1.0, 2.0),
@@ -337,6 +347,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="analytic: the solver's speed; engine: simulation steps per second; scan: the engine's "
                         "single-speed and multi-fidelity scans over the grid given by the sweep's grid flags")
     p.add_argument("--json", action="store_true")
+    _add_engine_impl(p)
+    p.add_argument("--batch", type=count(1, 65536), default=None,
+                   help="engine on mjwarp: worlds stepped together (default: 512 on the CPU, 2048 on a GPU)")
     _add_grid(p)
     _add_fast_speed(p)
     p.add_argument("--workers", type=count(1, 256), default=None, help="analytic: processes, 1..256 (default: the CPU count)")

@@ -9,6 +9,7 @@ from compliant_grasp.analysis.report.figures import convergence_figure
 from compliant_grasp.analysis.solver.bench import bench as analytic_bench
 from compliant_grasp.analysis.store import ResultStore, write_text_atomic
 from compliant_grasp.analysis.studies.engine_settings import settings as sensitivity_settings
+from compliant_grasp.analysis.studies.implementations import compare_implementations
 from compliant_grasp.analysis.studies import (
     DEFAULT_READINGS, SUBSETS, OptimumSettings, bench_scan, certify_settings, friction_study, optimum_study,
     sensitivity, width_study, write_json, write_studies,
@@ -16,11 +17,24 @@ from compliant_grasp.analysis.studies import (
 from compliant_grasp.models import EngineOptions, EngineScan, ParameterError, Scenario, SweepGrid
 from compliant_grasp.sim import convergence as engine_convergence
 from compliant_grasp.sim.bench import bench as engine_bench
+from compliant_grasp.sim.mjwarp.bench import bench as mjwarp_bench
 
 from .commands import _print
 
-def _bench_engine(args):
+def _study_engines(args):
+    grid = SweepGrid(phi_step_deg=args.phi_step, xc_step=args.xc_step)
+    with ResultStore(args.store, readonly=True) as store:
+        study = compare_implementations(store, grid, args.closure, args.fingers)
+    out = Path(args.output or "results/engines.json")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(out, json.dumps(study, indent=1))
+    print(out)
 
+
+def _bench_engine(args):
+    if args.engine_impl == "mjwarp":
+        _print(mjwarp_bench(batch=args.batch), args.json)
+        return
     _print(engine_bench(repeats=args.repeats), args.json)
 
 
@@ -140,6 +154,8 @@ def cmd_sensitivity(args):
 def cmd_study(args):
 
     grid = SweepGrid(phi_step_deg=args.phi_step)
+    if args.which == "engines":
+        return _study_engines(args)
     with ResultStore(args.store) as store:
         if args.which == "friction":
             study = friction_study(store, grid, args.mu, args.closure, args.fingers)

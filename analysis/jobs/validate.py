@@ -35,8 +35,8 @@ from compliant_grasp.videos import render_gallery
 BACKENDS = ("analytic", "engine")
 
 
-def _runner(backend: str):
-    return analytic_runner() if backend == "analytic" else engine_runner()
+def _runner(backend: str, engine_impl: str = "c"):
+    return analytic_runner() if backend == "analytic" else engine_runner(impl=engine_impl)
 
 
 def warm_solver() -> None:
@@ -53,7 +53,7 @@ def warm_solver() -> None:
 
 def run_sweeps(grid: SweepGrid, backends: Sequence[str], policies: Sequence[str], store_path,
                stream=None, executor=None, jam_rule: JamRule = JamRule.SNAP,
-               engine_scan: EngineScan = EngineScan()) -> list[SweepSummary]:
+               engine_scan: EngineScan = EngineScan(), engine_impl: str = "c") -> list[SweepSummary]:
     """Run the grid for each backend and link-1 policy (push first); print and return the summaries.
 
     jam_rule: the scenario's jam rule (the engine's finger behaves physically under either; the rule is in
@@ -62,11 +62,13 @@ def run_sweeps(grid: SweepGrid, backends: Sequence[str], policies: Sequence[str]
         the named designs' whole scans always run at the scenario's speed.
     executor: an entered executor of :mod:`.executors` whose ``wrap`` spreads
         each runner's solving (None: solve in this process).
+    engine_impl: the engine's implementation (``c`` or ``mjwarp``, whose rows are stored as backend ``mjwarp``).
     """
     stream = stream if stream is not None else sys.stderr
     out = []
     with ResultStore(store_path) as store:
-        runners = {b: _runner(b) if executor is None else executor.wrap(_runner(b)) for b in backends}
+        made = {b: _runner(b, engine_impl) for b in backends}
+        runners = {b: r if executor is None else executor.wrap(r) for b, r in made.items()}
         for policy in sorted(policies, key=lambda p: p != "push"):
             for b, runner in runners.items():
                 jobs = [(runner, None, "")]

@@ -9,11 +9,11 @@ elsewhere.
 from .executors import EXECUTORS, ExecutorStats, LocalExecutor, RayExecutor, make_executor
 from .pool import Unfinished, guarded_map
 from .progress import Progress
-from .runners import IN_FLIGHT, STOP, Runner, analytic_runner, engine_runner, lookahead
+from .runners import ENGINE_IMPLS, IN_FLIGHT, STOP, Runner, analytic_runner, engine_runner, lookahead
 from .sweep import SweepSummary, cells, run_sweep, succeeds
 
 __all__ = [
-    "EXECUTORS", "ExecutorStats", "IN_FLIGHT", "LocalExecutor", "Progress", "RayExecutor", "Runner", "STOP", "SweepSummary",
+    "ENGINE_IMPLS", "EXECUTORS", "ExecutorStats", "IN_FLIGHT", "LocalExecutor", "Progress", "RayExecutor", "Runner", "STOP", "SweepSummary",
     "Unfinished", "analytic_runner", "cells", "engine_runner", "guarded_map", "lookahead", "make_executor",
     "run_sweep", "succeeds",
 ]

@@ -8,6 +8,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 from compliant_grasp import sim
+from compliant_grasp.sim import mjwarp
 from compliant_grasp.analysis import solver
 from compliant_grasp.models import (
     TWO_POINT, ClosureReading, EngineOptions, FingersOption, Spec, TrialResult,
@@ -25,7 +26,7 @@ IN_FLIGHT = 3000  # trials in flight in a streaming sweep: the engine's 2048 slo
 class Runner:
     """A backend as the sweep sees it.
 
-    name: the backend name stored with each row ('analytic' or 'engine').
+    name: the backend name stored with each row ('analytic', 'engine', or 'mjwarp': the engine on MuJoCo Warp).
     options: the backend's options (part of every row's key), or None.
     run: maps a list of trials to an iterator of lists of finished results
         (each list is committed at once; yield as soon as results finish); an
@@ -89,16 +90,23 @@ def analytic_runner(workers: int | None = None, step: int = 128, timeout_s: floa
     return Runner(solver.BACKEND, solver.SOLVER_OPTIONS, run, None)
 
 
+ENGINE_IMPLS = ("c", "mjwarp")  # the engine's implementations: MuJoCo's C engine, MuJoCo Warp
+
+
 def engine_runner(engine_options: EngineOptions | None = None, chunk: int | None = None,
-                  stop: tuple[ClosureReading, FingersOption] = STOP, stats: dict | None = None) -> Runner:
+                  stop: tuple[ClosureReading, FingersOption] = STOP, stats: dict | None = None,
+                  impl: str = "c") -> Runner:
     """The MuJoCo driver's streaming sweep: chunk xc values per cell in flight (None: enough to keep
     the batch full, see :func:`lookahead`), each scan ending at its first success under stop (the
     paper's scan, under the default reading). stats: where the runner's ``stats`` accumulate (a new dict
-    if None)."""
+    if None). impl: one of ENGINE_IMPLS; MJWarp's rows carry its own backend name and code version."""
     opts = engine_options or sim.DEFAULT_OPTIONS
     stats = {} if stats is None else stats
+    backend = mjwarp if impl == "mjwarp" else sim
+    if backend is mjwarp:
+        mjwarp.require()
 
     def run(specs) -> Iterator[list[TrialResult]]:
-        yield from sim.run_trials(specs, opts, stats=stats)
+        yield from backend.run_trials(specs, opts, stats=stats)
 
-    return Runner(sim.BACKEND, opts.as_dict(), run, chunk or 0, stop, stats)
+    return Runner(backend.BACKEND, opts.as_dict(), run, chunk or 0, stop, stats)

@@ -14,9 +14,10 @@ import functools
 from compliant_grasp import sim
 from compliant_grasp.analysis import solver
 from compliant_grasp.models import source_version
-from compliant_grasp.sim import convergence
+from compliant_grasp.sim import convergence, mjwarp
 
-_VERSIONS = {"analytic": solver.code_version, "engine": sim.code_version, "convergence": convergence.code_version}
+_VERSIONS = {"analytic": solver.code_version, "engine": sim.code_version, "convergence": convergence.code_version,
+             mjwarp.BACKEND: mjwarp.code_version}
 
 
 @functools.lru_cache(maxsize=None)
