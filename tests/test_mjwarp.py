@@ -19,12 +19,17 @@ import numpy as np
 import pytest
 
 from compliant_grasp.analysis.cli.main import main
-from compliant_grasp.analysis.runs import engine_runner
+from compliant_grasp.analysis.runs import engine_runner, run_sweep
+from compliant_grasp.analysis.store import ResultStore
 from compliant_grasp.analysis.store.versions import version_of
-from compliant_grasp.models import EngineOptions, FingerDesign, GraspObject, MissingDependencyError, Scenario
+from compliant_grasp.analysis.studies.implementations import compare_implementations
+from compliant_grasp.models import (
+    EngineOptions, FingerDesign, GraspObject, MissingDependencyError, Scenario, SweepGrid,
+)
 from compliant_grasp.sim import driver, mjwarp
 from compliant_grasp.sim.model import finger_model
 
+from fake_backend import fake_runner
 from test_sim_agreement import CLEAR_CUT
 
 SNAPS = ((50, 20, 0.1, 0.9, 0.55),)  # the tip loses its cone near travel 0.34 and link 2 snaps back
@@ -153,3 +158,39 @@ def test_without_the_extra_engine_impl_mjwarp_exits_2_naming_the_install(monkeyp
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1
     assert mjwarp.INSTALL in err[0] and "--engine-impl mjwarp" in err[0]
+
+
+# -- the implementation comparison, on a synthetic store of stand-in backends (tests/fake_backend.py) ----------------
+
+STUDY_GRID = SweepGrid(phi_step_deg=30.0, xc_step=0.05, k_ratios=(0.1, 10.0), radii=(0.5,))
+
+
+def _study_store(tmp_path, mjwarp_shift):
+    store = ResultStore(tmp_path / "s.sqlite")
+    with open(os.devnull, "w") as null:
+        for runner in (fake_runner("analytic"), fake_runner("engine"), fake_runner(mjwarp.BACKEND, shift=mjwarp_shift)):
+            run_sweep(STUDY_GRID, runner, store, Scenario(), stream=null)
+    return store
+
+
+def test_study_of_identical_implementations_finds_no_difference(tmp_path):
+    study = compare_implementations(_study_store(tmp_path, 0.0), STUDY_GRID)
+    first = study["pairs"][0]
+    assert (first["first"], first["second"]) == (mjwarp.BACKEND, "engine")
+    assert study["mjwarp_vs_c_outcome_differences"] == [] and first["xc_max_differences"] == []
+    assert first["xc_max_equal"] == first["designs"] > 0
+    assert study["mjwarp_vs_c_non_degenerate"]["share"] == 1.0
+
+
+def test_study_lists_every_outcome_difference_with_its_stratum(tmp_path):
+    """MJWarp's stand-in moves the success edge 0.05 l out: every trial between the two edges differs, and is
+    listed; their count is the per-stratum disagreement."""
+    store = _study_store(tmp_path, 0.05)
+    study = compare_implementations(store, STUDY_GRID)
+    flips = study["mjwarp_vs_c_outcome_differences"]
+    strata = study["pairs"][0]["strata"]
+    assert len(flips) == sum(s["matched_trials"] - s["agreeing"] for s in strata) > 0
+    assert all(f[mjwarp.BACKEND] == "success" and f["engine"] != "success" for f in flips)
+    assert all(f["stratum"] in ("quasi_static", "snap", "degenerate") and f["at_scan_edge"] in (True, False)
+               for f in flips)
+    assert study["pairs"][0]["xc_max_differences"]

@@ -14,7 +14,7 @@ backends are cut there alike.
 
 from __future__ import annotations
 
-from compliant_grasp.analysis.evaluation import strata as strata_mod
+from compliant_grasp.analysis.evaluation.strata import strata, trial_stratum
 from compliant_grasp.analysis.evaluation.compare import xc_max_agreement
 from compliant_grasp.analysis.evaluation.workspace import load_scans, workspace
 from compliant_grasp.analysis.runs import STOP
@@ -29,6 +29,12 @@ STREAMED = ("engine", mjwarp.BACKEND)
 def _scans(store: ResultStore, backend: str, grid: SweepGrid, policy: Link1Policy):
     cut = STOP if backend in STREAMED else None
     return load_scans(store, backend, grid, policy, cut=cut)
+
+
+def _deciding_snapped(scans, t, reading, fingers) -> bool:
+    """Whether the finger that decides the trial's outcome under the reading snapped in its push."""
+    finger = scans.outcome(t, reading, fingers)[1]
+    return bool((t.right if finger.value == "right" else t.left).snaps)
 
 
 def _at_edge(scans, cell, xc: float, reading, fingers) -> bool:
@@ -53,10 +59,9 @@ def outcome_differences(a, b, reading: ClosureReading, fingers: FingersOption) -
         ob, fb = b.outcome(tb, reading, fingers)
         if oa == ob:
             continue
-        snapped = strata_mod._deciding_snapped(a, ta, reading, fingers) or \
-            strata_mod._deciding_snapped(b, tb, reading, fingers)
+        snapped = _deciding_snapped(a, ta, reading, fingers) or _deciding_snapped(b, tb, reading, fingers)
         out.append({"cell": list(cell), "xc": xc, a.backend: getattr(oa, "value", "error"),
-                    b.backend: getattr(ob, "value", "error"), "stratum": strata_mod.trial_stratum(cell, snapped),
+                    b.backend: getattr(ob, "value", "error"), "stratum": trial_stratum(cell, snapped),
                     "at_scan_edge": _at_edge(b, cell, xc, reading, fingers)})
     return out
 
@@ -69,7 +74,7 @@ def compare_implementations(store: ResultStore, grid: SweepGrid, reading: Closur
     spaces = {b: workspace(s, reading, fingers) for b, s in scans.items()}
     pairs = []
     for a, b in PAIRS:
-        st = strata_mod.strata(scans[a], scans[b], spaces[a], spaces[b], reading, fingers)
+        st = strata(scans[a], scans[b], spaces[a], spaces[b], reading, fingers)
         xc = xc_max_agreement(spaces[a], spaces[b], n_largest=10_000)
         equal = xc.designs - len(xc.largest)
         pairs.append({"first": a, "second": b, "strata": st.to_json()["strata"], "designs": xc.designs,
