@@ -333,6 +333,8 @@ def build_parser() -> argparse.ArgumentParser:
                                      "engines: MJWarp against the C engine and the analytic solver (stored sweeps)")
     p.add_argument("which", choices=("friction", "width", "engines"))
     p.add_argument("--xc-step", type=xc_step, default=0.01, help="engines: the sweeps' xc step [l] (default 0.01)")
+    p.add_argument("--k-ratio", type=k_ratios, default=(0.1, 1.0, 10.0), help="engines: k1/k2 values (default 0.1,1,10)")
+    p.add_argument("--r", type=radii, default=(0.1, 0.5, 0.9), help="engines: object radii [l] (default 0.1,0.5,0.9)")
     p.add_argument("--phi-step", type=phi_step, default=10.0,
                    help="phi1, phi2 grid step [deg], >= 1, dividing 90 (default 10)")
     p.add_argument("--mu", type=frictions, default=(0.2, 0.5, 1.0, 2.0),

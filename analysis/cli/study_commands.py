@@ -22,7 +22,7 @@ from compliant_grasp.sim.mjwarp.bench import bench as mjwarp_bench
 from .commands import _print
 
 def _study_engines(args):
-    grid = SweepGrid(phi_step_deg=args.phi_step, xc_step=args.xc_step)
+    grid = SweepGrid(phi_step_deg=args.phi_step, k_ratios=args.k_ratio, radii=args.r, xc_step=args.xc_step)
     with ResultStore(args.store, readonly=True) as store:
         study = compare_implementations(store, grid, args.closure, args.fingers)
     out = Path(args.output or "results/engines.json")

@@ -85,7 +85,8 @@ def compare_implementations(store: ResultStore, grid: SweepGrid, reading: Closur
     agreeing_nd = sum(s["agreeing"] for s in nd)
     return {"grid": {"phi_step_deg": grid.phi_step_deg, "k_ratios": list(grid.k_ratios), "radii": list(grid.radii),
                      "xc_step": grid.xc_step}, "closure": reading.name, "fingers": fingers.value,
-            "link1_policy": policy.value, "trials": {b: s.n_trials for b, s in scans.items()}, "pairs": pairs,
+            "link1_policy": policy.value, "stored_trials_loaded": {b: s.n_trials for b, s in scans.items()},
+            "pairs": pairs,
             "mjwarp_vs_c_non_degenerate": {"matched": matched_nd, "agreeing": agreeing_nd,
                                            "share": agreeing_nd / matched_nd if matched_nd else None},
             "mjwarp_vs_c_outcome_differences": flips}
