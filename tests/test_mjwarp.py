@@ -27,6 +27,7 @@ from compliant_grasp.models import (
     EngineOptions, FingerDesign, GraspObject, MissingDependencyError, Scenario, SweepGrid,
 )
 from compliant_grasp.sim import driver, mjwarp
+from compliant_grasp.sim.mjwarp.batch import SharedFieldError, WarpBatch, varying_fields
 from compliant_grasp.sim.model import finger_model
 
 from fake_backend import fake_runner
@@ -117,8 +118,6 @@ def test_quasi_static_pushes_snap_in_neither(both):
 def test_per_world_fields_are_those_a_design_changes():
     """The batched model's per-world fields: the rest pose, springs, dampers, radius, friction and drive gain."""
     _need_mjwarp()
-    from compliant_grasp.sim.mjwarp.batch import varying_fields
-
     engine = EngineOptions()
     fields = set(varying_fields(finger_model(FingerDesign(25, 45, 0.1), 0.9, Scenario(), engine), engine))
     assert {"body_quat", "jnt_stiffness", "dof_damping", "dof_armature", "jnt_range", "geom_size", "pair_friction",
@@ -130,8 +129,6 @@ def test_a_model_differing_in_a_shared_field_is_refused():
     """A world whose model differs in a field the worlds share (here the touch margin, an engine option) is
     refused, never run with the template's value."""
     _need_mjwarp()
-    from compliant_grasp.sim.mjwarp.batch import SharedFieldError, WarpBatch
-
     design, scenario = FingerDesign(25, 45, 0.1), Scenario()
     engine = EngineOptions()
     batch = WarpBatch(finger_model(design, 0.9, scenario, engine), 2, engine=engine)
