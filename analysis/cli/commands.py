@@ -51,14 +51,14 @@ def cmd_model(args):
         print(path)
 
 
-_backend = backend_module  # the module of a --backend name: both take the same arguments
+_backend = backend_module  # the module of a --backend name (and the engine's --engine-impl): all take the same arguments
 
 
 def cmd_trial(args):
     design, scenario = _params(args)
     if getattr(args, "grasp", False):
         return cmd_trial_grasp(args, design, scenario)
-    result = _backend(args.backend).run_trial(
+    result = _backend(args.backend, args.engine_impl).run_trial(
         design, GraspObject(args.r, args.xc), scenario, reading=args.closure, fingers=args.fingers)
     print(json.dumps(result.to_json(), default=str) if args.json else trial_text(result))
     return 0 if result.status is Status.OK else 1
@@ -66,11 +66,11 @@ def cmd_trial(args):
 
 def cmd_xcmax(args):
     design, scenario = _params(args)
+    backend = _backend(args.backend, args.engine_impl)
     extra = {"progress": _scan_progress(sys.stderr)} if args.backend == sim.BACKEND else {}
-    scan = _backend(args.backend).xc_max(design, args.r, scenario, reading=args.closure, fingers=args.fingers,
-                                         **extra)
+    scan = backend.xc_max(design, args.r, scenario, reading=args.closure, fingers=args.fingers, **extra)
     out = {
-        "backend": args.backend,
+        "backend": backend.BACKEND,
         "xc_max": scan.xc_max,
         "outcome_beyond": scan.outcome_beyond.value if scan.outcome_beyond is not None else None,
         "closure": args.closure.name, "link1_policy": scenario.link1_policy.value, "fingers": args.fingers.value,
@@ -141,7 +141,7 @@ def cmd_sweep(args):
     with make_executor(args.executor, args.ray_address, args.ray_cpus, args.ray_task_trials,
                        args.ray_task_cpus) as executor:
         summaries = run_sweeps(grid, backends, policies, args.store, executor=executor, jam_rule=args.jam_rule,
-                               engine_scan=_engine_scan(args))
+                               engine_scan=_engine_scan(args), engine_impl=args.engine_impl)
         sys.stderr.write(executor.line() + "\n")
     return 1 if any(s.failed for s in summaries) else 0  # follows what the store holds (see sweep --help)
 

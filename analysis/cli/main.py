@@ -15,7 +15,8 @@ import sqlite3
 import sys
 
 from compliant_grasp.analysis.store import StoreError
-from compliant_grasp.models import CompliantGraspError, ParameterError
+from compliant_grasp.models import CompliantGraspError, MissingDependencyError, ParameterError
+from compliant_grasp.sim import mjwarp
 
 from . import commands, interrupts, preflight, sample_commands, study_commands
 from .parser import build_parser
@@ -56,11 +57,13 @@ def _run(args, given: set[str]) -> int:
         if None not in (getattr(args, "phi1", None), getattr(args, "phi2", None)):
             commands._params(args)  # validate the design before any work, for every command
         preflight.check(args, given)
+        if getattr(args, "engine_impl", "c") == "mjwarp":
+            mjwarp.require()  # one line naming the install command, before any work
         rc = COMMANDS[args.command](args)
         sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's exit
     except BrokenPipeError:
         return interrupts.broken_pipe_exit()
-    except (ParameterError, StoreError) as e:
+    except (ParameterError, StoreError, MissingDependencyError) as e:
         sys.stderr.write(f"compliant-grasp {args.command}: error: {option_words(str(e))}\n")
         return 2
     except sqlite3.DatabaseError as e:  # a store SQLite cannot use in a way the checks at opening did not see
