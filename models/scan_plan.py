@@ -42,7 +42,10 @@ requests depend only on the outcomes of earlier rounds, so the set of trials
 that make up a scan is a function of trial outcomes alone, never of
 scheduling, of what else a store holds, or of where a killed sweep resumed.
 The sweep (which runs the requests) and the evaluation (which reads the merged
-scan from a store) both call :func:`replay`.
+scan from a store) both call :func:`replay`. Beside the trials a round needs,
+the replay names those worth running speculatively (a walk's next rounds), so
+that the sweep only has to queue what is wanted and not queued, and withdraw
+what is queued and no longer wanted.
 """
 
 from __future__ import annotations
@@ -114,28 +117,80 @@ class EngineScan:
         return f"multi-fidelity scan (fast {self.fast_speed:g} l/s, margin {self.margin}, chunk {self.chunk})"
 
 
+FAST, CERTIFIED = "fast", "certified"  # a trial's push speed: the plan's fast one, or the scenario's
+Trial = tuple[int, str]  # (index of the xc value, FAST | CERTIFIED)
+
+
 @dataclass(frozen=True)
 class Replay:
-    """Where a multi-fidelity scan stands.
+    """Where a scan stands, and the trials it wants run.
 
-    fast_missing: the first fast value the fast scan still needs (None once it reached its first success or
-        its end); nothing certified is requested before.
-    missing: certified values the current round needs and the lookup lacks (empty when the plan is done).
-    merged: (index, 'fast' | 'certified') from the outside in, down to and including the first merged
-        success, or to the first value not yet known.
+    needed: (index, speed) trials the current round lacks: the plan cannot go on without them.
+    speculative: trials worth running beside them (a walk's next rounds, as it would ask for them if none of
+        its missing trials succeeds), from the outside in, so that needed and speculative together hold at
+        most the replay's lookahead (or just needed, when it alone holds more).
+    merged: (index, FAST | CERTIFIED) from the outside in, down to and including the first merged success,
+        or as far as the rounds before the current one decide it.
     done: the plan asks for nothing more.
-    walking: the scan is a walk at the certified speed (no fast value is part of it), so the values after
-        ``missing`` are the ones it asks for next, unless one of ``missing`` succeeds.
+    walking: the current round is a walk's (see :func:`_walk`): a scan that walks keeps trials in flight
+        ahead of its rounds.
     """
 
-    fast_missing: int | None
-    missing: tuple[int, ...]
+    needed: tuple[Trial, ...]
+    speculative: tuple[Trial, ...]
     merged: tuple[tuple[int, str], ...]
     done: bool
     walking: bool = False
 
+    @property
+    def wanted(self) -> tuple[Trial, ...]:
+        return self.needed + self.speculative
 
-FAST, CERTIFIED = "fast", "certified"
+
+@dataclass(frozen=True)
+class _Walk:
+    """A walk's state: decided (index -> label) is what its finished rounds decide, from the outside in, down
+    to its first success or its end; needed and ahead are indices (the current round's missing values, and
+    those its next rounds would ask for)."""
+
+    decided: dict
+    needed: tuple[int, ...]
+    ahead: tuple[int, ...]
+
+
+def _walk(n: int, label: Callable[[int], Label], start: int, step: int, lookahead: int) -> _Walk:
+    """A walk over values start, start + 1, ... at one speed, in rounds of step values, to its first success.
+
+    This one concept is a first pass (the single-speed scan, a multi-fidelity scan's fast pass: step 1) and a
+    certified walk (step ``chunk``). A round asks for all its values; the walk goes on to the next round only
+    when the round is complete and holds no success. Where a round lacks values, the rounds after it are the
+    ones the walk would ask for if none of the missing values succeeded: their missing values are the
+    speculative ones, up to lookahead in all, and none beyond a round with a known success.
+    """
+    decided: dict[int, Label] = {}
+    s = start
+    while s < n:
+        labels = {i: label(i) for i in range(s, min(n, s + step))}
+        needed = tuple(i for i, v in labels.items() if v == MISSING)
+        if needed:
+            return _Walk(decided, needed, _ahead(n, label, s, step, lookahead - len(needed), labels))
+        decided.update(labels)
+        if Outcome.SUCCESS in labels.values():
+            break
+        s += step
+    return _Walk(decided, (), ())
+
+
+def _ahead(n: int, label: Callable[[int], Label], s: int, step: int, room: int, labels: dict) -> tuple[int, ...]:
+    """The missing values of the rounds after the round at s, up to room of them (see :func:`_walk`)."""
+    ahead: list[int] = []
+    while room > len(ahead) and Outcome.SUCCESS not in labels.values():
+        s += step
+        if s >= n:
+            break
+        labels = {i: label(i) for i in range(s, min(n, s + step))}
+        ahead += [i for i, v in labels.items() if v == MISSING][:room - len(ahead)]
+    return tuple(ahead)
 
 
 def _merged(n: int, fast: list, certified: dict) -> tuple[list[tuple[int, str]], int | None, bool]:
@@ -155,15 +210,9 @@ def _merged(n: int, fast: list, certified: dict) -> tuple[list[tuple[int, str]],
     return out, None, False
 
 
-def _requests(n: int, fast: list, certified: dict, plan: EngineScan) -> tuple[set[int], int | None]:
-    """The certified values the plan asks for, given the fast scan and the certified outcomes so far (fast
-    empty: a walk at the certified speed alone), and where they go on inward (None: they do not)."""
-    walk, m, unknown = _merged(n, fast, certified)
-    if unknown:  # the certified trials left no success at or outside the fast one: go on inward
-        i = len(walk)
-        return _inward_round(n, i, plan.chunk), i
-    if not fast:
-        return set(), None  # a walk ends at its first success or at the scan's end
+def _certification(n: int, fast: list, m: int | None, plan: EngineScan) -> set[int]:
+    """The certified values a round asks for where the merged scan's first success is m (None: it has none):
+    m with the margin outside it, every fast error and rechecked outcome, both values of every fast change."""
     want: set[int] = set()
     end = m if m is not None else n - 1
     want.update(range(max(0, end - plan.margin), end + 1))
@@ -174,64 +223,58 @@ def _requests(n: int, fast: list, certified: dict, plan: EngineScan) -> tuple[se
             want.add(i)
         if i < last and fast[i] != fast[i + 1]:
             want.update((i, i + 1))
-    return want, None
+    return want
 
 
-def _inward_round(n: int, start: int, chunk: int) -> set[int]:
-    """The certified values a round that goes on inward from start asks for."""
-    return set(range(start, min(n, start + chunk)))
-
-
-def _next_chunk(n: int, fast: list, certified: dict, start: int, chunk: int) -> int | None:
-    """Where the next round goes on inward after a round that went on inward from start, found without
-    walking the scan again: the values before start are unchanged, so when the round's values hold no success
-    the walk reaches start + chunk and stops there, unknown. None when that does not follow (the round found
-    a success, or start + chunk is the scan's end, a fast value or already certified)."""
-    end = start + chunk
-    if end >= n or end < len(fast) or end in certified:
-        return None
-    if any(certified[j] is Outcome.SUCCESS for j in range(start, end)):
-        return None
-    return end
+def _tagged(indices, speed: str) -> tuple[Trial, ...]:
+    return tuple((i, speed) for i in indices)
 
 
 def replay(n: int, fast: Callable[[int], Label], certified: Callable[[int], Label], plan: EngineScan,
-           design: FingerDesign) -> Replay:
-    """Replay the plan of a scan of n values of the design on looked-up outcomes.
+           design: FingerDesign, lookahead: int = 0) -> Replay:
+    """Replay the plan of a scan of n values of the design on looked-up outcomes: where it stands, what it wants.
 
     fast, certified: index -> the stored trial's outcome at that speed under the scan's stop reading (None
         for an engine error), or MISSING. fast is never looked up where the design is not scanned fast.
+    lookahead: how many trials the scan may want at once, speculative ones included (0: only those needed);
+        the speculative ones are looked up too.
+
+    A single-speed scan is one walk at the certified speed, one value a round. A multi-fidelity scan walks its
+    fast pass the same way, then certifies in rounds; where the certified trials leave no success at or
+    outside the fast one (or no fast value is part of the scan), it walks on inward at the certified speed,
+    ``chunk`` values a round.
     """
+    if not plan.multi:
+        w = _walk(n, certified, 0, 1, lookahead)
+        merged = _tagged(w.decided, CERTIFIED)
+        return Replay(_tagged(w.needed, CERTIFIED), _tagged(w.ahead, CERTIFIED), merged, not w.needed, bool(w.needed))
     fast_labels: list = []
     if plan.scans_fast(design):
-        for i in range(n):
-            label = fast(i)
-            if label == MISSING:
-                return Replay(i, (), tuple((j, FAST) for j in range(len(fast_labels))), False)
-            fast_labels.append(label)
-            if label is Outcome.SUCCESS:
-                break
+        w = _walk(n, fast, 0, 1, lookahead)
+        if w.needed:
+            return Replay(_tagged(w.needed, FAST), _tagged(w.ahead, FAST), _tagged(w.decided, FAST), False, True)
+        fast_labels = list(w.decided.values())
     if design.degenerate is None and Outcome.SUCCESS not in fast_labels:
         fast_labels = []  # no fast success: walk the scan at the certified speed
     known: dict[int, Label] = {}
-    inward = None  # where the last round went on inward
     while True:
-        if inward is not None and (start := _next_chunk(n, fast_labels, known, inward, plan.chunk)) is not None:
-            requests, inward = _inward_round(n, start, plan.chunk), start
-        else:
-            requests, inward = _requests(n, fast_labels, known, plan)
-        new = sorted(i for i in requests if i not in known)
+        walked, m, unknown = _merged(n, fast_labels, known)
+        if unknown:  # the certified trials left no success at or outside the fast one: walk on inward
+            w = _walk(n, certified, len(walked), plan.chunk, lookahead)
+            known.update(w.decided)
+            if w.needed:
+                merged, _, _ = _merged(n, fast_labels, known)
+                return Replay(_tagged(w.needed, CERTIFIED), _tagged(w.ahead, CERTIFIED), tuple(merged), False, True)
+            continue  # the walk ended at its first success or at the scan's end
+        if not fast_labels:
+            break  # a walk ends at its first success or at the scan's end
+        new = sorted(i for i in _certification(n, fast_labels, m, plan) if i not in known)
         if not new:
             break
-        missing = []
-        for i in new:
-            label = certified(i)
-            if label == MISSING:
-                missing.append(i)
-            else:
-                known[i] = label
+        labels = {i: certified(i) for i in new}
+        missing = tuple(i for i, v in labels.items() if v == MISSING)
         if missing:  # the scan as far as the rounds before this one decide it
-            walk, _, _ = _merged(n, fast_labels, {i: v for i, v in known.items() if i not in new})
-            return Replay(None, tuple(missing), tuple(walk), False, not fast_labels)
-    walk, _, _ = _merged(n, fast_labels, known)
-    return Replay(None, (), tuple(walk), True, not fast_labels)
+            return Replay(_tagged(missing, CERTIFIED), (), tuple(walked), False, False)
+        known.update(labels)
+    walked, _, _ = _merged(n, fast_labels, known)
+    return Replay((), (), tuple(walked), True, False)

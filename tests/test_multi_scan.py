@@ -4,15 +4,17 @@ single-speed scan's (xc)max and outcome beyond; and a sweep killed at any point 
 scans as an uninterrupted one."""
 
 import os
+import random
+from collections import Counter
 
 import pytest
 
 from compliant_grasp.analysis.evaluation import load_scans, workspace
 from compliant_grasp.analysis.runs import STOP, run_sweep
 from compliant_grasp.analysis.store import ResultStore
-from compliant_grasp.models import EngineScan, Outcome, Scenario, SweepGrid
+from compliant_grasp.models import EngineScan, Outcome, Scenario, SweepGrid, TrialQueue
 
-from fake_backend import fake_runner
+from fake_backend import fake_runner, fake_trial
 
 GRID = SweepGrid(15.0, (0.1,), (0.5, 0.9), 2.0, 0.04)
 PLAN = EngineScan("multi", fast_speed=0.4, margin=2, chunk=3)
@@ -144,3 +146,67 @@ def test_trials_queued_inward_of_a_first_success_are_withdrawn(lookahead):
     assert walked
     for cell, scan in walked.items():
         assert len(scan) < len(single[cell]) + PLAN.chunk, cell
+
+
+def _spec_key(spec):
+    design, obj, scenario = spec
+    return design.phi1_deg, design.phi2_deg, design.k_ratio, obj.r, obj.xc, scenario.push_speed
+
+
+def shuffling_runner(seed, slots, taken):
+    """The stand-in backend with `slots` trials running at once, each ending at a seeded random moment: it takes
+    queued trials while a slot is free and returns a random one of those running (recorded in taken)."""
+    base = fake_runner("engine", {"stand_in": True}, chunk=8, speed_shift=SHIFT, stop=STOP)
+
+    def run(queue):
+        rng, running = random.Random(seed), []
+        while True:
+            while len(running) < slots and (spec := queue.take()) is not None:
+                running.append(spec)
+                taken.append(_spec_key(spec))
+            if not running:
+                return
+            design, obj, scenario = running.pop(rng.randrange(len(running)))
+            yield [fake_trial(design, obj, scenario, "engine", speed_shift=SHIFT)]
+
+    return type(base)(base.name, base.options, run, base.chunk, base.stop)
+
+
+@pytest.mark.parametrize("kind", ["single", "multi"])
+@pytest.mark.parametrize("seed", [3, 17])
+def test_outcomes_in_any_order_make_up_the_same_scans_and_withdrawn_trials_never_run(clean, kind, seed, monkeypatch):
+    """The sweep reconciles each scan with its plan as outcomes arrive, in whatever order: the scans equal those
+    of a sweep whose outcomes arrive in queue order, no trial runs twice, and a withdrawn trial never runs
+    (every queued trial either runs once or is withdrawn)."""
+    plan = PLAN if kind == "multi" else EngineScan("single")
+    if kind == "multi":
+        want = scans_of(clean[0])
+    else:
+        reference = ResultStore(":memory:")
+        sweep(reference, plan)
+        want = scans_of(reference, plan)
+    puts, withdrawn, taken = Counter(), Counter(), []
+    put, withdraw = TrialQueue.put, TrialQueue.withdraw
+
+    def counted_put(self, spec):
+        puts[_spec_key(spec)] += 1
+        return put(self, spec)
+
+    def counted_withdraw(self, ticket):
+        done = withdraw(self, ticket)
+        withdrawn[_spec_key(ticket.spec)] += done
+        return done
+
+    monkeypatch.setattr(TrialQueue, "put", counted_put)
+    monkeypatch.setattr(TrialQueue, "withdraw", counted_withdraw)
+    store = ResultStore(":memory:")
+    summary = run_sweep(GRID, shuffling_runner(seed, 12, taken), store, Scenario(), stream=open(os.devnull, "w"),
+                        plan=plan, commit_s=0.01)
+    got = scans_of(store, plan)
+    assert got[0] == want[0]
+    assert [(c, w.xc_max, w.outcome_beyond) for c, w in got[1].cells.items()] == \
+        [(c, w.xc_max, w.outcome_beyond) for c, w in want[1].cells.items()]
+    ran = Counter(taken)
+    assert max(ran.values()) == 1 and len(taken) == summary.trials_run
+    assert sum(withdrawn.values()) > 0  # outcomes arriving out of order leave trials no longer wanted
+    assert all(ran[k] == puts[k] - withdrawn[k] for k in puts | ran)

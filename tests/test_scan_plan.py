@@ -35,7 +35,7 @@ def run_to_end(fast, certified, plan=PLAN, design=BENT):
 def test_agreeing_speeds_certify_the_first_success_its_margin_and_each_outcome_change():
     fast = [R, R, R, J, J, S, S, S]
     state, asked = run_to_end(fast, fast)
-    assert state.done and not state.missing
+    assert state.done and not state.wanted
     # first success at 5: 3, 4, 5; the change R->J at 2|3
     assert asked == {2, 3, 4, 5}
     assert state.merged == ((0, FAST), (1, FAST), (2, CERTIFIED), (3, CERTIFIED), (4, CERTIFIED), (5, CERTIFIED))
@@ -95,7 +95,7 @@ def test_a_straight_finger_is_walked_at_the_certified_speed_and_never_looked_up_
         return cert[i]
 
     state = replay(len(cert), no_fast, lookup, PLAN, STRAIGHT)
-    assert state.done and state.fast_missing is None
+    assert state.done and not state.wanted
     assert dict(state.merged) == {i: CERTIFIED for i in range(5)} and asked == set(range(6))
     assert not PLAN.scans_fast(STRAIGHT) and PLAN.scans_fast(BENT) and PLAN.scans_fast(AT_LIMIT)
     assert not EngineScan().scans_fast(BENT)  # a single-speed scan has no fast pass
@@ -130,11 +130,38 @@ def test_the_scan_is_the_same_whatever_order_and_batches_the_trials_ran_in(fast,
         state = replay(n, full(fast), lambda i: stored.get(i, MISSING), plan, design)
         if state.done:
             break
-        batch = [i for i in state.missing if rng.random() < 0.6] or [rng.choice(state.missing)]
+        missing = [i for i, speed in state.needed if speed == CERTIFIED]
+        assert missing == [i for i, _ in state.needed]  # the fast scan is whole
+        batch = [i for i in missing if rng.random() < 0.6] or [rng.choice(missing)]
         for i in batch:
             assert i in clean_asked, "a resumed sweep ran a value the clean plan never asks for"
             stored[i] = cert[i]
     assert state.done and state.merged == clean.merged
+
+
+def test_a_walk_wants_its_missing_values_and_looks_ahead_to_its_first_known_success():
+    """A first pass, a single-speed scan and a certified walk are one walk: a round needs its missing values,
+    and the rounds after it, as they would run if none of those succeeded, are speculative, up to the lookahead
+    and no further than a round holding a known success; known trials are never wanted."""
+    single = EngineScan()
+    cert = {0: R, 2: D, 5: S}
+    state = replay(8, full([]), lambda i: cert.get(i, MISSING), single, BENT, lookahead=4)
+    assert state.needed == ((1, CERTIFIED),) and state.speculative == ((3, CERTIFIED), (4, CERTIFIED))
+    assert state.walking and not state.done and state.merged == ((0, CERTIFIED),)
+    assert replay(8, full([]), lambda i: cert.get(i, MISSING), single, BENT).speculative == ()
+    assert replay(8, full([]), lambda i: cert.get(i, MISSING), single, BENT, lookahead=2).wanted == \
+        ((1, CERTIFIED), (3, CERTIFIED))
+    fast = {0: R, 1: R}
+    state = replay(8, lambda i: fast.get(i, MISSING), full([]), PLAN, BENT, lookahead=3)
+    assert state.wanted == ((2, FAST), (3, FAST), (4, FAST))  # the fast pass: nothing certified yet
+    walked = {0: D, 1: D, 2: D, 4: S}  # chunk 3: round [3, 6) lacks 3 and 5, its success ends the walk
+    state = replay(8, full([D] * 8), lambda i: walked.get(i, MISSING), PLAN, BENT, lookahead=8)
+    assert state.needed == ((3, CERTIFIED), (5, CERTIFIED)) and state.speculative == ()
+    state = replay(9, full([D] * 9), lambda i: {0: D}.get(i, MISSING), PLAN, BENT, lookahead=5)
+    assert state.needed == ((1, CERTIFIED), (2, CERTIFIED)) and state.speculative == ((3, CERTIFIED), (4, CERTIFIED),
+                                                                                      (5, CERTIFIED))
+    certifying = replay(8, full([R, R, R, J, J, S, S, S]), lambda i: MISSING, PLAN, BENT, lookahead=50)
+    assert not certifying.walking and certifying.speculative == ()  # a certification round looks nowhere ahead
 
 
 def test_engine_scan_bounds():

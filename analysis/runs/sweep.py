@@ -4,14 +4,21 @@ A *cell* is one xc scan: a design (phi1, phi2, k1/k2), an object radius and a
 scenario. Its xc values come from :func:`models.xc_scan` (outside in, pruned by
 geometry). A backend runner either takes whole scans at once (the analytic
 solver: every xc of every cell is solved, so every reading can be applied
-later), or streams (the engine): each cell keeps a few xc values in flight on
-one queue that the backend reads while it runs, the next xc of a cell joining
-as one of its trials fails, and the cell stops at its first success under the
-runner's ``stop`` reading, as the paper's scan does (the trials still in flight
-then finish and are stored too). Every weaker reading succeeds there too, so
-the stored trials give the ``(xc)max`` of the stop reading and of every weaker
-one, and the outcome just outside it; stricter readings need whole scans (``stop=None``), which
-:func:`run_sweep` can run for chosen cells only.
+later), or streams (the engine): the backend reads one queue while it runs,
+and each scan is reconciled with its plan (:func:`models.replay`) whenever one
+of its trials ends. The plan says which trials the scan needs now and which are
+worth running speculatively (a walk's next values, up to the scan's share of
+the trials in flight, :func:`.runners.lookahead`); the sweep queues what is
+wanted and not queued and withdraws what is queued, still waiting and no longer
+wanted. A single-speed scan is a walk from the outside in to its first success
+under the runner's ``stop`` reading, as the paper's scan does (trials already
+running then finish and are stored too). Every weaker reading succeeds there
+too, so the stored trials give the ``(xc)max`` of the stop reading and of every
+weaker one, and the outcome just outside it; stricter readings need whole
+scans (``stop=None``), which :func:`run_sweep` can run for chosen cells only.
+Since what a scan wants is a function of the outcomes known, the scans a sweep
+makes up do not depend on the order its trials end in, nor on where a killed
+sweep resumed.
 
 With ``link1_policy=actuate`` only trials whose first contact is on link 1 push
 differently (problem.md section 2, item 3); a stored ``push`` trial of the same
@@ -31,7 +38,7 @@ from compliant_grasp.models import (
     SweepGrid, TrialQueue, TrialResult, actuate_reusable, replay, xc_scan,
 )
 from compliant_grasp.models.queue import Ticket
-from compliant_grasp.models.scan_plan import MISSING
+from compliant_grasp.models.scan_plan import CERTIFIED, FAST, MISSING, Trial
 
 from .pool import Unfinished
 from .progress import Progress
@@ -91,70 +98,51 @@ def cells(grid: SweepGrid) -> list[tuple[FingerDesign, float]]:
 
 @dataclass
 class _Scan:
-    """One cell's xc scan as the sweep walks it, outside in.
+    """One cell's xc scan and what the sweep knows of its trials.
 
-    xcs: the xc values to visit [l]; pos: how many of them were visited;
-    flying: trials of this scan queued and not yet finished; finished: it
-    found its first success (a streaming scan stops there; a multi-fidelity
-    scan's fast pass), or it has no fast pass (a scan the plan walks at the
-    certified speed); streams: it walks values the lookahead keeps in flight
-    (its first pass, or a walk at the certified speed), so it counts towards
-    the lookahead; walks: its plan walks it at the certified speed now.
-    Multi-fidelity only: fast, certified: index -> outcome under the stop
-    reading (None: an engine error) of the values known at each speed;
-    probed: certified values looked up in the store or queued; planned: the
-    plan asks for nothing more; ahead: certified values a walk queued ahead of
-    its plan's rounds, which no round has asked for yet. Streaming only:
-    queued: the tickets of the trials in flight, by (value, push speed).
+    xcs: the xc values, outside in [l]. Trials are named (index, speed) as :func:`models.replay` names them
+    (speed FAST or CERTIFIED). known: outcome under the stop reading (None: an engine error) of each trial
+    stored or finished; absent: trials looked up in the store and not there; queued: the tickets of the
+    trials queued and not finished (waiting or running); walking: its plan walks now, so it counts towards
+    the lookahead.
     """
 
     design: FingerDesign
     r: float
     xcs: list[float]
-    pos: int = 0
-    flying: int = 0
-    finished: bool = False
-    streams: bool = True
-    walks: bool = False
-    fast: dict[int, Outcome | None] = field(default_factory=dict)
-    certified: dict[int, Outcome | None] = field(default_factory=dict)
-    probed: set[int] = field(default_factory=set)
-    planned: bool = False
-    queued: dict[tuple[int, float], Ticket] = field(default_factory=dict)
-    ahead: set[int] = field(default_factory=set)
-
-    def streaming(self, multi: bool) -> bool:
-        first_pass = not self.finished and self.pos < len(self.xcs)
-        if multi:
-            return first_pass or self.walks
-        return first_pass or (not self.finished and self.flying > 0)
+    known: dict[Trial, Outcome | None] = field(default_factory=dict)
+    absent: set[Trial] = field(default_factory=set)
+    queued: dict[Trial, Ticket] = field(default_factory=dict)
+    walking: bool = True
 
 
 class _Sweep:
-    """The state of one :func:`run_sweep`: what the store held, each scan's progress, the queue."""
+    """The state of one :func:`run_sweep`: what the store held, each scan's trials, the queue.
+
+    A streaming runner's scans are reconciled with their plan (:func:`models.replay`) whenever one of their
+    trials ends: the sweep queues the trials the plan wants and that are not queued, and withdraws those
+    queued, still waiting and no longer wanted. A runner that takes whole scans gets every value queued.
+    """
 
     def __init__(self, grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Scenario, only, xcs,
                  progress_stream, every_s: float, note: str, plan: EngineScan | None = None):
         self.runner, self.store, self.scenario = runner, store, scenario
-        self.plan = plan if plan is not None and plan.multi and runner.streaming else None
-        # the scenario of the scan's first pass: the fast speed in a multi-fidelity scan
-        self.first = scenario.replace(push_speed=self.plan.fast_speed) if self.plan else scenario
+        self.plan = plan if plan is not None and runner.streaming else EngineScan()
+        self.scenarios = {CERTIFIED: scenario, FAST: scenario.replace(push_speed=self.plan.fast_speed)}
         self.policy = scenario.link1_policy
         wanted = None if only is None else set(only)
         self.scans = [_Scan(d, r, [float(x) for x in (xc_scan(d, r, grid.xc_step) if xcs is None else xcs(d, r))])
                       for d, r in cells(grid) if wanted is None or (d.phi1_deg, d.phi2_deg, d.k_ratio, r) in wanted]
-        if self.plan is not None:
-            for scan in self.scans:  # a design the plan walks at the certified speed has no fast pass
-                scan.finished = not self.plan.scans_fast(scan.design)
         self.summary = SweepSummary(runner.name, self.policy.value, len(self.scans), note=note)
         # what the store held when the sweep began (without paths); trials run now are not kept in memory
         self.stored: dict[str, StoredTrial] = {s.key: s for s in store.trials(runner.name)}
-        # a multi-fidelity scan's certified values join the total as its plan asks for them
-        self.progress = Progress(f"{runner.name} ({self.policy.value})",
-                                 sum(len(s.xcs) for s in self.scans if not s.finished), progress_stream, every_s)
+        # every value once (a first pass); a multi-fidelity scan's certified trials join as they are wanted
+        first = [s for s in self.scans if not self.plan.multi or self.plan.scans_fast(s.design)]
+        self.progress = Progress(f"{runner.name} ({self.policy.value})", sum(len(s.xcs) for s in first),
+                                 progress_stream, every_s)
         self.queue = TrialQueue()
-        self.owner: dict[str, tuple[int, int]] = {}  # streaming only: (scan, value) of each queued trial
-        self.running = len(self.scans)  # scans that stream, for the lookahead
+        self.owner: dict[str, tuple[int, Trial]] = {}  # streaming only: (scan, trial) of each queued trial
+        self.walking = len(self.scans)  # scans that walk, for the lookahead
 
     def key(self, design: FingerDesign, obj: GraspObject, scenario: Scenario) -> str:
         return self.store.key(self.runner.name, design, obj, scenario, self.runner.options)
@@ -176,134 +164,86 @@ class _Sweep:
             self.summary.skipped_stored += 1
         self.progress.advance(1)
 
-    def _queue(self, i: int, j: int, scenario: Scenario) -> None:
-        scan = self.scans[i]
-        obj = GraspObject(scan.r, scan.xcs[j])
-        ticket = self.queue.put((scan.design, obj, scenario))
-        if self.runner.streaming:
-            self.owner[self.key(scan.design, obj, scenario)] = (i, j)
-            scan.queued[j, scenario.push_speed] = ticket
-        scan.flying += 1
+    def _joins_total(self, speed: str) -> bool:
+        """Whether a trial at this speed joins the progress total as it is wanted (a multi-fidelity scan's
+        certified trials; the first pass's are counted from the start)."""
+        return self.plan.multi and speed == CERTIFIED
 
-    def _withdraw_inward(self, i: int, f: int, scenario: Scenario) -> None:
-        """Scan i succeeded at value f under this scenario: withdraw the trials inward of f that no scan reads
-        and that still wait. A first pass (fast, or the single-speed scan) is read from the outside in to its
-        first success only. At the certified speed of a multi-fidelity scan only values a walk queued ahead
-        of its plan's rounds go, and only those a chunk or more inward of the success: every value of a round
-        runs (:func:`models.replay`), and a walk's round starts at its first unknown value, so at or outside
-        the success."""
+    def queue_whole(self, i: int) -> None:
+        """Queue every value of scan i the store lacks (a runner that takes whole scans)."""
         scan = self.scans[i]
-        first_pass = scenario == self.first
-        for (j, speed), ticket in list(scan.queued.items()):
-            if speed != scenario.push_speed or j <= f:
-                continue
-            if not first_pass and (j not in scan.ahead or j < f + self.plan.chunk):
-                continue
-            if self.queue.withdraw(ticket):
-                del scan.queued[j, speed]
-                scan.flying -= 1
-                self.owner.pop(self.key(*ticket.spec))
-                if not first_pass:
-                    scan.ahead.discard(j)
-                    scan.probed.discard(j)  # looked up again should a round ever ask for it
-                    self.progress.total -= 1  # a certified value joined the total when it was queued
-
-    def fill(self, i: int) -> None:
-        """Queue scan i's next xc values (up to its share in flight), skipping what the store holds; in a
-        multi-fidelity scan, then queue what its plan asks for at the certified speed."""
-        scan, streaming = self.scans[i], self.runner.streaming
-        ahead = lookahead(self.runner, self.running) if streaming else None
-        while not scan.finished and scan.pos < len(scan.xcs) and (ahead is None or scan.flying < ahead):
-            j = scan.pos
-            scan.pos += 1
-            hit, reused = self.known(scan.design, GraspObject(scan.r, scan.xcs[j]), self.first)
+        for xc in scan.xcs:
+            obj = GraspObject(scan.r, xc)
+            hit, reused = self.known(scan.design, obj, self.scenario)
             if hit is None:
-                self._queue(i, j, self.first)
-                continue
-            self._skipped(reused)
-            outcome = outcome_under(hit, self.runner.stop) if streaming else None
-            if self.plan is not None:
-                scan.fast[j] = outcome
-            if outcome is Outcome.SUCCESS:
-                scan.finished = True
-        if self.plan is not None and not scan.planned and (scan.finished or scan.pos >= len(scan.xcs)):
-            self._certify(i)  # the fast pass has queued its last value: the plan may ask for more
-        streams = scan.streaming(self.plan is not None)
-        if streams != scan.streams:
-            scan.streams = streams
-            self.running += 1 if streams else -1
+                self.queue.put((scan.design, obj, self.scenario))
+            else:
+                self._skipped(reused)
 
-    def _certified(self, i: int, j: int):
-        """Scan i's value j at the certified speed: its outcome, looked up in the store once, or MISSING."""
+    def _outcome(self, i: int, trial: Trial):
+        """A trial's outcome under the stop reading, from what the sweep knows or the store holds, or MISSING."""
         scan = self.scans[i]
-        if j in scan.certified:
-            return scan.certified[j]
-        if j in scan.probed:
-            return MISSING  # queued
-        scan.probed.add(j)
-        hit, reused = self.known(scan.design, GraspObject(scan.r, scan.xcs[j]), self.scenario)
-        if hit is None:
+        if trial in scan.known:
+            return scan.known[trial]
+        if trial in scan.queued or trial in scan.absent:
             return MISSING
+        j, speed = trial
+        hit, reused = self.known(scan.design, GraspObject(scan.r, scan.xcs[j]), self.scenarios[speed])
+        if hit is None:
+            scan.absent.add(trial)
+            return MISSING
+        if self._joins_total(speed):
+            self.progress.total += 1
         self._skipped(reused)
-        label = scan.certified[j] = outcome_under(hit, self.runner.stop)
+        label = scan.known[trial] = outcome_under(hit, self.runner.stop)
         return label
 
-    def _certify(self, i: int) -> None:
-        """Replay scan i's plan (:func:`models.replay`); queue the certified values it lacks."""
+    def reconcile(self, i: int) -> None:
+        """Queue the trials scan i's plan wants and that are not queued; withdraw those it no longer wants."""
         scan = self.scans[i]
-        queued = set(scan.probed) - set(scan.certified)
-        state = replay(len(scan.xcs), lambda j: scan.fast.get(j, MISSING), lambda j: self._certified(i, j), self.plan,
-                       scan.design)
-        if state.fast_missing is not None:
-            return
-        for j in state.missing:
-            scan.ahead.discard(j)  # asked for by a round now
-            if j not in queued:
-                self.progress.total += 1
-                self._queue(i, j, self.scenario)
-        if state.walking and state.missing and Outcome.SUCCESS not in scan.certified.values():
-            self._walk_ahead(i, max(state.missing) + 1)  # a walk with a known success ends there
-        scan.planned = state.done
-        scan.walks = state.walking and not state.done
+        state = replay(len(scan.xcs), lambda j: self._outcome(i, (j, FAST)), lambda j: self._outcome(i, (j, CERTIFIED)),
+                       self.plan, scan.design, lookahead(self.runner, self.walking))
+        wanted = state.wanted
+        for trial in wanted:
+            if trial not in scan.queued:
+                self._queue(i, trial)
+        if len(scan.queued) > len(wanted):
+            keep = set(wanted)
+            for trial, ticket in list(scan.queued.items()):
+                if trial not in keep and self.queue.withdraw(ticket):
+                    self._forget(i, trial, ticket)
+        if state.walking != scan.walking:
+            scan.walking = state.walking
+            self.walking += 1 if state.walking else -1
 
-    def _walk_ahead(self, i: int, j: int) -> None:
-        """A scan walked at the certified speed keeps as many values in flight as a single-speed scan does
-        (:func:`.runners.lookahead`), from value j inward: its next rounds' requests, queued early (those past
-        its first success run and are stored, as a single-speed scan's are, and are not part of the scan)."""
+    def _queue(self, i: int, trial: Trial) -> None:
         scan = self.scans[i]
-        ahead = lookahead(self.runner, self.running)
-        while j < len(scan.xcs) and scan.flying < ahead:
-            if j not in scan.probed:
-                label = self._certified(i, j)
-                if label is Outcome.SUCCESS:
-                    return  # stored: the walk ends here
-                if label == MISSING:
-                    self.progress.total += 1
-                    self._queue(i, j, self.scenario)
-                    scan.ahead.add(j)
-            j += 1
+        j, speed = trial
+        spec = (scan.design, GraspObject(scan.r, scan.xcs[j]), self.scenarios[speed])
+        scan.queued[trial] = self.queue.put(spec)
+        self.owner[self.key(*spec)] = (i, trial)
+        if self._joins_total(speed):
+            self.progress.total += 1
+
+    def _forget(self, i: int, trial: Trial, ticket) -> None:
+        """A withdrawn trial: no longer queued, nor part of the progress total."""
+        del self.scans[i].queued[trial]
+        self.owner.pop(self.key(*ticket.spec))
+        if self._joins_total(trial[1]):
+            self.progress.total -= 1
 
     def finished(self, t: TrialResult) -> None:
-        """A streaming trial has ended: its scan may stop, or queue its next xc."""
+        """A streaming trial has ended: its outcome is known, and its scan is reconciled with its plan."""
         owner = self.owner.pop(self.key(t.design, t.obj, t.scenario), None)
         if owner is None:
             return
-        i, j = owner
+        i, trial = owner
         scan = self.scans[i]
-        scan.flying -= 1
-        del scan.queued[j, t.scenario.push_speed]
-        fast_pass = t.scenario == self.first
-        outcome = outcome_under(t, self.runner.stop)
-        if outcome is Outcome.SUCCESS:
-            self._withdraw_inward(i, j, t.scenario)
-        if self.plan is not None:
-            if fast_pass:
-                scan.fast[j] = outcome
-            if t.scenario == self.scenario:
-                scan.certified[j] = outcome
-                self.summary.certified_run += 1
-        scan.finished = scan.finished or (fast_pass and outcome is Outcome.SUCCESS)
-        self.fill(i)
+        del scan.queued[trial]
+        scan.known[trial] = outcome_under(t, self.runner.stop)
+        if self.plan.multi and trial[1] == CERTIFIED:
+            self.summary.certified_run += 1
+        self.reconcile(i)
 
     def results(self) -> Iterator[list[TrialResult | Unfinished]]:
         """The runner's result groups until the queue stays empty (a lazy backend drains it in one run)."""
@@ -336,7 +276,10 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
     summary = sweep.summary
     before = dict(runner.stats or {})
     for i in range(len(sweep.scans)):
-        sweep.fill(i)
+        if runner.streaming:
+            sweep.reconcile(i)
+        else:
+            sweep.queue_whole(i)
     pending: list[TrialResult] = []
     last = time.monotonic()
     for results in sweep.results():
