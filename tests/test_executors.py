@@ -24,9 +24,10 @@ import pytest
 
 from compliant_grasp.analysis import cli
 from compliant_grasp.analysis.runs import executors
-from compliant_grasp.analysis.runs.executors import RayExecutor, RayStartError, _slim, make_executor
+from compliant_grasp.analysis.runs.executors import RayExecutor, RayStartError, make_executor
+from compliant_grasp.analysis.store import slim_trial
 from compliant_grasp.analysis.solver import run_trial
-from compliant_grasp.analysis.store import ResultStore, pack_path
+from compliant_grasp.analysis.store import DEFAULT_PATH_POINTS, ResultStore, pack_path
 from compliant_grasp.analysis.runs import analytic_runner, engine_runner, run_sweep
 from compliant_grasp.models import FingerDesign, GraspObject, MissingDependencyError, ParameterError, Scenario, SweepGrid
 
@@ -47,11 +48,25 @@ def _table(path):
 @pytest.mark.parametrize("xc", [0.0, 0.3, 0.55])
 def test_slimmed_trial_stores_the_same_path_bytes(xc):
     t = run_trial(FingerDesign(25, 45, 0.1), GraspObject(0.9, xc), Scenario())
-    slim = _slim(t, 12)
+    slim = slim_trial(t, 12)
     for full, small in ((t.right, slim.right), (t.left, slim.left)):
         assert len(small.path) <= 12
         assert pack_path(small.path, 12) == pack_path(full.path, 12)
     assert slim.outcome == t.outcome
+
+
+def test_analytic_workers_return_paths_as_the_store_keeps_them(tmp_path):
+    """The analytic runner's workers slim their trials' paths: the main process gets at most DEFAULT_PATH_POINTS
+    steps per finger and stores the same rows as from the full solves."""
+    specs = [(FingerDesign(25, 45, 0.1), GraspObject(0.9, xc), Scenario()) for xc in (0.0, 0.3, 0.55)]
+    got = [t for group in analytic_runner(workers=1).run(specs) for t in group]
+    assert all(0 < len(f.path) <= DEFAULT_PATH_POINTS for t in got for f in (t.right, t.left) if f.first_contact.value != "none")
+    full = [run_trial(*spec) for spec in specs]
+    assert any(len(t.right.path) > DEFAULT_PATH_POINTS for t in full)  # the slimming does something
+    for name, trials in (("slim", got), ("full", full)):
+        with ResultStore(tmp_path / f"{name}.sqlite") as store:
+            store.put(trials)
+    assert _table(tmp_path / "slim.sqlite") == _table(tmp_path / "full.sqlite")
 
 
 def test_unknown_executor_names_the_choices():
@@ -262,3 +277,4 @@ def test_cli_sweep_whose_ray_does_not_come_up_exits_2_with_one_line(monkeypatch,
 def test_ray_executor_options_are_checked(kw, name):
     with pytest.raises(ParameterError, match=name):
         RayExecutor(**kw)
+

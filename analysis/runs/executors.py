@@ -46,8 +46,8 @@ from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, replace
 
-from compliant_grasp.analysis.store import DEFAULT_PATH_POINTS, pack_path, unpack_path
-from compliant_grasp.models import FingerResult, MissingDependencyError, ParameterError, Spec, TrialResult
+from compliant_grasp.analysis.store import DEFAULT_PATH_POINTS, slim_trial
+from compliant_grasp.models import MissingDependencyError, ParameterError, Spec, TrialResult
 
 from .pool import Unfinished
 from .runners import Runner
@@ -67,25 +67,9 @@ class RayStartError(ParameterError):
     """
 
 
-def _slim(trial: TrialResult | Unfinished, path_points: int) -> TrialResult | Unfinished:
-    """The trial with its paths reduced to what the store keeps (pack then unpack: the stored blob is unchanged).
-
-    Decimating a path already at most path_points long keeps every point, and
-    float16 values survive a second cast, so the driver stores the same bytes
-    as from the full path while a task returns a few hundred bytes per finger.
-    """
-
-    def slim(f: FingerResult) -> FingerResult:
-        return replace(f, path=unpack_path(pack_path(f.path, path_points))) if len(f.path) else f
-
-    if isinstance(trial, Unfinished):
-        return trial
-    return replace(trial, right=slim(trial.right), left=slim(trial.left))
-
-
 def _solve(run, specs: list[Spec], path_points: int) -> list[TrialResult]:
     """One task: every trial of specs through the backend's run function, paths slimmed."""
-    return [_slim(t, path_points) for group in run(specs) for t in group]
+    return [slim_trial(t, path_points) for group in run(specs) for t in group]
 
 
 def _solve_pickled(blob: bytes) -> list[TrialResult]:

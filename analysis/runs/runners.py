@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 from compliant_grasp import sim
 from compliant_grasp.analysis import solver
+from compliant_grasp.analysis.store import DEFAULT_PATH_POINTS, slim_trial
 from compliant_grasp.models import (
     TWO_POINT, ClosureReading, EngineOptions, FingersOption, Spec, TrialResult,
 )
@@ -56,8 +57,10 @@ def lookahead(runner: Runner, scans: int) -> int:
     return runner.chunk or max(2, math.ceil(IN_FLIGHT / max(scans, 1)))
 
 
-def _solve_chunk(specs: list[Spec]) -> list[TrialResult]:
-    return [t for group in solver.run_trials(specs) for t in group]
+def _solve_chunk(specs: list[Spec], path_points: int = DEFAULT_PATH_POINTS) -> list[TrialResult]:
+    """A worker's chunk: its trials solved, their paths reduced to what the store keeps (so the main process
+    unpickles and packs a few points per finger, never the whole path)."""
+    return [slim_trial(t, path_points) for group in solver.run_trials(specs) for t in group]
 
 
 def _cell(spec: Spec) -> tuple:
@@ -66,7 +69,8 @@ def _cell(spec: Spec) -> tuple:
 
 
 def analytic_runner(workers: int | None = None, step: int = 128, timeout_s: float = 30.0) -> Runner:
-    """The analytic solver, whole scans at once, chunks of step trials on worker processes (one per CPU).
+    """The analytic solver, whole scans at once, chunks of step trials on worker processes (one per CPU), each
+    worker returning its trials with their paths as a store of ``DEFAULT_PATH_POINTS`` keeps them.
 
     A trial the solver does not finish within 5 s alone (see :func:`guarded_map`) is reported as
     :class:`Unfinished` (an error, never stored), and so are the rest of its scan's trials, so that a

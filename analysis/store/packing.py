@@ -14,7 +14,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from compliant_grasp.models import ContactPoint, ContactSite, ContactState, FingerPath, SnapEvent
+from dataclasses import replace
+
+from compliant_grasp.models import ContactPoint, ContactSite, ContactState, FingerPath, FingerResult, SnapEvent, TrialResult
 from compliant_grasp.models.codes import state_code, states_of
 
 DEFAULT_PATH_POINTS = 12
@@ -64,6 +66,23 @@ def unpack_path(blob: bytes | None) -> FingerPath:
     codes = np.frombuffer(raw, dtype=np.uint8, count=n, offset=4 + 24 * n)
     fields = dict(zip(_PATH_FIELDS, (y, *small, *forces)))
     return FingerPath(state=states_of(codes), **fields)
+
+
+def slim_trial(trial, path_points: int = DEFAULT_PATH_POINTS):
+    """The trial with its paths reduced to what a store of path_points keeps (pack, then unpack: the stored
+    blob is unchanged); anything that is not a :class:`TrialResult` is returned as it is.
+
+    Decimating a path already at most path_points long keeps every point, and float16 values survive a
+    second cast, so a store writes the same bytes as from the full path. A worker process that slims its
+    trials sends the main process a few hundred bytes per finger instead of the whole path.
+    """
+
+    def slim(f: FingerResult) -> FingerResult:
+        return replace(f, path=unpack_path(pack_path(f.path, path_points))) if len(f.path) else f
+
+    if not isinstance(trial, TrialResult):
+        return trial
+    return replace(trial, right=slim(trial.right), left=slim(trial.left))
 
 
 def _contacts_text(contacts: Sequence[ContactPoint]) -> str:

@@ -55,7 +55,9 @@ from compliant_grasp.models import (
 )
 
 from .opening import StoreError, connect
-from .packing import DEFAULT_PATH_POINTS, _contacts_text, _snaps_text, pack_path, parse_contacts, parse_snaps, unpack_path
+from .packing import (  # noqa: F401 (slim_trial: re-exported)
+    DEFAULT_PATH_POINTS, _contacts_text, _snaps_text, pack_path, parse_contacts, parse_snaps, slim_trial, unpack_path,
+)
 from .versions import version_of
 
 DEFAULT_PATH = "results/results.sqlite"
