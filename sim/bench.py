@@ -26,6 +26,9 @@ from .model import finger_model
 
 BENCH_GRID = SweepGrid(phi_step_deg=15.0)
 BENCH_XC_PER_CELL = 6
+# (c), the plain mj_step loop, runs on every PLAIN_SAMPLE-th trial of the set: a rate, and the whole set's
+# loop would take most of the bench's time for the same figure
+PLAIN_SAMPLE = 8
 
 
 def bench_specs(grid: SweepGrid = BENCH_GRID, per_cell: int = BENCH_XC_PER_CELL) -> list:
@@ -79,6 +82,16 @@ def full_batch_steps(pushes: list, per_sim: int, engine: EngineOptions, nthread:
     return calls * engine.check_every * size, time.perf_counter() - t
 
 
+def raw_full_batch_rate(per_sim: int, engine: EngineOptions | None = None, nthread: int = 0, specs=None) -> float:
+    """Substeps per second of raw Batch.step on one full batch of the bench's pushes (:func:`full_batch_steps`,
+    per_sim substeps each): the engine's own throughput, for a sweep's rate to be set against."""
+    engine = engine or EngineOptions()
+    specs = specs or bench_specs()
+    pushes = [p for t, spec in enumerate(specs) for p in _pushes_of(t, spec, engine)[0]]
+    steps, seconds = full_batch_steps(pushes, max(per_sim, engine.check_every), engine, nthread)
+    return steps / seconds
+
+
 def bench(engine: EngineOptions | None = None, nthread: int = 0, specs=None, repeats: int = 3) -> dict:
     """Simulation steps per second of (a) raw batch steps, (b) the sweep, (c) the plain loop, same trials.
 
@@ -86,7 +99,7 @@ def bench(engine: EngineOptions | None = None, nthread: int = 0, specs=None, rep
     medians; the ratio (b)/(a) is the median of the repeats' own ratios, each
     pairing a (b) with the (a) measured right after it, so that a change of the
     machine's load between repeats cancels (on a shared machine one run can be
-    off by a fifth). The slow plain loop (c) runs once.
+    off by a fifth). The slow plain loop (c) runs once, on every PLAIN_SAMPLE-th trial.
     """
     if not (isinstance(repeats, int) and repeats >= 1):
         raise ParameterError(f"repeats={repeats!r} is out of range; valid: an integer >= 1")
@@ -110,8 +123,9 @@ def bench(engine: EngineOptions | None = None, nthread: int = 0, specs=None, rep
     full_steps, full_s = full_batch_steps(pushes, steps // len(pushes), engine, nthread)
 
     plain: dict = {}
+    sample = specs[::PLAIN_SAMPLE]
     t = time.perf_counter()
-    for _ in run_trials(specs, engine, plain=True, stats=plain):
+    for _ in run_trials(sample, engine, plain=True, stats=plain):
         pass
     plain_s = time.perf_counter() - t
     raw_rate, sweep_rate, plain_rate = float(np.median(raw_rates)), float(np.median(sweep_rates)), plain["steps"] / plain_s
@@ -132,6 +146,7 @@ def bench(engine: EngineOptions | None = None, nthread: int = 0, specs=None, rep
         "sweep_trials_per_s": len(specs) * sweep_rate / steps,
         "steps_per_push": steps / len(pushes),
         "trials": len(specs),
+        "plain_loop_trials": len(sample),
         "pushes": len(pushes),
         "batch_slots": min(len(pushes), MAX_SIMS),
         "nthread": nthread or os.cpu_count(),  # Batch's 0: all CPUs

@@ -9,7 +9,12 @@ reading. A cell is equal when both its ``(xc)max`` and the outcome just
 outside it are; a trial is compared wherever both scans hold the same xc
 value, and equal when its outcome is. Substeps are the driver's count of
 simulation steps, all slots together; wall times include the sweep's
-bookkeeping.
+bookkeeping. A scan's batch fullness is its substeps over what the batch could
+have simulated in the same control steps, over the whole sweep; its rate
+against raw is its substeps per second of wall time over the substeps per
+second of raw ``Batch.step`` on one full batch of the engine bench's pushes
+(:func:`sim.bench.raw_full_batch_rate`), measured in the same run, between the
+two scans, each push as long as the single scan's mean trial.
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ from compliant_grasp.analysis.store import ResultStore
 from compliant_grasp.models import EngineScan, FingerDesign, GraspObject, Scenario, SweepGrid
 from compliant_grasp.models.scan_plan import MULTI, SINGLE
 from compliant_grasp import sim
+from compliant_grasp.sim.bench import raw_full_batch_rate
 
 
 def _warm_up() -> None:
@@ -42,7 +48,7 @@ def _run(grid: SweepGrid, plan: EngineScan, folder: Path, stream) -> dict:
         scans = load_scans(store, "engine", grid, cut=STOP, push_speed=scenario.push_speed, plan=plan)
     speeds = {f"{v:g}": n for v, n in scans.trials_by_speed().items()}
     return {"scans": scans, "workspace": workspace(scans), "wall_s": wall, "substeps": int(stats.get("steps", 0)),
-            "trials_run": summary.trials_run, "certified_run": summary.certified_run, "errors": summary.errors,
+            "batch_full": summary.batch_full, "trials_run": summary.trials_run, "certified_run": summary.certified_run, "errors": summary.errors,
             "scan_trials_by_speed": speeds}
 
 
@@ -51,6 +57,7 @@ def bench_scan(grid: SweepGrid, plan: EngineScan = EngineScan(), stream=None) ->
     _warm_up()
     with tempfile.TemporaryDirectory(prefix="scan-bench-") as tmp:
         single = _run(grid, replace(plan, kind=SINGLE), Path(tmp), stream)
+        raw = raw_full_batch_rate(single["substeps"] // max(single["trials_run"], 1))
         multi = _run(grid, replace(plan, kind=MULTI), Path(tmp), stream)
     ws_single, ws_multi = single["workspace"], multi["workspace"]
     differ = []
@@ -77,7 +84,12 @@ def bench_scan(grid: SweepGrid, plan: EngineScan = EngineScan(), stream=None) ->
         "trials_compared": compared, "trials_equal": equal,
         "substeps_single": single["substeps"], "substeps_multi": multi["substeps"],
         "substeps_ratio": multi["substeps"] / single["substeps"] if single["substeps"] else None,
-        "wall_s_single": single["wall_s"], "wall_s_multi": multi["wall_s"],
+        "wall_single": single["wall_s"], "wall_multi": multi["wall_s"],
+        "wall_ratio": multi["wall_s"] / single["wall_s"],
+        "batch_full_single": single["batch_full"], "batch_full_multi": multi["batch_full"],
+        "raw_full_batch_steps_per_s": raw,
+        "rate_vs_raw_single": single["substeps"] / single["wall_s"] / raw,
+        "rate_vs_raw_multi": multi["substeps"] / multi["wall_s"] / raw,
         "trials_run_single": single["trials_run"], "trials_run_multi": multi["trials_run"],
         "certified_run_multi": multi["certified_run"],
         "scan_trials_by_speed_multi": multi["scan_trials_by_speed"],
