@@ -28,6 +28,7 @@ from compliant_grasp.analysis.runs.executors import RayExecutor, RayStartError, 
 from compliant_grasp.analysis.store import slim_trial
 from compliant_grasp.analysis.solver import run_trial
 from compliant_grasp.analysis.store import DEFAULT_PATH_POINTS, ResultStore, pack_path
+from compliant_grasp.analysis.jobs import validate
 from compliant_grasp.analysis.runs import analytic_runner, engine_runner, run_sweep
 from compliant_grasp.models import FingerDesign, GraspObject, MissingDependencyError, ParameterError, Scenario, SweepGrid
 
@@ -278,3 +279,59 @@ def test_ray_executor_options_are_checked(kw, name):
     with pytest.raises(ParameterError, match=name):
         RayExecutor(**kw)
 
+
+VALIDATE_GRID = SweepGrid(phi_step_deg=45.0, k_ratios=(1.0,), radii=(0.9,), xc_step=0.1)  # about 25 s here
+
+
+def _validate_child(store: str, out: str, temp_dir: str) -> None:
+    """The child process: validate on VALIDATE_GRID with every sweep's solving on a local 2-CPU Ray instance."""
+    import ray
+
+    try:
+        with RayExecutor(num_cpus=2, task_trials=16, stream=sys.stderr, temp_dir=temp_dir,
+                         start_timeout_s=RAY_START_S) as ex:
+            validate(store, out, quick=True, stream=sys.stderr, executor=ex, grid=VALIDATE_GRID)
+    finally:
+        if ray.is_initialized():
+            ray.shutdown()
+
+
+def _validate_summary(out: Path) -> dict:
+    """summary.json less what describes the run rather than its result: when it was generated, the store's
+    path, size and rows held, and each sweep's wall time and engine work (counted where the engine ran)."""
+    d = json.loads((out / "summary.json").read_text())
+    d.pop("generated")
+    d["store"] = d["store"]["scan_trials"]
+    d["sweeps"] = [{k: v for k, v in s.items() if k not in ("wall_s", "substeps", "batch_full")} for s in d["sweeps"]]
+    return d
+
+
+def test_validate_through_ray_reports_what_a_local_validate_reports(tmp_path):
+    """validate's executor options reach every sweep: a validate (on a small grid, through the same path as
+    ``validate --quick --executor ray``) with its solving on a local Ray instance writes the local run's
+    summary."""
+    _need_ray()
+    validate(tmp_path / "local.sqlite", tmp_path / "local", quick=True, stream=NULL, grid=VALIDATE_GRID)
+    temp_dir = tempfile.mkdtemp(prefix="cgray", dir="/tmp")
+    code = ("import sys; sys.path.insert(0, sys.argv[1]); import test_executors as t; "
+            "t._validate_child(*sys.argv[2:])")
+    child = subprocess.Popen([sys.executable, "-c", code, str(Path(__file__).parent), str(tmp_path / "ray.sqlite"),
+                              str(tmp_path / "ray"), temp_dir], env=dict(os.environ, RAY_ADDRESS="127.0.0.1:1"),
+                             start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    finished = False
+    try:
+        try:
+            out, _ = child.communicate(timeout=RAY_LIMIT_S)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f"the Ray validate did not finish within {RAY_LIMIT_S:g} s (Ray's logs: {temp_dir})")
+        assert child.returncode == 0, f"the Ray validate failed (exit {child.returncode}):\n{out[-3000:]}"
+        finished = True
+    finally:
+        left = _end_instance(child, temp_dir)
+        if finished:
+            shutil.rmtree(temp_dir, ignore_errors=True)
+    local, remote = _validate_summary(tmp_path / "local"), _validate_summary(tmp_path / "ray")
+    assert local["confusion"]["matched_trials"] > 0 and sum(s["trials_run"] for s in local["sweeps"]) > 200
+    text = lambda v: json.dumps(v, sort_keys=True)  # NaN (an empty panel's maximum) equals itself
+    assert set(local) == set(remote) and [k for k in local if text(local[k]) != text(remote[k])] == []
+    assert not left, f"processes of the shut-down Ray instance still running 15 s later: {sorted(left)}"

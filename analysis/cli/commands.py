@@ -118,14 +118,18 @@ def output_folder(path, what: str = "-o") -> Path:
     return out
 
 
+def _executor(args):
+    """The executor the --executor and --ray-* options name (entered by the caller)."""
+    return make_executor(args.executor, args.ray_address, args.ray_cpus, args.ray_task_trials, args.ray_task_cpus)
+
+
 def cmd_sweep(args):
 
     writable_store(args.store)
     grid = SweepGrid(args.phi_step, args.k_ratio, args.r, args.mu, args.xc_step)
     backends = BACKENDS if args.backend == "both" else (args.backend,)
     policies = ("push", "actuate") if args.link1_policy == "both" else (args.link1_policy,)
-    with make_executor(args.executor, args.ray_address, args.ray_cpus, args.ray_task_trials,
-                       args.ray_task_cpus) as executor:
+    with _executor(args) as executor:
         summaries = run_sweeps(grid, backends, policies, args.store, executor=executor, jam_rule=args.jam_rule,
                                engine_scan=_engine_scan(args))
         sys.stderr.write(executor.line() + "\n")
@@ -147,7 +151,9 @@ def cmd_validate(args):
 
     writable_store(args.store)
     output_folder(args.output)
-    print(validate(args.store, args.output, quick=args.quick, engine_scan=_engine_scan(args)))
+    with _executor(args) as executor:
+        print(validate(args.store, args.output, quick=args.quick, engine_scan=_engine_scan(args), executor=executor))
+        sys.stderr.write(executor.line() + "\n")
 
 
 def cmd_export(args):

@@ -256,6 +256,7 @@ def build_parser() -> argparse.ArgumentParser:
         if name == "sweep":
             p.add_argument("--backend", choices=BACKENDS + ("both",), default="both")
             _add_sweep_grid(p)
+        if name != "report":
             _add_executor(p)
         p.add_argument("--store", default="results/results.sqlite", help="SQLite result store")
         _add_engine_scan(p)

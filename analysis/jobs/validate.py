@@ -160,18 +160,25 @@ def convergence(store_path, stream) -> dict | None:
 
 
 def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool = True,
-             engine_scan: EngineScan = EngineScan()) -> Path:
-    """Sweep what is missing for both backends and both link-1 policies, then report and videos."""
+             engine_scan: EngineScan = EngineScan(), executor=None, grid: SweepGrid | None = None) -> Path:
+    """Sweep what is missing for both backends and both link-1 policies, then report and videos.
+
+    executor: an entered executor of :mod:`..runs.executors` that every sweep's solving goes through (None:
+        this process), as in :func:`run_sweeps`.
+    grid: the grid swept and reported (default: the paper's, or the quick one).
+    """
     stream = stream if stream is not None else sys.stderr
-    grid = QUICK_GRID if quick else PAPER_GRID
+    grid = grid or (QUICK_GRID if quick else PAPER_GRID)
     stream.write(f"validate on {grid_label(grid)}\n")
     t0 = time.monotonic()
     warm_solver()
     # the analytic sweeps fork their worker processes: they run first, while this process is small (after the
     # engine's batch of simulations, a fork of it can be refused for memory)
-    summaries = run_sweeps(grid, ("analytic",), ("push", "actuate"), store_path, stream)
-    summaries += run_sweeps(grid, ("analytic",), ("push",), store_path, stream, jam_rule=JamRule.STOP)
-    summaries += run_sweeps(grid, ("engine",), ("push", "actuate"), store_path, stream, engine_scan=engine_scan)
+    sweeps = lambda backend, policies, **kw: run_sweeps(grid, (backend,), policies, store_path, stream,
+                                                        executor=executor, **kw)
+    summaries = sweeps("analytic", ("push", "actuate"))
+    summaries += sweeps("analytic", ("push",), jam_rule=JamRule.STOP)
+    summaries += sweeps("engine", ("push", "actuate"), engine_scan=engine_scan)
     stream.write(f"sweeps done in {time.monotonic() - t0:.1f} s\n")
     if quick:
         clips = {"status": "skipped", "message": "the quick run makes no videos"}
@@ -179,6 +186,6 @@ def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool
         convergence(store_path, stream)
         clips = report_videos(store_path, out_dir, grid, stream) if videos else {"status": "skipped",
                                                                           "message": "videos not requested"}
-    index = write_report(store_path, out_dir, quick, summaries, clips, engine_scan=engine_scan)
+    index = write_report(store_path, out_dir, quick, summaries, clips, grid, engine_scan=engine_scan)
     stream.write(f"validate done in {time.monotonic() - t0:.1f} s\n")
     return index
