@@ -26,8 +26,8 @@ from .model import finger_model
 
 BENCH_GRID = SweepGrid(phi_step_deg=15.0)
 BENCH_XC_PER_CELL = 6
-# (c), the plain mj_step loop, runs on every PLAIN_SAMPLE-th trial of the set: a rate, and the whole set's
-# loop would take most of the bench's time for the same figure
+# (c), the plain mj_step loop, runs on every PLAIN_SAMPLE-th trial of the set that pushes: a rate, and the
+# whole set's loop would take most of the bench's time for the same figure
 PLAIN_SAMPLE = 8
 
 
@@ -123,7 +123,7 @@ def bench(engine: EngineOptions | None = None, nthread: int = 0, specs=None, rep
     full_steps, full_s = full_batch_steps(pushes, steps // len(pushes), engine, nthread)
 
     plain: dict = {}
-    sample = specs[::PLAIN_SAMPLE]
+    sample = [specs[t] for t in sorted({p.trial for p in pushes})[::PLAIN_SAMPLE]]  # trials that push
     t = time.perf_counter()
     for _ in run_trials(sample, engine, plain=True, stats=plain):
         pass
