@@ -66,7 +66,7 @@ def _sweep(path, runner, plan=EngineScan()):
 
 def _keys(path) -> set[str]:
     with ResultStore(path, readonly=True) as store:
-        return store.known_keys()
+        return {t.key for t in store.trials()}
 
 
 def _read_by_scans(path) -> set[str]:
