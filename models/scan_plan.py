@@ -45,7 +45,8 @@ The sweep (which runs the requests) and the evaluation (which reads the merged
 scan from a store) both call :func:`replay`. Beside the trials a round needs,
 the replay names those worth running speculatively (a walk's next rounds), so
 that the sweep only has to queue what is wanted and not queued, and withdraw
-what is queued and no longer wanted.
+what is queued and no longer wanted; and it names the trials its rounds read
+(never those only the speculation looked at): what the sweep stores.
 """
 
 from __future__ import annotations

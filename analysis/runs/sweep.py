@@ -11,17 +11,18 @@ worth running speculatively (a walk's next values, up to the scan's share of
 the trials in flight, :func:`.runners.lookahead`); the sweep queues what is
 wanted and not queued and withdraws what is queued, still waiting and no longer
 wanted. A single-speed scan is a walk from the outside in to its first success
-under the runner's ``stop`` reading, as the paper's scan does. A finished
-trial is held until the plan's rounds read it (:attr:`models.Replay.read`, never
-a speculative look) and stored then; one the plan never reads is dropped when
-the scan is done, so the store holds exactly the trials the scans read, a
-function of trial outcomes alone. Every weaker reading succeeds there
-too, so the stored trials give the ``(xc)max`` of the stop reading and of every
-weaker one, and the outcome just outside it; stricter readings need whole
-scans (``stop=None``), which :func:`run_sweep` can run for chosen cells only.
-Since what a scan wants is a function of the outcomes known, the scans a sweep
-makes up, and the trials stored, do not depend on the order its trials end
-in, nor on where a killed sweep resumed.
+under the runner's ``stop`` reading, as the paper's scan does. Every weaker
+reading succeeds there too, so the stored trials give the ``(xc)max`` of the
+stop reading and of every weaker one, and the outcome just outside it;
+stricter readings need whole scans (``stop=None``), which :func:`run_sweep`
+can run for chosen cells only.
+
+A finished trial is held until the plan's rounds read it
+(:attr:`models.Replay.read`, never a speculative look) and stored then; one
+the plan never reads is dropped when the scan is done. Since what a scan wants
+and reads is a function of the outcomes known, the scans a sweep makes up and
+the trials it stores do not depend on the order its trials end in, nor on
+where a killed sweep resumed.
 
 With ``link1_policy=actuate`` only trials whose first contact is on link 1 push
 differently (problem.md section 2, item 3); a stored ``push`` trial of the same
