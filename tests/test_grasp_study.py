@@ -1,0 +1,156 @@
+"""The grasp study's store table, held-workspace scan and resume, on the fake grasp tests (tests/fake_grasp.py)."""
+
+import io
+import math
+
+import pytest
+
+from compliant_grasp.analysis.evaluation import evaluate
+from compliant_grasp.analysis.evaluation.held import (
+    HeldCriterion, criteria, held_outcome, load_held_scans, scan_cell,
+)
+from compliant_grasp.analysis.store import ResultStore, StoreError
+from compliant_grasp.analysis.store.grasp_table import GraspRow, GraspTable
+from compliant_grasp.analysis.studies.grasp_study import run_grasp_study
+from compliant_grasp.models import (
+    ContactSite, Finger, FingerDesign, GraspObject, Outcome, ParameterError, Scenario, Status, SweepGrid,
+)
+
+from fake_grasp import Killed, fake_grasp_row, fake_grasp_runner
+
+GRID = SweepGrid(phi_step_deg=30.0, k_ratios=(0.1, 1.0, 10.0), radii=(0.1, 0.5, 0.9), xc_step=0.05)
+SPEC = (FingerDesign(30.0, 30.0, 1.0), GraspObject(0.5, 0.1), Scenario())
+
+
+def _row(xc, verdict, strength, outcome=Outcome.SUCCESS, tested=True):
+    return GraspRow(FingerDesign(30.0, 30.0, 1.0), GraspObject(0.5, xc), Scenario(), "two_point", outcome,
+                    Finger.RIGHT, ContactSite.TIP, tested, Status.OK, verdict=verdict if tested else None,
+                    strength=strength if tested else math.nan)
+
+
+def test_grasp_rows_round_trip_and_never_duplicate(tmp_path):
+    path = tmp_path / "s.sqlite"
+    row = fake_grasp_row(SPEC, "two_point")
+    assert row.tested and row.verdict in ("form", "force", "none")
+    with ResultStore(path) as store:
+        table = GraspTable(store)
+        keyed = [row.__class__(**{**row.__dict__, "key": "k1", "version": "v"})]
+        assert table.put(keyed, {"e": 1}, {"g": 2}) == 1
+        assert table.put(keyed, {"e": 1}, {"g": 2}) == 0  # a rerun adds nothing
+        (back,) = table.rows()
+    assert (back.verdict, back.strength, back.push_outcome, back.tested) == (row.verdict, row.strength,
+                                                                             row.push_outcome, True)
+    assert back.record == row.record and back.design == row.design and back.scenario == row.scenario
+    with ResultStore(path, readonly=True) as store:  # a read-only store reads the table too
+        assert len(GraspTable(store).rows(stop_rule="two_point")) == 1
+        assert GraspTable(store).rows(stop_rule="deflection_limit") == []
+
+
+def test_a_store_without_a_grasp_table_reads_as_empty_and_a_newer_table_is_refused(tmp_path):
+    path = tmp_path / "s.sqlite"
+    with ResultStore(path):
+        pass
+    with ResultStore(path, readonly=True) as store:
+        assert GraspTable(store).rows() == []
+    with ResultStore(path) as store:
+        GraspTable(store)
+        store._db.execute("INSERT INTO grasp_schema (version) VALUES (99)")
+        store._db.commit()
+    with ResultStore(path) as store, pytest.raises(StoreError, match="grasp table schema 99"):
+        GraspTable(store)
+
+
+def test_criteria_order_and_what_each_holds():
+    form, force, s1, s2, s3 = criteria()
+    assert [c.name for c in criteria()] == ["form", "force", "strength>=1", "strength>=2", "strength>=3"]
+    g = _row(0.1, "force", 2.5)
+    assert (form.holds(g), force.holds(g), s1.holds(g), s2.holds(g), s3.holds(g)) == (False, True, True, True, False)
+    assert force.holds(_row(0.1, "form", 0.0))  # form closure is force closure too
+    untested = _row(0.1, None, math.nan, Outcome.RELEASED, tested=False)
+    assert not any(c.holds(untested) for c in criteria())
+    with pytest.raises(ValueError):
+        HeldCriterion("strength")
+
+
+def test_a_capture_that_does_not_hold_is_incomplete_closure_and_a_limit_stays_a_limit():
+    form = HeldCriterion("form")
+    assert held_outcome(_row(0.3, "none", 0.5), form) is Outcome.INCOMPLETE_CLOSURE
+    assert held_outcome(_row(0.3, "none", 0.5, Outcome.DEFLECTION_LIMIT), form) is Outcome.DEFLECTION_LIMIT
+    assert held_outcome(_row(0.3, "form", 0.5, Outcome.DEFLECTION_LIMIT), form) is Outcome.SUCCESS
+
+
+def test_the_scan_takes_the_outermost_held_value_and_the_outcome_just_outside():
+    ordered = [(0.4, _row(0.4, None, 0, Outcome.RELEASED, tested=False)), (0.35, _row(0.35, "none", 0.2)),
+               (0.3, _row(0.3, "force", 1.5, Outcome.DEFLECTION_LIMIT)), (0.25, _row(0.25, "form", 3.0))]
+    force = scan_cell(ordered, HeldCriterion("force"), full=False, step=0.05)
+    assert (force.xc_max, force.outcome_beyond, force.xc_beyond, force.complete) == (
+        0.3, Outcome.INCOMPLETE_CLOSURE, 0.35, True)
+    form = scan_cell(ordered, HeldCriterion("form"), full=False, step=0.05)
+    assert (form.xc_max, form.outcome_beyond) == (0.25, Outcome.DEFLECTION_LIMIT)
+    never = scan_cell(ordered, HeldCriterion("strength", 5.0), full=False, step=0.05)
+    assert never.xc_max is None and not never.complete  # the scan stopped before its end: not known
+    assert scan_cell(ordered, HeldCriterion("strength", 5.0), full=True, step=0.05).complete
+
+
+def _workspaces(store):
+    rows = GraspTable(store).rows()
+    out = {}
+    for rule in ("two_point", "deflection_limit"):
+        scans = load_held_scans(rows, GRID, rule)
+        for c in criteria():
+            ws = scans.workspace(c)
+            out[rule, c.name] = {cell: (w.xc_max, w.outcome_beyond, w.complete) for cell, w in ws.cells.items()}
+    return out
+
+
+def test_a_killed_study_resumes_to_the_clean_runs_workspaces(tmp_path):
+    clean, killed = tmp_path / "clean.sqlite", tmp_path / "killed.sqlite"
+    with ResultStore(clean) as store:
+        s = run_grasp_study(GRID, store, fake_grasp_runner(), stream=io.StringIO())
+        want = _workspaces(store)
+    assert s.errors == 0 and s.grasp_tested > 0 and s.skipped_stored == 0
+    with ResultStore(killed) as store:
+        with pytest.raises(Killed):
+            run_grasp_study(GRID, store, fake_grasp_runner(fail_after=40), stream=io.StringIO())
+        assert 0 < GraspTable(store).count() <= 40
+        again = run_grasp_study(GRID, store, fake_grasp_runner(), stream=io.StringIO())
+        assert 0 < again.skipped_stored <= 40  # values stored past a scan's close are not visited again
+        assert _workspaces(store) == want
+        rerun = run_grasp_study(GRID, store, fake_grasp_runner(), stream=io.StringIO())
+    assert rerun.trials_run == 0  # a finished study runs nothing again
+
+
+def test_every_scan_closes_at_its_strictest_criteria_first_held_value_and_every_cell_is_complete(tmp_path):
+    with ResultStore(tmp_path / "s.sqlite") as store:
+        run_grasp_study(GRID, store, fake_grasp_runner(), stream=io.StringIO())
+        ws = load_held_scans(GraspTable(store).rows(), GRID, "two_point").workspace(HeldCriterion("form"))
+    assert ws.cells and all(w.complete for w in ws.cells.values())
+    # the fake is form-closed below edge - 0.15 and pushing on to the limit moves the edge out
+    assert all(w.xc_max is not None for w in ws.cells.values())
+
+
+def test_pushing_on_to_the_deflection_limit_holds_further_out_on_the_fake(tmp_path):
+    with ResultStore(tmp_path / "s.sqlite") as store:
+        run_grasp_study(GRID, store, fake_grasp_runner(), stream=io.StringIO())
+        rows = GraspTable(store).rows()
+    paper = load_held_scans(rows, GRID, "two_point").workspace(HeldCriterion("force"))
+    onward = load_held_scans(rows, GRID, "deflection_limit").workspace(HeldCriterion("force"))
+    assert all(onward.cells[c].value >= paper.cells[c].value for c in paper.cells)
+    assert any(onward.cells[c].value > paper.cells[c].value for c in paper.cells)
+
+
+def test_the_claims_are_evaluated_on_a_held_workspace(tmp_path):
+    with ResultStore(tmp_path / "s.sqlite") as store:
+        run_grasp_study(GRID, store, fake_grasp_runner(), stream=io.StringIO())
+        ws = load_held_scans(GraspTable(store).rows(), GRID, "two_point").workspace(HeldCriterion("force"))
+    verdicts = evaluate(ws)
+    assert len(verdicts) == 9 and any(c.verdict is not None for c in verdicts)
+    assert "held=force" in ws.label()
+
+
+@pytest.mark.parametrize("kw, match", [({"stop_rules": ("sideways",)}, "stop rule 'sideways'"),
+                                       ({"chunk": 0}, "chunk=0")])
+def test_bad_study_options_are_refused_with_one_line(tmp_path, kw, match):
+    with ResultStore(tmp_path / "s.sqlite") as store, pytest.raises(ParameterError, match=match) as e:
+        run_grasp_study(GRID, store, fake_grasp_runner(), stream=io.StringIO(), **kw)
+    assert "\n" not in str(e.value)
