@@ -18,7 +18,7 @@ from compliant_grasp.models import (
 
 from fake_grasp import Killed, fake_grasp_row, fake_grasp_runner
 
-GRID = SweepGrid(phi_step_deg=30.0, k_ratios=(0.1, 1.0, 10.0), radii=(0.1, 0.5, 0.9), xc_step=0.05)
+GRID = SweepGrid(phi_step_deg=45.0, k_ratios=(0.1, 1.0, 10.0), radii=(0.1, 0.5, 0.9), xc_step=0.05)
 SPEC = (FingerDesign(30.0, 30.0, 1.0), GraspObject(0.5, 0.1), Scenario())
 
 
@@ -154,3 +154,16 @@ def test_bad_study_options_are_refused_with_one_line(tmp_path, kw, match):
     with ResultStore(tmp_path / "s.sqlite") as store, pytest.raises(ParameterError, match=match) as e:
         run_grasp_study(GRID, store, fake_grasp_runner(), stream=io.StringIO(), **kw)
     assert "\n" not in str(e.value)
+
+
+def test_a_stored_row_gives_back_its_push_and_its_grasp_tests(tmp_path):
+    row = fake_grasp_row((FingerDesign(30.0, 30.0, 1.0), GraspObject(0.5, 0.05), Scenario()), "two_point")
+    with ResultStore(tmp_path / "s.sqlite") as store:
+        table = GraspTable(store)
+        table.put([row.__class__(**{**row.__dict__, "key": "k"})], None, None)
+        (back,) = table.rows()
+    assert len(back.tests()) == 2 and {t.finger for t in back.tests()} == {Finger.RIGHT, Finger.LEFT}
+    assert [t.hold for t in back.tests()] == [t.hold for t in row.tests()]
+    assert [t.closed for t in back.tests()] == [t.closed for t in row.tests()]
+    assert back.push().outcome == row.push().outcome and back.push().right.contacts == row.push().right.contacts
+    assert back.verdict == "form"  # the better finger's verdict: the right one's

@@ -7,13 +7,16 @@ Its options and version are part of every row's key.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+import math
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 from compliant_grasp.analysis.store.grasp_table import GraspRow
 from compliant_grasp.analysis.store.result_store import trial_key
 from compliant_grasp.analysis.store.versions import version_of
-from compliant_grasp.models import Spec
+from compliant_grasp.models import (
+    TWO_POINT, Finger, FingerResult, FingersOption, GraspResult, HoldVerdict, Spec, Status, TrialResult,
+)
 
 GraspSpec = tuple[Spec, str]  # ((design, object, scenario), stop rule)
 
@@ -36,3 +39,42 @@ class GraspRunner:
     def trial_key(self, design, obj, scenario) -> str:
         """The key the trials table gives this push (the sweep's row of the same push, if it ran)."""
         return trial_key(self.name, design, obj, scenario, self.engine_options, version_of(self.name))
+
+
+_RANK = {HoldVerdict.FORM: 0, HoldVerdict.FORCE: 1, HoldVerdict.NONE: 2}
+
+
+def finger_json(f: FingerResult) -> dict:
+    """A push finger's reading-free record (ending, first contact, contacts with beta [rad]) as JSON data."""
+    return {"ending": f.ending.value, "first_contact": f.first_contact.value, "yc0": _finite_or_none(f.first_contact_yc),
+            "travel": _finite_or_none(f.travel), "th1": _finite_or_none(f.theta1), "th2": _finite_or_none(f.theta2),
+            "status": f.status.value, "contacts": [[c.site.value, c.x, c.y, c.beta_rad] for c in f.contacts]}
+
+
+def _finite_or_none(v: float) -> float | None:
+    return float(v) if v is not None and math.isfinite(v) else None
+
+
+def grasp_row(spec: Spec, stop_rule: str, push: TrialResult, tests: Sequence[GraspResult],
+              wall_s: float = 0.0) -> GraspRow:
+    """One trial's row: its push, and the grasp tests of the fingers whose push touched the object.
+
+    The trial's verdict is the best of its fingers' (form, then force, then none) and its strength the larger
+    (each finger's push stops the robot where it ends, so each finger's grasp is a grasp the robot can make).
+    An engine error in the push or in any test makes the row an error (no verdict).
+    """
+    design, obj, scenario = spec
+    outcome, finger = push.outcome_under(TWO_POINT, FingersOption.INDEPENDENT)
+    deciding = push.right if finger is Finger.RIGHT else push.left
+    errors = [t.message for t in tests if t.status is Status.ERROR]
+    status = Status.ERROR if push.status is Status.ERROR or errors else Status.OK
+    message = "; ".join(m for m in (push.message, *errors) if m)
+    good = [t for t in tests if t.status is Status.OK and t.hold is not None]
+    verdict, strength = None, math.nan
+    if good and status is Status.OK:
+        verdict = min((t.hold.verdict for t in good), key=_RANK.__getitem__).value
+        strength = max(t.hold.strength_min for t in good)
+    record = {"push": {"right": finger_json(push.right), "left": finger_json(push.left)},
+              "tests": [t.to_json() for t in tests]}
+    return GraspRow(design, obj, scenario, stop_rule, outcome, finger, deciding.first_contact, bool(tests), status,
+                    message, verdict, strength, wall_s, record)

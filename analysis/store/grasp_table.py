@@ -29,8 +29,10 @@ from dataclasses import dataclass, field
 from datetime import datetime, timezone
 
 from compliant_grasp.models import (
-    ContactSite, Finger, FingerDesign, GraspObject, Outcome, Scenario, Status,
+    ContactSite, Finger, FingerDesign, GraspObject, GraspResult, Outcome, Scenario, Status, TrialResult,
 )
+
+from .grasp_packing import grasp_result, push_finger
 
 from .opening import StoreError
 from .result_store import ResultStore, options_text
@@ -79,7 +81,8 @@ class GraspRow:
     tested: whether the fingers were closed and held (the object touched a finger during the push).
     verdict: ``form``, ``force`` or ``none`` (None when not tested or on an engine error).
     strength: the compliant hold's strength, the least release force over the directions [grip torque / l]
-        (NaN when not tested or on an error).
+        (inf: held to the ramp's end in every direction; NaN when not tested or on an error). With both
+        fingers tested (each finger's push stops the robot where it ends), the better of the two tests.
     wall_s: the grasp test's share of the engine's wall time [s].
     record: the grasp record as JSON-ready data (per-direction displacements and strengths, contacts).
     """
@@ -110,13 +113,24 @@ class GraspRow:
     def ok(self) -> bool:
         return self.status is Status.OK
 
+    def push(self) -> TrialResult:
+        """The push this row starts from (both fingers, no paths), to classify under any closure reading."""
+        p = self.record["push"]
+        return TrialResult("engine", self.design, self.obj, self.scenario, push_finger(Finger.RIGHT, p["right"]),
+                           push_finger(Finger.LEFT, p["left"]))
+
+    def tests(self) -> list[GraspResult]:
+        """The grasp tests of this trial's touching fingers, as the engine returned them."""
+        return [grasp_result(t, self.design, self.obj, self.scenario) for t in self.record.get("tests", ())]
+
     @property
     def cell(self) -> tuple[float, float, float, float]:
         return (self.design.phi1_deg, self.design.phi2_deg, self.design.k_ratio, self.obj.r)
 
 
 def _num(v: float) -> float | None:
-    return None if v is None or not math.isfinite(v) else float(v)
+    """NaN as NULL (SQLite has no NaN); an infinite strength (held to the ramp's end) is stored as itself."""
+    return None if v is None or math.isnan(v) else float(v)
 
 
 class GraspTable:

@@ -134,11 +134,13 @@ def run_grasp_study(grid: SweepGrid, store: ResultStore, runner: GraspRunner, st
         if not batch:
             break
         owner = {key(scans[i], xc): i for i, xc in batch}
+        keys = {(scans[i].design, scans[i].r, scans[i].stop_rule, xc): k for k, (i, xc) in zip(owner, batch)}
         specs = [((scans[i].design, GraspObject(scans[i].r, xc), scenario), scans[i].stop_rule) for i, xc in batch]
         for group in runner.run(specs):
             rows = []
             for g in group:
-                k = key(_Scan(g.design, g.obj.r, g.stop_rule, []), g.obj.xc)
+                k = keys.get((g.design, g.obj.r, g.stop_rule, g.obj.xc)) or key(
+                    _Scan(g.design, g.obj.r, g.stop_rule, []), g.obj.xc)
                 rows.append(_keyed(g, k, runner))
                 summary.trials_run += 1
                 summary.grasp_tested += g.tested
