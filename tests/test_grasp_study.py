@@ -167,3 +167,20 @@ def test_a_stored_row_gives_back_its_push_and_its_grasp_tests(tmp_path):
     assert [t.closed for t in back.tests()] == [t.closed for t in row.tests()]
     assert back.push().outcome == row.push().outcome and back.push().right.contacts == row.push().right.contacts
     assert back.verdict == "form"  # the better finger's verdict: the right one's
+
+
+def test_the_grasp_page_shows_held_maxima_claims_and_the_theory_comparison(tmp_path):
+    from compliant_grasp.analysis.jobs.grasp import run_grasp
+
+    small = SweepGrid(phi_step_deg=45.0, k_ratios=(1.0,), radii=(0.9,), xc_step=0.1)
+    page, summary = run_grasp(small, tmp_path / "s.sqlite", tmp_path / "out", stream=io.StringIO(),
+                              runner=fake_grasp_runner())
+    import json
+
+    numbers = json.loads((tmp_path / "out" / "grasp.json").read_text())
+    text = page.read_text()
+    assert "Grasps that hold" in text and "paper&#x27;s claims holding" in text or "claims holding" in text
+    assert {h["stop_rule"] for h in numbers["held"]} == {"two_point", "deflection_limit"}
+    assert len(numbers["held"]) == 2 * 5 and numbers["grasp_tested"] == summary.grasp_tested
+    assert numbers["theory"]["tests"] > 0 and numbers["figures"]
+    assert (tmp_path / "out" / numbers["figures"][0]["png"]).exists()

@@ -8,14 +8,19 @@ Its options and version are part of every row's key.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from pathlib import Path
 
+from compliant_grasp import sim
+from compliant_grasp.analysis.store import ResultStore
 from compliant_grasp.analysis.store.grasp_table import GraspRow
 from compliant_grasp.analysis.store.result_store import trial_key
 from compliant_grasp.analysis.store.versions import version_of
 from compliant_grasp.models import (
-    TWO_POINT, Finger, FingerResult, FingersOption, GraspResult, HoldVerdict, Spec, Status, TrialResult,
+    TWO_POINT, EngineOptions, Finger, FingerResult, FingersOption, GraspOptions, GraspResult, HoldVerdict,
+    ParameterError, Spec, Status, TrialResult, source_version,
 )
 
 GraspSpec = tuple[Spec, str]  # ((design, object, scenario), stop rule)
@@ -35,6 +40,7 @@ class GraspRunner:
     grasp_options: dict | None
     version: str
     run: Callable[[list[GraspSpec]], Iterator[list[GraspRow]]]
+    stop_rules: tuple[str, ...] = ("two_point", "deflection_limit")  # the stopping rules it can simulate
 
     def trial_key(self, design, obj, scenario) -> str:
         """The key the trials table gives this push (the sweep's row of the same push, if it ran)."""
@@ -78,3 +84,60 @@ def grasp_row(spec: Spec, stop_rule: str, push: TrialResult, tests: Sequence[Gra
               "tests": [t.to_json() for t in tests]}
     return GraspRow(design, obj, scenario, stop_rule, outcome, finger, deciding.first_contact, bool(tests), status,
                     message, verdict, strength, wall_s, record)
+
+
+def grasp_version() -> str:
+    """The version keying every grasp row: the package version and a hash of ``models/`` and all of ``sim/`` (the
+    push, the close and the holds decide a grasp test)."""
+    return source_version([Path(sim.__file__).resolve().parent])
+
+
+SIMULATED_RULES = ("two_point",)  # the engine's grasp API stops the robot where the tested finger's push ended
+PUSH_GROUP = 64  # trials whose grasps are simulated and committed together
+
+
+def engine_grasp_runner(store: ResultStore, engine_options: EngineOptions | None = None,
+                        grasp_options: GraspOptions | None = None, group: int = PUSH_GROUP) -> GraspRunner:
+    """The engine's grasp tests (:func:`sim.grasp_trials`) after its pushes: a push the store holds (the sweep's
+    row of the same trial, engine options and version) is reused; a missing one is run (``sim.run_trials``) and
+    stored in the trials table too. Each group of ``group`` trials is one commit.
+
+    Only the paper's stopping rule (``two_point``) is simulated by the engine's grasp API; another rule is refused
+    with a ParameterError naming the valid one.
+    """
+    engine = engine_options or sim.DEFAULT_OPTIONS
+    grasp = grasp_options or GraspOptions()
+    opts = engine.as_dict()
+
+    def pushes(specs: list[Spec]) -> list[TrialResult]:
+        found = {}
+        for spec in specs:
+            hit = store.find(sim.BACKEND, *spec, opts)
+            if hit is not None:
+                found[spec] = hit.trial()
+        missing = [s for s in specs if s not in found]
+        if missing:
+            ran = [t for g in sim.run_trials(missing, engine) for t in g]
+            store.put(ran, opts)
+            found.update({(t.design, t.obj, t.scenario): t for t in ran})
+        return [replace(found[s], reading=TWO_POINT, fingers=FingersOption.INDEPENDENT) for s in specs]
+
+    def run(items: list[GraspSpec]) -> Iterator[list[GraspRow]]:
+        bad = sorted({rule for _, rule in items} - set(SIMULATED_RULES))
+        if bad:
+            raise ParameterError(f"stop rule {bad[0]!r} is not simulated by the engine's grasp test; valid: "
+                                 f"{', '.join(SIMULATED_RULES)}")
+        for start in range(0, len(items), group):
+            part = items[start:start + group]
+            t0 = time.monotonic()
+            trials = pushes([spec for spec, _ in part])
+            results = list(sim.grasp_trials(trials, engine, grasp))
+            wall = time.monotonic() - t0
+            by_trial: dict[tuple, list[GraspResult]] = {}
+            for g in results:
+                by_trial.setdefault((g.design, g.obj, g.scenario), []).append(g)
+            share = wall / max(len(results), 1)
+            yield [grasp_row(spec, rule, t, by_trial.get(spec, []), share * len(by_trial.get(spec, [])))
+                   for (spec, rule), t in zip(part, trials)]
+
+    return GraspRunner(sim.BACKEND, opts, grasp.as_dict(), grasp_version(), run, SIMULATED_RULES)

@@ -104,6 +104,7 @@ class GraspRow:
     key: str = ""
     trial_key: str = ""
     version: str = ""
+    grasp_options: str = ""  # as stored (canonical JSON); set when read back
 
     def __post_init__(self):
         if self.verdict is not None and self.verdict not in VERDICTS:
@@ -237,4 +238,4 @@ def _row(c: dict) -> GraspRow:
                     ContactSite(c["first_contact"]), bool(c["tested"]), Status(c["status"]), c["message"],
                     c["verdict"], math.nan if c["strength"] is None else c["strength"],
                     0.0 if c["wall_s"] is None else c["wall_s"], json.loads(c["record"]), c["key"], c["trial_key"],
-                    c["version"])
+                    c["version"], c["grasp_options"])

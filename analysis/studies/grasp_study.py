@@ -73,16 +73,18 @@ class _Scan:
         return len(self.held) < wanted and self.pos < len(self.xcs)
 
 
-def check_stop_rules(rules) -> tuple[str, ...]:
+def check_stop_rules(rules, simulated=STOP_RULES) -> tuple[str, ...]:
+    """The stopping rules as a tuple, or a ParameterError naming the first one not valid (or not simulated)."""
     rules = tuple(rules)
-    bad = [r for r in rules if r not in STOP_RULES]
+    valid = [r for r in STOP_RULES if r in simulated]
+    bad = [r for r in rules if r not in valid]
     if not rules or bad:
         raise ParameterError(f"stop rule {bad[0] if bad else '(none)'!r} is not valid; choose one or more of: "
-                             f"{', '.join(STOP_RULES)}")
+                             f"{', '.join(valid)}")
     return rules
 
 
-def run_grasp_study(grid: SweepGrid, store: ResultStore, runner: GraspRunner, stop_rules=STOP_RULES,
+def run_grasp_study(grid: SweepGrid, store: ResultStore, runner: GraspRunner, stop_rules=None,
                     scenario: Scenario | None = None, held: tuple[HeldCriterion, ...] | None = None,
                     chunk: int = CHUNK, stream=None, every_s: float = 10.0, only=None) -> GraspStudySummary:
     """Run the grasp scans the store lacks; returns the summary (its line is also printed to stream).
@@ -92,7 +94,7 @@ def run_grasp_study(grid: SweepGrid, store: ResultStore, runner: GraspRunner, st
     held: the criteria whose first held value ends a scan (default: form, force and every strength level).
     only: (phi1, phi2, k_ratio, r) cells to run, or None for every cell.
     """
-    stop_rules = check_stop_rules(stop_rules)
+    stop_rules = check_stop_rules(runner.stop_rules if stop_rules is None else stop_rules, runner.stop_rules)
     if not (isinstance(chunk, int) and 1 <= chunk <= 1000):
         raise ParameterError(f"chunk={chunk!r} is out of range; valid: an integer 1 <= chunk <= 1000")
     t0 = time.monotonic()

@@ -1,0 +1,58 @@
+"""The grasp job: run the grasp study on a grid, then write its page (``grasp.html``, ``grasp.json``, figures).
+
+``compliant-grasp grasp`` runs it; ``validate`` runs the study on its grasp grid
+and puts the same section in the main report. Only what the store lacks is
+simulated (a rerun after a finished run simulates nothing).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+from compliant_grasp.analysis.report.grasp import grasp_section
+from compliant_grasp.analysis.report.grasp_theory import theory_section
+from compliant_grasp.analysis.report.html_page import CSS
+from compliant_grasp.analysis.runs.grasp_runner import GraspRunner, engine_grasp_runner
+from compliant_grasp.analysis.store import ResultStore, write_text_atomic
+from compliant_grasp.analysis.studies.grasp_study import GraspStudySummary, run_grasp_study
+from compliant_grasp.models import QUICK_GRID, EngineOptions, GraspOptions, SweepGrid, grid_label
+
+# validate's grasp grids: the full run takes the paper's grid at a 15-deg phi step (the full grid's grasp study is
+# a named command's job: it adds hours); --quick takes the quick grid's r/l = 0.9 row only, labelled as such
+VALIDATE_GRID = SweepGrid(phi_step_deg=15.0)
+QUICK_GRASP_GRID = SweepGrid(phi_step_deg=QUICK_GRID.phi_step_deg, radii=(0.9,), xc_step=QUICK_GRID.xc_step)
+
+
+def run_grasp(grid: SweepGrid, store_path, out_dir, stop_rules=("two_point", "deflection_limit"),
+              engine_options: EngineOptions | None = None, grasp_options: GraspOptions | None = None,
+              stream=None, chunk: int = 4, runner: GraspRunner | None = None) -> tuple[Path, GraspStudySummary]:
+    """Run the study (what the store lacks) and write out_dir/grasp.html and grasp.json; returns the page's path
+    and the study's summary."""
+    stream = stream if stream is not None else sys.stderr
+    runner = runner or engine_grasp_runner(engine_options, grasp_options)
+    stream.write(f"grasp study on {grid_label(grid)}\n")
+    with ResultStore(store_path) as store:
+        summary = run_grasp_study(grid, store, runner, stop_rules, chunk=chunk, stream=stream)
+        page = write_grasp_page(store, grid, out_dir, summary, runner.version)
+    return page, summary
+
+
+def write_grasp_page(store: ResultStore, grid: SweepGrid, out_dir, summary: GraspStudySummary | None = None,
+                     version: str | None = None) -> Path:
+    """grasp.html and grasp.json of one grid from the store, figures beside them."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.monotonic()
+    body, numbers, _ = grasp_section(store, grid, out, extra=theory_section, version=version)
+    numbers["study"] = summary.to_json() if summary is not None else None
+    numbers["report_wall_s"] = time.monotonic() - t0
+    write_text_atomic(out / "grasp.json", json.dumps(numbers, indent=1, default=str))
+    study = f"<p>{summary.line()}</p>" if summary is not None else ""
+    page = (f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>compliant-grasp: grasps that hold"
+            f"</title><style>{CSS}</style></head><body>{body}{study}</body></html>")
+    index = out / "grasp.html"
+    write_text_atomic(index, page)
+    return index
