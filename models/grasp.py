@@ -63,24 +63,32 @@ class GraspOptions:
             pulleys: both joints of a finger get the same torque. Default 1: the
             torque of a spring deflected by one radian, the scale of the push's own
             spring torques.
-        close_time: the time over which the actuator torque ramps from 0 to
-            grip_torque [s], in (0, 60]. Default 2: twenty times the joints'
-            relaxation time (EngineOptions.joint_damping = 0.1 s), so the close is
-            quasi-static.
-        settle_time: time held at grip_torque before the closed state is read [s],
-            in (0, 60]. Default 1: ten relaxation times.
+        close_speed: the rate at which a finger joint driven by grip_torque turns
+            while nothing stops it [rad/s], in (0, 10]: the close's joints carry a
+            damping grip_torque / close_speed. Default 0.5: a free tip meets the
+            object at about 1 l/s and dents it by about penetration_tol for a few
+            contact time constants (only the settled state must stay within it).
+        close_time: how long grip_torque is applied [s], in (0, 60]. Default 5:
+            a joint that meets nothing turns 2.5 rad, and link 2 twice that.
+        settle_time: time added to the close before the closed state is read [s],
+            in (0, 60]. Default 1.
         directions: number of disturbance directions, evenly spaced from +x,
             integer in [12, 360]. Default 16 (the issue asks for at least 12; 16
             puts a direction on both axes and both diagonals).
-        residual_grip: share of the grip's contact load kept when the fingers are
-            welded for the rigid hold, in [0, 1]. Default 0: the preload is
-            removed (each joint's actuator is set to cancel its spring at the
-            closed angle, and the contacts push the fingers back until they carry
-            no force; the fingers are welded where they come to rest). 1 welds at
-            the closed angles with the full grip stored in the contacts'
-            penetration, which wedges the object by friction.
-        unload_time: time the fingers settle at residual_grip before welding [s],
-            in (0, 60]. Default 0.5: fifty contact time constants (solref[0] = 0.01 s).
+        residual_grip: share of the grip's preload kept in the frictionless (form)
+            rigid hold, in [0, 1]. The fingers are welded at their closed angles,
+            where the grip is stored in the soft contacts' penetration; each
+            contact's rest distance (its pair margin) is set to (1 - share) x its
+            penetration at the close, so it pushes with share x its closed force.
+            Default 0: no preload and no gap (backing the fingers off instead opens
+            a gap at one contact of a finger that touches twice). Without friction
+            a preload resists nothing the normals cannot, so the form verdict does
+            not depend on it (tested against 1).
+        force_preload: the same share for the rigid hold with the scenario's mu,
+            in [0, 1]. Default 1: force closure is the contacts' ability to resist
+            any force once the fingers squeeze, and welded fingers squeeze only
+            with the force stored at the close; with no preload a welded pinch
+            lets a tangential pull through at any mu.
         test_force: the rigid hold's disturbance magnitude [grip_torque / l], in
             (0, 100]. Default 1: the order of the grip's own contact forces.
         hold_distance: the rigid hold holds in a direction when the centre moves
@@ -97,21 +105,31 @@ class GraspOptions:
             (0, 100]. Default 1: the fingers relax in 0.1 s, so the force at
             release overshoots the quasi-static strength by about 0.1 grip_torque / l.
         escape_distance: in the compliant hold the object has left when no finger
-            touches it (within EngineOptions.touch_margin) or its centre has moved
-            more than this [l], in (0, 10]. Default 2: beyond a finger's reach.
+            touches it (within EngineOptions.touch_margin) and its centre has moved
+            more than release_distance, or its centre has moved more than
+            escape_distance [l], in (0, 10]. Default 2: beyond a finger's reach.
+        release_distance: see escape_distance [l], in (0, 1]. Default 0.05: a
+            sliding contact lifts off for a step or two without letting go (see
+            EngineOptions.touch_margin), and an object pressed on the face by the
+            disturbance, touching no finger, has not left.
         object_mass: the freed object's mass [k2 s^2 / l^2], in (0, 10]; its
             moment of inertia is that of a uniform disc. Default 0.01: light
             enough that an unheld object leaves within a tenth of a second, heavy
             enough that the soft contacts' displacement under test_force stays
             near 1e-4 l.
+        object_damping: the freed object's viscous drag on x and y [k2 s / l^2],
+            in (0, 10] (on its turn: object_damping r^2 / 2). Default 0.1: it damps
+            the slow mode of the light object between the soft fingers (without it
+            the object sways between the compliant fingers for seconds), yet an
+            unheld object under test_force still leaves at about 10 l/s.
     """
 
     grip_torque: float = 1.0
-    close_time: float = 2.0
+    close_time: float = 5.0
     settle_time: float = 1.0
     directions: int = 16
     residual_grip: float = 0.0
-    unload_time: float = 0.5
+    force_preload: float = 1.0
     test_force: float = 1.0
     hold_distance: float = 0.01
     rigid_ramp_time: float = 0.5
@@ -120,18 +138,23 @@ class GraspOptions:
     force_rate: float = 1.0
     escape_distance: float = 2.0
     object_mass: float = 0.01
+    close_speed: float = 0.5
+    object_damping: float = 0.1
+    release_distance: float = 0.05
 
     def __post_init__(self):
         d = self.directions
         if isinstance(d, bool) or not isinstance(d, int) or not 12 <= d <= 360:
             raise ParameterError(f"GraspOptions.directions={d!r} is out of range; valid: an integer in [12, 360]")
-        limits = {"grip_torque": 10.0, "close_time": 60.0, "settle_time": 60.0, "unload_time": 60.0,
+        limits = {"grip_torque": 10.0, "close_time": 60.0, "settle_time": 60.0,
                   "test_force": 100.0, "hold_distance": 0.5, "rigid_ramp_time": 60.0, "rigid_hold_time": 60.0,
-                  "max_force": 100.0, "force_rate": 100.0, "escape_distance": 10.0, "object_mass": 10.0}
+                  "max_force": 100.0, "force_rate": 100.0, "escape_distance": 10.0, "object_mass": 10.0,
+                  "close_speed": 10.0, "object_damping": 10.0,
+                  "release_distance": 1.0}
         for name, high in limits.items():
             object.__setattr__(self, name, _positive(name, getattr(self, name), 0.0, high))
-        object.__setattr__(self, "residual_grip", _positive("residual_grip", self.residual_grip, 0.0, 1.0,
-                                                            low_open=False))
+        for name in ("residual_grip", "force_preload"):
+            object.__setattr__(self, name, _positive(name, getattr(self, name), 0.0, 1.0, low_open=False))
 
     def replace(self, **changes) -> "GraspOptions":
         values = {f.name: getattr(self, f.name) for f in fields(self)}
@@ -209,6 +232,8 @@ class ClosedGrasp:
     push_ending: how the push under test ended (one of GRASPED_ENDINGS).
     travel: the robot's travel since the tested finger's first contact at the stop [l].
     fingers: (right, left) after the close.
+    reached_stop: False where the base drive saturated (jam_force) before the push reached the stop; the
+        grasp then starts where the robot could push no further.
     """
 
     centre: tuple[float, float]
@@ -217,6 +242,7 @@ class ClosedGrasp:
     push_ending: Ending
     travel: float
     fingers: tuple[ClosedFinger, ClosedFinger]
+    reached_stop: bool = True
 
     def points(self) -> np.ndarray:
         """The contact points, (n, 2) [l]."""
@@ -231,7 +257,7 @@ class ClosedGrasp:
 
     def to_json(self) -> dict:
         return {"centre": list(self.centre), "r": self.r, "push_ending": self.push_ending.value,
-                "travel": self.travel, "fingers": [f.to_json() for f in self.fingers],
+                "travel": self.travel, "reached_stop": self.reached_stop, "fingers": [f.to_json() for f in self.fingers],
                 "contacts": [c.to_json() for c in self.contacts]}
 
 

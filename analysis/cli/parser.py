@@ -15,6 +15,7 @@ from compliant_grasp.models import (
     SCAN_KINDS, ClosureReading, EngineScan, FingersOption, JamRule, Link1Policy, ParameterError,
 )
 
+from .grasp_commands import add_grasp_arguments
 from .sample_commands import add_parser as add_samples_parser
 
 BACKENDS = ("analytic", "engine")
@@ -244,6 +245,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("trial", help="run one trial (both fingers) with one backend")
     _add_design(p)
     _add_readings(p)
+    add_grasp_arguments(p)
 
     p = sub.add_parser("xcmax", help="scan xc from outside in for the workspace (xc)max of one design")
     _add_design(p, xc=False)
@@ -289,6 +291,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--closure", type=_closure, default=ClosureReading(None), help="closure reading (default two_point)")
     p.add_argument("--link1-policy", type=_choice_of(Link1Policy, "link1_policy"), default=Link1Policy.PUSH)
     p.add_argument("--fingers", type=_choice_of(FingersOption, "fingers"), default=FingersOption.INDEPENDENT)
+    add_grasp_arguments(p)
 
     p = sub.add_parser("optimum", help="the continuous design optimum per panel (analytic, confirmed in the engine)")
     p.add_argument("--k-ratio", type=k_ratios, default=(0.1, 1.0, 10.0),
