@@ -61,8 +61,8 @@ def test_a_store_without_a_grasp_table_reads_as_empty_and_a_newer_table_is_refus
 
 
 def test_criteria_order_and_what_each_holds():
-    form, force, s1, s2, s3 = criteria()
-    assert [c.name for c in criteria()] == ["form", "force", "strength>=1", "strength>=2", "strength>=3"]
+    form, force, s1, s2, s3 = criteria((1.0, 2.0, 3.0))
+    assert [c.name for c in criteria((1, 2, 3))] == ["form", "force", "strength>=1", "strength>=2", "strength>=3"]
     g = _row(0.1, "force", 2.5)
     assert (form.holds(g), force.holds(g), s1.holds(g), s2.holds(g), s3.holds(g)) == (False, True, True, True, False)
     assert force.holds(_row(0.1, "form", 0.0))  # form closure is force closure too
@@ -182,5 +182,7 @@ def test_the_grasp_page_shows_held_maxima_claims_and_the_theory_comparison(tmp_p
     assert "Grasps that hold" in text and "paper&#x27;s claims holding" in text or "claims holding" in text
     assert {h["stop_rule"] for h in numbers["held"]} == {"two_point", "deflection_limit"}
     assert len(numbers["held"]) == 2 * 5 and numbers["grasp_tested"] == summary.grasp_tested
-    assert numbers["theory"]["tests"] > 0 and numbers["figures"]
+    theory = numbers["theory"]["two_point"]
+    assert theory["verdict_agreement"]["judged"] > 0 and numbers["figures"]
+    assert theory["readings"]["readings"][0] == "two_point" and "counts" in theory["mirror"]
     assert (tmp_path / "out" / numbers["figures"][0]["png"]).exists()

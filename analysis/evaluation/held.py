@@ -24,9 +24,9 @@ from dataclasses import dataclass, field
 from compliant_grasp.analysis.store.grasp_table import GraspRow
 from compliant_grasp.models import ContactSite, FingersOption, Link1Policy, Outcome, SweepGrid, xc_max_from, xc_scan
 
+from .grasp_readings import STRENGTH_LEVELS  # the compliant strength levels [grip torque / l], shared with the readings
 from .workspace import CellWorkspace, Workspace
 
-STRENGTH_LEVELS = (1.0, 2.0, 3.0)  # [grip torque / l]: below, near and above the release forces a pinch reaches
 STOP_RULES = ("two_point", "deflection_limit")  # the paper's stopping rule, and pushing on to the deflection limit
 PAPER_STOP_RULE = STOP_RULES[0]
 

@@ -1,76 +1,86 @@
-"""The grasp section's comparison with rigid-body theory on the engine's own closed contacts (problem.md section 8).
+"""The grasp section's comparisons with theory and with the readings (problem.md section 8), per stopping rule.
 
-For every finger grasp test that ran cleanly: the engine's rigid verdict against
-:func:`models.grasp_theory.rigid_verdict` on the closed contacts (both fingers
-and the face), the disagreements counted by (engine, theory) pair, and the rank
-correlation (Spearman) of the compliant strength with the Ferrari-Canny epsilon.
+Over every finger grasp test of the held scans (each trial's row keeps the
+tests of its touching fingers): the engine's rigid verdict against the closure
+LP on the engine's own closed contacts, every disagreement classed
+(:func:`evaluation.verdict_agreement`); the critical-friction test's cases
+(:func:`evaluation.critical_friction_cases`) with the engine's holds at 0.8 mu*
+and 1.25 mu* where the engine ran them; the rank correlation of the compliant
+strength with the Ferrari-Canny epsilon; each closure reading's accuracy as a
+prediction of the held grasps (:func:`evaluation.reading_predictions`); and
+the mirror statistics. Theory is solved once per grasp and shared.
 """
 
 from __future__ import annotations
 
 import html
 import math
-from collections import Counter
 
-import numpy as np
+from compliant_grasp.analysis.evaluation.grasp_agreement import theories, verdict_agreement
+from compliant_grasp.analysis.evaluation.grasp_friction import (
+    critical_friction_cases, score_critical_friction, strength_correlation,
+)
+from compliant_grasp.analysis.evaluation.grasp_readings import mirror_statistics, reading_predictions
+from compliant_grasp.models import GraspResult, Status
 
-from compliant_grasp.models import GraspResult
-from compliant_grasp.models.grasp_theory import ferrari_canny, rigid_verdict
-
-
-def _theory(t: GraspResult) -> tuple[str, float] | None:
-    """Theory's (rigid verdict, Ferrari-Canny epsilon) on the test's closed contacts; None without contacts."""
-    c = t.closed
-    if c is None or not c.contacts:
-        return None
-    args = (c.points(), c.normals(), np.asarray(c.centre, dtype=float), c.r, t.scenario.mu)
-    try:
-        epsilon = ferrari_canny(*args)
-    except ValueError:  # a flat wrench set (fewer contacts than the plane needs): no ball
-        epsilon = 0.0
-    return rigid_verdict(*args).value, epsilon
+STOP_TEXT = {"two_point": "stop at two-point contact (the paper's)", "deflection_limit": "push on to the deflection limit"}
 
 
-def spearman(x, y) -> float:
-    """Spearman's rank correlation of two equal-length samples (average ranks for ties; NaN below 3 pairs)."""
-    from scipy.stats import spearmanr
-
-    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-    keep = np.isfinite(x) & np.isfinite(y)
-    if keep.sum() < 3:
-        return math.nan
-    return float(spearmanr(x[keep], y[keep]).statistic)
+def _pre(lines) -> str:
+    return "<pre>" + html.escape("\n".join(lines)) + "</pre>"
 
 
-def compare(tests: list[GraspResult]) -> dict:
-    """Verdict agreement, its disagreements by (engine, theory), and the strength-epsilon correlation."""
-    pairs, strength, epsilon = Counter(), [], []
-    for t in tests:
-        if t.hold is None:
+def compare(tests: list[GraspResult], friction_holds=None) -> tuple[str, dict]:
+    """(HTML, numbers) of every comparison over one stopping rule's finger grasp tests.
+
+    friction_holds: a function (tests, cases) -> (holds at mu_low, holds at mu_high), one per case, or None when
+        the engine's reruns are not available (the cases are then listed, not scored).
+    """
+    theory = theories(tests)
+    agreement = verdict_agreement(tests, theory)
+    cases = critical_friction_cases(tests, theory)
+    rho = strength_correlation(tests, "ferrari_canny", theory)
+    readings = reading_predictions(tests)
+    mirror = mirror_statistics(tests)
+    parts = [_pre(agreement.lines())]
+    numbers = {"verdict_agreement": agreement.to_json() | {"share": agreement.share},
+               "strength_correlation": rho.__dict__, "readings": readings.to_json(),
+               "mirror": mirror.__dict__ | {"match_share": mirror.match_share},
+               "critical_friction": {"cases": len(cases)}}
+    if friction_holds is not None and cases:
+        low, high = friction_holds(tests, cases)
+        score = score_critical_friction(cases, low, high)
+        parts.append(_pre(score.lines()))
+        numbers["critical_friction"] = score.to_json()
+    else:
+        parts.append(f"<p>Critical-friction test: {len(cases)} grasps have 0.05 &lt;= mu* &lt;= 2; the engine's rigid "
+                     "holds at 0.8 mu* and 1.25 mu* were not run for this page.</p>")
+    parts.append(f"<p>{html.escape(rho.line())}.</p>")
+    parts.append("<p>Closure readings on the capture contacts as predictions of the engine's grasps (acc: accuracy, "
+                 "FS: false successes, FF: false failures):</p>" + _pre(readings.lines()))
+    parts.append(f"<p>{html.escape(mirror.line())}.</p>")
+    return "".join(parts), numbers
+
+
+def theory_section(d, friction_holds=None) -> tuple[str, dict]:
+    """(HTML, numbers) of the comparisons for each stopping rule of a GraspData with finger grasp tests."""
+    parts, numbers = [], {}
+    for rule, scans in d.scans.items():
+        tests = [t for g in scans.tests if g.tested and g.ok for t in g.tests() if t.status is Status.OK]
+        if not tests:
             continue
-        theory = _theory(t)
-        engine_v = t.hold.verdict.value
-        theory_v = theory[0] if theory is not None else "none"
-        pairs[engine_v, theory_v] += 1
-        if theory is not None:
-            strength.append(min(t.hold.strength_min, 1e9))
-            epsilon.append(theory[1])
-    n = sum(pairs.values())
-    agree = sum(v for (a, b), v in pairs.items() if a == b)
-    return {"tests": n, "agreement": agree / n if n else None,
-            "pairs": {f"engine {a} / theory {b}": v for (a, b), v in sorted(pairs.items())},
-            "strength_vs_ferrari_canny_spearman": spearman(strength, epsilon), "correlated": len(strength)}
+        body, numbers[rule] = compare(tests, friction_holds)
+        parts.append(f"<h3>Physics against theory and the readings: {html.escape(STOP_TEXT[rule])} "
+                     f"({len(tests):,} finger grasp tests)</h3>{body}")
+    return "".join(parts), {"theory": numbers}
 
 
-def theory_section(d) -> tuple[str, dict]:
-    """(HTML, numbers) of the theory comparison over a GraspData's clean finger tests."""
-    tests = [t for g in d.tested for t in g.tests() if t.status.value == "ok"]
-    c = compare(tests)
-    rows = "".join(f"<tr><td>{html.escape(k)}</td><td>{v}</td></tr>" for k, v in c["pairs"].items())
-    agree = "-" if c["agreement"] is None else f"{100 * c['agreement']:.1f} %"
-    rho = c["strength_vs_ferrari_canny_spearman"]
-    text = (f"<p>Rigid verdict against rigid-body theory on the engine's own closed contacts: {agree} of "
-            f"{c['tests']:,} finger grasp tests agree. Spearman rank correlation of the compliant strength with the "
-            f"Ferrari-Canny epsilon: {'-' if not math.isfinite(rho) else f'{rho:.3f}'} over {c['correlated']:,} "
-            f"tests.</p><table><thead><tr><th>verdicts</th><th>tests</th></tr></thead><tbody>{rows}</tbody></table>")
-    return text, {"theory": c}
+def headline(numbers: dict) -> list[str]:
+    """One line per stopping rule: the agreement, the correlation and the best reading for form."""
+    out = []
+    for rule, n in numbers.get("theory", {}).items():
+        share = n["verdict_agreement"].get("share")
+        rho = n["strength_correlation"].get("rho")
+        out.append(f"{rule}: rigid verdict = theory {100 * share:.1f} %, strength-FC rho "
+                   f"{rho if rho is None or not math.isfinite(rho) else round(rho, 3)}")
+    return out
