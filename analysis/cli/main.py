@@ -14,7 +14,7 @@ import sys
 from compliant_grasp.analysis.store import StoreError
 from compliant_grasp.models import CompliantGraspError, ParameterError
 
-from . import commands, sample_commands, study_commands
+from . import commands, grasp_study_commands, sample_commands, study_commands
 from .parser import build_parser
 
 COMMANDS = {
@@ -32,6 +32,7 @@ COMMANDS = {
     "xcmax": commands.cmd_xcmax,
     "render": commands.cmd_render,
     "samples": sample_commands.cmd_samples,
+    "grasp": grasp_study_commands.cmd_grasp,
 }
 
 

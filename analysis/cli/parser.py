@@ -16,6 +16,7 @@ from compliant_grasp.models import (
 )
 
 from .grasp_commands import add_grasp_arguments
+from .grasp_study_commands import add_parser as add_grasp_study_parser
 from .sample_commands import add_parser as add_samples_parser
 
 BACKENDS = ("analytic", "engine")
@@ -364,5 +365,6 @@ def build_parser() -> argparse.ArgumentParser:
                    help="with --grid-step: folder of the per-setting stores (reruns resume)")
     p.add_argument("--json", action="store_true")
     add_samples_parser(sub)
+    add_grasp_study_parser(sub, _add_grid, count)
     return parser
 

@@ -28,14 +28,15 @@ QUICK_GRASP_GRID = SweepGrid(phi_step_deg=QUICK_GRID.phi_step_deg, radii=(0.9,),
 
 def run_grasp(grid: SweepGrid, store_path, out_dir, stop_rules=("two_point", "deflection_limit"),
               engine_options: EngineOptions | None = None, grasp_options: GraspOptions | None = None,
-              stream=None, chunk: int = 4, runner: GraspRunner | None = None) -> tuple[Path, GraspStudySummary]:
+              stream=None, chunk: int = 4, runner: GraspRunner | None = None,
+              only=None) -> tuple[Path, GraspStudySummary]:
     """Run the study (what the store lacks) and write out_dir/grasp.html and grasp.json; returns the page's path
-    and the study's summary."""
+    and the study's summary. only: (phi1, phi2, k_ratio, r) cells to run (None: every cell)."""
     stream = stream if stream is not None else sys.stderr
-    runner = runner or engine_grasp_runner(engine_options, grasp_options)
     stream.write(f"grasp study on {grid_label(grid)}\n")
     with ResultStore(store_path) as store:
-        summary = run_grasp_study(grid, store, runner, stop_rules, chunk=chunk, stream=stream)
+        runner = runner or engine_grasp_runner(store, engine_options, grasp_options)
+        summary = run_grasp_study(grid, store, runner, stop_rules, chunk=chunk, stream=stream, only=only)
         page = write_grasp_page(store, grid, out_dir, summary, runner.version)
     return page, summary
 
