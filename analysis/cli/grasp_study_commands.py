@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from compliant_grasp.analysis.jobs.grasp import run_grasp
+from compliant_grasp.analysis.jobs.grasp import grasp_page, run_grasp
 from compliant_grasp.models import QUICK_GRID, GraspOptions, ParameterError, SweepGrid
 
 from .grasp_commands import FLAGS, grasp_options
@@ -28,6 +28,8 @@ def add_parser(sub, add_grid, count) -> None:
                    help="only these designs of the grid, as phi1/phi2 pairs in deg, comma-separated (e.g. 25/45,10/25)")
     p.add_argument("--chunk", type=count(1, 1000), default=4,
                    help="xc values of each open scan per round, 1..1000 (default 4)")
+    p.add_argument("--report-only", action="store_true",
+                   help="simulate nothing: write the page from the grasp tests the store holds (a stopped study's)")
     p.add_argument("--store", default="results/results.sqlite", help="SQLite result store")
     p.add_argument("-o", "--output", default="results/grasp", help="output directory (grasp.html, grasp.json)")
     defaults = GraspOptions()
@@ -59,6 +61,9 @@ def cmd_grasp(args) -> int:
             raise ParameterError(f"--designs {off[0][0]:g}/{off[0][1]:g} is not on the grid (phi step "
                                  f"{grid.phi_step_deg:g} deg); valid: multiples of the --phi-step")
         only = [(p1, p2, k, r) for p1, p2 in args.designs for k in grid.k_ratios for r in grid.radii]
+    if args.report_only:
+        print(f"wrote {grasp_page(grid, args.store, args.output)}")
+        return 0
     page, summary = run_grasp(grid, args.store, args.output, (args.stop_rule,), grasp_options=options,
                               chunk=args.chunk, stream=sys.stderr, only=only)
     print(summary.line())

@@ -18,12 +18,8 @@ from compliant_grasp.analysis.report.html_page import CSS
 from compliant_grasp.analysis.runs.grasp_runner import GraspRunner, engine_grasp_runner
 from compliant_grasp.analysis.store import ResultStore, write_text_atomic
 from compliant_grasp.analysis.studies.grasp_study import GraspStudySummary, run_grasp_study
-from compliant_grasp.models import QUICK_GRID, EngineOptions, GraspOptions, SweepGrid, grid_label
+from compliant_grasp.models import EngineOptions, GraspOptions, SweepGrid, grid_label
 
-# validate's grasp grids: the full run takes the paper's grid at a 15-deg phi step (the full grid's grasp study is
-# a named command's job: it adds hours); --quick takes the quick grid's r/l = 0.9 row only, labelled as such
-VALIDATE_GRID = SweepGrid(phi_step_deg=15.0)
-QUICK_GRASP_GRID = SweepGrid(phi_step_deg=QUICK_GRID.phi_step_deg, radii=(0.9,), xc_step=QUICK_GRID.xc_step)
 
 
 def run_grasp(grid: SweepGrid, store_path, out_dir, stop_rules=("two_point", "deflection_limit"),
@@ -39,6 +35,12 @@ def run_grasp(grid: SweepGrid, store_path, out_dir, stop_rules=("two_point", "de
         summary = run_grasp_study(grid, store, runner, stop_rules, chunk=chunk, stream=stream, only=only)
         page = write_grasp_page(store, grid, out_dir, summary, runner.version)
     return page, summary
+
+
+def grasp_page(grid: SweepGrid, store_path, out_dir) -> Path:
+    """The page of the grasp tests a store holds, simulating nothing (a read-only open)."""
+    with ResultStore(store_path, readonly=True) as store:
+        return write_grasp_page(store, grid, out_dir)
 
 
 def write_grasp_page(store: ResultStore, grid: SweepGrid, out_dir, summary: GraspStudySummary | None = None,

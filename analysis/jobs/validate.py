@@ -7,7 +7,10 @@ analytic ``push`` sweep once more under ``jam_rule=stop`` (the push ends
 ``jammed`` where equilibrium is lost), so the report can set both jam rules
 side by side, then the engine's ``push`` and ``actuate`` sweeps; the engine is
 swept once, under the default rule (its finger moves physically under either
-rule). ``--quick`` uses :data:`QUICK_GRID`, a coarser grid labelled as such
+rule). Then the grasp study (problem.md section 8) on the report's grasp grid
+(:func:`report.grasp.grasp_grid_for`: the 15-deg grid, or a small subset of the
+quick grid under ``--quick``), reusing the engine's stored pushes; its time is
+a line of its own. ``--quick`` uses :data:`QUICK_GRID`, a coarser grid labelled as such
 in every output, and leaves out the convergence study (unless cached) and the
 videos, to stay within two minutes.
 """
@@ -24,8 +27,11 @@ from pathlib import Path
 from compliant_grasp.analysis import solver
 from compliant_grasp.analysis.evaluation import named_cells
 from compliant_grasp.analysis.report import build_report, gallery_examples
+from compliant_grasp.analysis.report.grasp import grasp_grid_for
+from compliant_grasp.analysis.runs.grasp_runner import engine_grasp_runner
 from compliant_grasp.analysis.runs import SweepSummary, analytic_runner, engine_runner, run_sweep
 from compliant_grasp.analysis.store import ResultStore
+from compliant_grasp.analysis.studies.grasp_study import run_grasp_study
 from compliant_grasp.models import (
     PAPER_GRID, QUICK_GRID, EngineScan, FingerDesign, GraspObject, JamRule, Scenario, SweepGrid, grid_label,
 )
@@ -173,6 +179,11 @@ def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool
     summaries += run_sweeps(grid, ("analytic",), ("push",), store_path, stream, jam_rule=JamRule.STOP)
     summaries += run_sweeps(grid, ("engine",), ("push", "actuate"), store_path, stream, engine_scan=engine_scan)
     stream.write(f"sweeps done in {time.monotonic() - t0:.1f} s\n")
+    t1 = time.monotonic()
+    grasp_grid = grasp_grid_for(grid)
+    with ResultStore(store_path) as store:
+        run_grasp_study(grasp_grid, store, engine_grasp_runner(store), stream=stream)
+    stream.write(f"grasp study on {grid_label(grasp_grid)} done in {time.monotonic() - t1:.1f} s\n")
     if quick:
         clips = {"status": "skipped", "message": "the quick run makes no videos"}
     else:

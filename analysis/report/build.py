@@ -21,6 +21,8 @@ from compliant_grasp.models import EngineScan, FingerDesign, SweepGrid
 from . import figures
 from .beyond import beyond_sections
 from .collect import OPTIMUM, ReportData, collect, nearest_cell
+from .grasp import grasp_grid_for, grasp_section
+from .grasp_theory import theory_section
 from .html_page import render_page
 from .snaps import snap_figures
 
@@ -110,6 +112,10 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, summaries=(), vid
         conv_fig = "convergence.png"
     # the beyond-the-paper studies are run by their own commands and saved next to the store
     beyond_html, beyond_summary, beyond_figs = beyond_sections(store.path, out)
+    # the grasp study's section (problem.md section 8), on the grasp grid that goes with this report's grid
+    grasp_html, grasp_summary, grasp_figs = grasp_section(store, grasp_grid_for(grid), out, extra=theory_section)
+    beyond_html, beyond_summary, beyond_figs = (beyond_html + grasp_html, beyond_summary | {"grasp": grasp_summary},
+                                                beyond_figs + grasp_figs)
     generated = datetime.now(timezone.utc).isoformat(timespec="seconds")
     all_figs = figs + snap_figs + ([threshold_fig] if threshold_fig else []) + beyond_figs
     summary = summary_json(d, store, all_figs, summaries, videos, beyond_summary, generated)

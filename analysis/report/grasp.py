@@ -21,9 +21,21 @@ from compliant_grasp.analysis.evaluation.held import STOP_RULES, HeldScans, crit
 from compliant_grasp.analysis.runs.grasp_runner import grasp_version
 from compliant_grasp.analysis.store import ResultStore
 from compliant_grasp.analysis.store.grasp_table import GraspRow, GraspTable
-from compliant_grasp.models import SweepGrid, grid_label
+from compliant_grasp.models import QUICK_GRID, SweepGrid, grid_label
 
 from . import figures
+
+# the grasp study's grid beside each report grid: the full report's is the paper's grid at a 15-deg phi step (the
+# full grid's grasp study adds hours; ``compliant-grasp grasp`` runs it); the quick report's is a small subset of the
+# quick grid (r/l 0.9, k1/k2 0.1, phi step 45 deg, xc step 0.1), labelled as such, so --quick stays quick
+VALIDATE_GRASP_GRID = SweepGrid(phi_step_deg=15.0)
+QUICK_GRASP_GRID = SweepGrid(phi_step_deg=45.0, k_ratios=(0.1,), radii=(0.9,), xc_step=0.1)
+
+
+def grasp_grid_for(grid: SweepGrid) -> SweepGrid:
+    """The grasp grid that goes with a report grid (the quick one's subset, else the 15-deg grid)."""
+    return QUICK_GRASP_GRID if grid == QUICK_GRID else VALIDATE_GRASP_GRID
+
 
 STOP_TEXT = {"two_point": "stop at two-point contact (the paper's)", "deflection_limit": "push on to the deflection limit"}
 
