@@ -186,3 +186,72 @@ def test_the_grasp_page_shows_held_maxima_claims_and_the_theory_comparison(tmp_p
     assert theory["verdict_agreement"]["judged"] > 0 and numbers["figures"]
     assert theory["readings"]["readings"][0] == "two_point" and "counts" in theory["mirror"]
     assert (tmp_path / "out" / numbers["figures"][0]["png"]).exists()
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["--grip-torque", "99"], "--grip-torque=99.0 is out of range"),
+    (["--phi-step", "15", "--designs", "25/45"], "--designs 25/45 is not on the grid"),
+    (["--designs", "80/20"], "'80/20' is not valid"),
+    (["--stop-rule", "sideways"], "invalid choice"),
+])
+def test_bad_grasp_command_options_give_one_line_and_exit_2(tmp_path, capsys, argv, needle):
+    from compliant_grasp.analysis.cli.main import main
+
+    try:
+        rc = main(["grasp", "--store", str(tmp_path / "s.sqlite"), "-o", str(tmp_path / "out"), *argv])
+    except SystemExit as e:
+        rc = e.code
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and needle in err and len(err.splitlines()) == 1
+
+
+def test_report_only_writes_the_page_of_a_stopped_study_without_simulating(tmp_path, capsys):
+    from compliant_grasp.analysis.cli.main import main
+    from compliant_grasp.analysis.runs.grasp_runner import grasp_version
+
+    small = SweepGrid(phi_step_deg=45.0, k_ratios=(1.0,), radii=(0.9,), xc_step=0.1)
+    with ResultStore(tmp_path / "s.sqlite") as store:
+        run_grasp_study(small, store, fake_grasp_runner(version=grasp_version()), stream=io.StringIO())
+    rc = main(["grasp", "--report-only", "--phi-step", "45", "--k-ratio", "1", "--r", "0.9", "--xc-step", "0.1",
+               "--store", str(tmp_path / "s.sqlite"), "-o", str(tmp_path / "out")])
+    assert rc == 0 and (tmp_path / "out" / "grasp.html").exists()
+    import json
+
+    numbers = json.loads((tmp_path / "out" / "grasp.json").read_text())
+    assert numbers["tests"] > 0 and numbers["study"] is None
+
+
+def test_the_engine_runner_reuses_stored_pushes_runs_the_missing_ones_and_groups_tests_by_trial(tmp_path, monkeypatch):
+    """The runner's wiring with the engine's two calls stood in for: a stored push is not run again, a missing one
+    is run and stored in the trials table, and each trial's row gets its own fingers' grasp tests."""
+    from compliant_grasp import sim
+    from compliant_grasp.analysis.runs import grasp_runner
+    from fake_backend import fake_trial
+    from fake_grasp import _fake_test
+
+    ran = []
+
+    def run_trials(specs, options=None, stats=None):
+        ran.extend(specs)
+        yield [fake_trial(*s, backend="engine") for s in specs]
+
+    def grasp_trials(trials, engine=None, options=None, nthread=0):
+        for t in trials:
+            for f in (t.right, t.left):
+                if f.ending.value in ("two_point", "deflection_limit", "jammed"):
+                    yield _fake_test(t.design, t.obj, t.scenario, f, "two_point")
+
+    monkeypatch.setattr(sim, "run_trials", run_trials)
+    monkeypatch.setattr(sim, "grasp_trials", grasp_trials)
+    design = FingerDesign(30.0, 30.0, 1.0)
+    specs = [(design, GraspObject(0.5, xc), Scenario()) for xc in (0.05, 0.3, 1.5)]
+    with ResultStore(tmp_path / "s.sqlite") as store:
+        store.put([fake_trial(*specs[0], backend="engine")], sim.DEFAULT_OPTIONS.as_dict())
+        runner = grasp_runner.engine_grasp_runner(store)
+        (group,) = list(runner.run([(s, "two_point") for s in specs]))
+        assert ran == specs[1:] and store.count("engine") == 3
+    by_xc = {g.obj.xc: g for g in group}
+    assert len(by_xc[0.05].tests()) == 2 and {t.obj.xc for t in by_xc[0.05].tests()} == {0.05}
+    assert by_xc[1.5].tested is False and by_xc[1.5].push_outcome is not None
+    with pytest.raises(ParameterError, match="stop rule 'deflection_limit' is not simulated"):
+        list(runner.run([(specs[0], "deflection_limit")]))

@@ -49,7 +49,7 @@ class GraspStudySummary:
         return self.test_wall_s / self.grasp_tested if self.grasp_tested else None
 
     def line(self) -> str:
-        per = f", {self.s_per_test:.2f} engine s per grasp test" if self.s_per_test else ""
+        per = f", {self.s_per_test:.2f} engine s per grasp-tested trial" if self.s_per_test else ""
         return (f"grasp study ({', '.join(self.stop_rules)}): {self.scans} scans, {self.trials_run} pushes run "
                 f"({self.grasp_tested} grasp-tested), {self.skipped_stored} skipped as stored, {self.errors} errors, "
                 f"wall time {self.wall_s:.1f} s{per}")
