@@ -4,8 +4,9 @@
 The push is :func:`fake_backend.fake_trial`'s. Where it touches a finger
 (anything but released or no contact) the grasp is tested: form-closed for
 xc below ``edge - 0.15``, force-closed below ``edge``, else neither; the
-strength falls linearly from 4 at xc = 0 to 0 at ``edge + 0.1``. Stopping at two-point
-contact (``stop_rule='two_point'``) moves the verdict thresholds in by 0.05. ``fail_after`` raises after that many groups (a killed run).
+strength falls linearly from 4 at xc = 0 to 0 at ``edge + 0.1``; the left finger's
+test (after its deflection limit) has its edge 0.1 further out. ``fail_after`` raises after that many groups
+(a killed run).
 """
 
 from __future__ import annotations
@@ -24,12 +25,11 @@ class Killed(RuntimeError):
     """The fake's stand-in for a kill in the middle of a study."""
 
 
-def _fake_test(design, obj, scenario, f, stop_rule: str) -> GraspResult:
+def _fake_test(design, obj, scenario, f) -> GraspResult:
     """The fake grasp test of one touching finger: form below edge - 0.15, force below edge, else none."""
     edge = 0.2 + 0.002 * design.phi2_deg + (0.02 if design.k_ratio < 1 else 0.0)
-    edge -= 0.05 if stop_rule == "two_point" else 0.0
     if f.finger is Finger.LEFT:
-        edge -= 0.1  # the left finger's own test holds less far out
+        edge += 0.1  # the left finger's test (after its deflection limit) holds further out
     verdict = HoldVerdict.FORM if obj.xc < edge - 0.15 else HoldVerdict.FORCE if obj.xc < edge else HoldVerdict.NONE
     strength = max(0.0, 4.0 * (1.0 - obj.xc / (edge + 0.1)))
     options = GraspOptions(directions=12)
@@ -48,7 +48,7 @@ def _fake_test(design, obj, scenario, f, stop_rule: str) -> GraspResult:
 def fake_grasp_row(spec, stop_rule: str) -> GraspRow:
     design, obj, scenario = spec
     push = fake_trial(design, obj, scenario, backend="engine")
-    tests = [_fake_test(design, obj, scenario, f, stop_rule) for f in (push.right, push.left)
+    tests = [_fake_test(design, obj, scenario, f) for f in (push.right, push.left)
              if f.ending in GRASPED_ENDINGS]
     return grasp_row(spec, stop_rule, push, tests, wall_s=0.01 * len(tests))
 

@@ -7,7 +7,7 @@ import pytest
 
 from compliant_grasp.analysis.evaluation import evaluate
 from compliant_grasp.analysis.evaluation.held import (
-    HeldCriterion, criteria, held_outcome, load_held_scans, scan_cell,
+    STOP_RULES, HeldCriterion, criteria, held_outcome, load_held_scans, scan_cell,
 )
 from compliant_grasp.analysis.store import ResultStore, StoreError
 from compliant_grasp.analysis.store.grasp_table import GraspRow, GraspTable
@@ -23,14 +23,14 @@ SPEC = (FingerDesign(30.0, 30.0, 1.0), GraspObject(0.5, 0.1), Scenario())
 
 
 def _row(xc, verdict, strength, outcome=Outcome.SUCCESS, tested=True):
-    return GraspRow(FingerDesign(30.0, 30.0, 1.0), GraspObject(0.5, xc), Scenario(), "two_point", outcome,
+    return GraspRow(FingerDesign(30.0, 30.0, 1.0), GraspObject(0.5, xc), Scenario(), "push_end", outcome,
                     Finger.RIGHT, ContactSite.TIP, tested, Status.OK, verdict=verdict if tested else None,
                     strength=strength if tested else math.nan)
 
 
 def test_grasp_rows_round_trip_and_never_duplicate(tmp_path):
     path = tmp_path / "s.sqlite"
-    row = fake_grasp_row(SPEC, "two_point")
+    row = fake_grasp_row(SPEC, "push_end")
     assert row.tested and row.verdict in ("form", "force", "none")
     with ResultStore(path) as store:
         table = GraspTable(store)
@@ -42,8 +42,8 @@ def test_grasp_rows_round_trip_and_never_duplicate(tmp_path):
                                                                              row.push_outcome, True)
     assert back.record == row.record and back.design == row.design and back.scenario == row.scenario
     with ResultStore(path, readonly=True) as store:  # a read-only store reads the table too
-        assert len(GraspTable(store).rows(stop_rule="two_point")) == 1
-        assert GraspTable(store).rows(stop_rule="deflection_limit") == []
+        assert len(GraspTable(store).rows(stop_rule="push_end")) == 1
+        assert GraspTable(store).rows(stop_rule="two_point") == []
 
 
 def test_a_store_without_a_grasp_table_reads_as_empty_and_a_newer_table_is_refused(tmp_path):
@@ -95,7 +95,7 @@ def test_the_scan_takes_the_outermost_held_value_and_the_outcome_just_outside():
 def _workspaces(store):
     rows = GraspTable(store).rows()
     out = {}
-    for rule in ("two_point", "deflection_limit"):
+    for rule in STOP_RULES:
         scans = load_held_scans(rows, GRID, rule)
         for c in criteria():
             ws = scans.workspace(c)
@@ -123,18 +123,19 @@ def test_a_killed_study_resumes_to_the_clean_runs_workspaces(tmp_path):
 def test_every_scan_closes_at_its_strictest_criteria_first_held_value_and_every_cell_is_complete(tmp_path):
     with ResultStore(tmp_path / "s.sqlite") as store:
         run_grasp_study(GRID, store, fake_grasp_runner(), stream=io.StringIO())
-        ws = load_held_scans(GraspTable(store).rows(), GRID, "two_point").workspace(HeldCriterion("form"))
-    assert ws.cells and all(w.complete for w in ws.cells.values())
-    # the fake is form-closed below edge - 0.15 and pushing on to the limit moves the edge out
-    assert all(w.xc_max is not None for w in ws.cells.values())
+        rows = GraspTable(store).rows()
+    for rule in STOP_RULES:
+        ws = load_held_scans(rows, GRID, rule).workspace(HeldCriterion("form"))
+        assert ws.cells and all(w.complete for w in ws.cells.values())
+        assert all(w.xc_max is not None for w in ws.cells.values())  # the fake is form-closed below edge - 0.15
 
 
-def test_pushing_on_to_the_deflection_limit_holds_further_out_on_the_fake(tmp_path):
+def test_grasping_wherever_the_push_ends_holds_at_least_as_far_out_as_grasping_at_captures_only(tmp_path):
     with ResultStore(tmp_path / "s.sqlite") as store:
         run_grasp_study(GRID, store, fake_grasp_runner(), stream=io.StringIO())
         rows = GraspTable(store).rows()
     paper = load_held_scans(rows, GRID, "two_point").workspace(HeldCriterion("force"))
-    onward = load_held_scans(rows, GRID, "deflection_limit").workspace(HeldCriterion("force"))
+    onward = load_held_scans(rows, GRID, "push_end").workspace(HeldCriterion("force"))
     assert all(onward.cells[c].value >= paper.cells[c].value for c in paper.cells)
     assert any(onward.cells[c].value > paper.cells[c].value for c in paper.cells)
 
@@ -157,7 +158,7 @@ def test_bad_study_options_are_refused_with_one_line(tmp_path, kw, match):
 
 
 def test_a_stored_row_gives_back_its_push_and_its_grasp_tests(tmp_path):
-    row = fake_grasp_row((FingerDesign(30.0, 30.0, 1.0), GraspObject(0.5, 0.05), Scenario()), "two_point")
+    row = fake_grasp_row((FingerDesign(30.0, 30.0, 1.0), GraspObject(0.5, 0.05), Scenario()), "push_end")
     with ResultStore(tmp_path / "s.sqlite") as store:
         table = GraspTable(store)
         table.put([row.__class__(**{**row.__dict__, "key": "k"})], None, None)
@@ -166,7 +167,7 @@ def test_a_stored_row_gives_back_its_push_and_its_grasp_tests(tmp_path):
     assert [t.hold for t in back.tests()] == [t.hold for t in row.tests()]
     assert [t.closed for t in back.tests()] == [t.closed for t in row.tests()]
     assert back.push().outcome == row.push().outcome and back.push().right.contacts == row.push().right.contacts
-    assert back.verdict == "form"  # the better finger's verdict: the right one's
+    assert back.verdict == "form" and back.judged("two_point") == ("form", back.tests()[0].hold.strength_min)
 
 
 def test_the_grasp_page_shows_held_maxima_claims_and_the_theory_comparison(tmp_path):
@@ -180,7 +181,7 @@ def test_the_grasp_page_shows_held_maxima_claims_and_the_theory_comparison(tmp_p
     numbers = json.loads((tmp_path / "out" / "grasp.json").read_text())
     text = page.read_text()
     assert "Grasps that hold" in text and "paper&#x27;s claims holding" in text or "claims holding" in text
-    assert {h["stop_rule"] for h in numbers["held"]} == {"two_point", "deflection_limit"}
+    assert {h["stop_rule"] for h in numbers["held"]} == {"two_point", "push_end"}
     assert len(numbers["held"]) == 2 * 5 and numbers["grasp_tested"] == summary.grasp_tested
     theory = numbers["theory"]["two_point"]
     assert theory["verdict_agreement"]["judged"] > 0 and numbers["figures"]
@@ -192,7 +193,7 @@ def test_the_grasp_page_shows_held_maxima_claims_and_the_theory_comparison(tmp_p
     (["--grip-torque", "99"], "--grip-torque=99.0 is out of range"),
     (["--phi-step", "15", "--designs", "25/45"], "--designs 25/45 is not on the grid"),
     (["--designs", "80/20"], "'80/20' is not valid"),
-    (["--stop-rule", "sideways"], "invalid choice"),
+    (["--chunk", "0"], "--chunk"),
 ])
 def test_bad_grasp_command_options_give_one_line_and_exit_2(tmp_path, capsys, argv, needle):
     from compliant_grasp.analysis.cli.main import main
@@ -239,7 +240,7 @@ def test_the_engine_runner_reuses_stored_pushes_runs_the_missing_ones_and_groups
         for t in trials:
             for f in (t.right, t.left):
                 if f.ending.value in ("two_point", "deflection_limit", "jammed"):
-                    yield _fake_test(t.design, t.obj, t.scenario, f, "two_point")
+                    yield _fake_test(t.design, t.obj, t.scenario, f)
 
     monkeypatch.setattr(sim, "run_trials", run_trials)
     monkeypatch.setattr(sim, "grasp_trials", grasp_trials)
@@ -248,7 +249,7 @@ def test_the_engine_runner_reuses_stored_pushes_runs_the_missing_ones_and_groups
     with ResultStore(tmp_path / "s.sqlite") as store:
         store.put([fake_trial(*specs[0], backend="engine")], sim.DEFAULT_OPTIONS.as_dict())
         runner = grasp_runner.engine_grasp_runner(store)
-        (group,) = list(runner.run([(s, "two_point") for s in specs]))
+        (group,) = list(runner.run([(s, "push_end") for s in specs]))
         assert ran == specs[1:] and store.count("engine") == 3
     by_xc = {g.obj.xc: g for g in group}
     assert len(by_xc[0.05].tests()) == 2 and {t.obj.xc for t in by_xc[0.05].tests()} == {0.05}

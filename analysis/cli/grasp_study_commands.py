@@ -21,9 +21,6 @@ def add_parser(sub, add_grid, count) -> None:
     add_grid(p)
     p.add_argument("--quick", action="store_true",
                    help="the quick grid (phi step 15 deg, xc step 0.05), labelled as such; overrides the grid flags")
-    p.add_argument("--stop-rule", choices=("two_point",), default="two_point",
-                   help="where the robot stops before the close: two_point (the paper's: where the tested finger's "
-                        "push ended); pushing on to the deflection limit is not simulated by the engine yet")
     p.add_argument("--designs", type=_designs, default=None,
                    help="only these designs of the grid, as phi1/phi2 pairs in deg, comma-separated (e.g. 25/45,10/25)")
     p.add_argument("--chunk", type=count(1, 1000), default=4,
@@ -64,7 +61,7 @@ def cmd_grasp(args) -> int:
     if args.report_only:
         print(f"wrote {grasp_page(grid, args.store, args.output)}")
         return 0
-    page, summary = run_grasp(grid, args.store, args.output, (args.stop_rule,), grasp_options=options,
+    page, summary = run_grasp(grid, args.store, args.output, grasp_options=options,
                               chunk=args.chunk, stream=sys.stderr, only=only)
     print(summary.line())
     print(f"wrote {page}")

@@ -27,8 +27,12 @@ from compliant_grasp.models import ContactSite, FingersOption, Link1Policy, Outc
 from .grasp_readings import STRENGTH_LEVELS  # the compliant strength levels [grip torque / l], shared with the readings
 from .workspace import CellWorkspace, Workspace
 
-STOP_RULES = ("two_point", "deflection_limit")  # the paper's stopping rule, and pushing on to the deflection limit
+# the stopping rules measured, as views of the engine's tests (the robot stops where the tested finger's push ends):
+# the paper's, which grasps only at a capture (two-point contact), and stopping wherever the push ends (capture,
+# deflection limit or jam), which for a push that never captures is pushing on to the deflection limit
+STOP_RULES = ("two_point", "push_end")
 PAPER_STOP_RULE = STOP_RULES[0]
+STORED_RULE = "push_end"  # the stopping point of every stored engine test
 
 
 @dataclass(frozen=True)
@@ -51,15 +55,17 @@ class HeldCriterion:
     def name(self) -> str:
         return self.kind if self.level is None else f"strength>={self.level:g}"
 
-    def holds(self, g: GraspRow) -> bool:
-        """Whether the grasp test shows this criterion (never for an untested push or an engine error)."""
+    def holds(self, g: GraspRow, view: str = STORED_RULE) -> bool:
+        """Whether the grasp tests a stopping rule's view counts show this criterion (never for an untested push
+        or an engine error)."""
         if not g.tested or not g.ok:
             return False
+        verdict, strength = g.judged(view)
         if self.kind == "form":
-            return g.verdict == "form"
+            return verdict == "form"
         if self.kind == "force":
-            return g.verdict in ("form", "force")
-        return math.isfinite(g.strength) and g.strength >= self.level - 1e-12
+            return verdict in ("form", "force")
+        return not math.isnan(strength) and strength >= self.level - 1e-12
 
 
 def criteria(levels: Sequence[float] = STRENGTH_LEVELS) -> tuple[HeldCriterion, ...]:
@@ -67,12 +73,12 @@ def criteria(levels: Sequence[float] = STRENGTH_LEVELS) -> tuple[HeldCriterion, 
     return (HeldCriterion("form"), HeldCriterion("force"), *(HeldCriterion("strength", float(s)) for s in levels))
 
 
-def held_outcome(g: GraspRow, criterion: HeldCriterion) -> Outcome | None:
+def held_outcome(g: GraspRow, criterion: HeldCriterion, view: str = STORED_RULE) -> Outcome | None:
     """The trial's outcome with held for success: SUCCESS when held, else how the push ended (a capture that
     does not hold is incomplete_closure); None for an engine error in the push or the grasp test."""
     if g.push_outcome is None or not g.ok:
         return None
-    if criterion.holds(g):
+    if criterion.holds(g, view):
         return Outcome.SUCCESS
     return Outcome.INCOMPLETE_CLOSURE if g.push_outcome is Outcome.SUCCESS else g.push_outcome
 
@@ -92,7 +98,7 @@ Cell = tuple[float, float, float, float]
 
 
 def scan_cell(ordered: Iterable[tuple[float, GraspRow]], criterion: HeldCriterion, full: bool,
-              step: float) -> CellWorkspace:
+              step: float, view: str = STORED_RULE) -> CellWorkspace:
     """One cell's held workspace from its grasp tests along the scan, outside in (up to the first missing value).
 
     full: whether the values given reach the end of the scan (xc = 0); a scan that stops before its first
@@ -101,7 +107,7 @@ def scan_cell(ordered: Iterable[tuple[float, GraspRow]], criterion: HeldCriterio
     xcs, outcomes, sites = [], [], []
     complete = full
     for xc, g in ordered:
-        o = held_outcome(g, criterion)
+        o = held_outcome(g, criterion, view)
         xcs.append(xc)
         outcomes.append(o)
         sites.append(g.first_contact)
@@ -122,7 +128,7 @@ def held_workspace(grid: SweepGrid, scans: dict[Cell, list[tuple[float, GraspRow
     scans: cell -> its grasp tests along the xc scan from outside in, up to the first value not tested.
     full: whether a cell's list reaches the scan's end.
     """
-    cells = {c: scan_cell(ordered, criterion, full(c), grid.xc_step) for c, ordered in scans.items()}
+    cells = {c: scan_cell(ordered, criterion, full(c), grid.xc_step, stop_rule) for c, ordered in scans.items()}
     return HeldWorkspace(backend, Link1Policy.PUSH, criterion, FingersOption.INDEPENDENT, grid, cells,
                          stop_rule=stop_rule)
 
@@ -176,14 +182,15 @@ class HeldScans:
 
 
 def load_held_scans(rows: Iterable[GraspRow], grid: SweepGrid, stop_rule: str) -> HeldScans:
-    """Group one stopping rule's stored grasp tests (of the grid's mu) into the grid's xc scans.
+    """Group the stored grasp tests (of the grid's mu) into the grid's xc scans, judged under one stopping rule's
+    view (:data:`STOP_RULES`).
 
     Each cell keeps its values along :func:`models.xc_scan` from the outside in, up to the first value with no
     stored test; values the scan does not visit (off the grid's xc step) are left out.
     """
     by_cell: dict[Cell, dict[float, GraspRow]] = {}
     for g in rows:
-        if g.stop_rule == stop_rule and g.scenario.mu == grid.mu:
+        if g.stop_rule == STORED_RULE and g.scenario.mu == grid.mu:
             by_cell.setdefault(g.cell, {})[round(g.obj.xc, 9)] = g
     scans, full = {}, {}
     for design in grid.designs():

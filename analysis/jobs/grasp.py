@@ -22,7 +22,7 @@ from compliant_grasp.models import EngineOptions, GraspOptions, SweepGrid, grid_
 
 
 
-def run_grasp(grid: SweepGrid, store_path, out_dir, stop_rules=("two_point", "deflection_limit"),
+def run_grasp(grid: SweepGrid, store_path, out_dir, stop_rules=None,
               engine_options: EngineOptions | None = None, grasp_options: GraspOptions | None = None,
               stream=None, chunk: int = 4, runner: GraspRunner | None = None,
               only=None) -> tuple[Path, GraspStudySummary]:

@@ -9,7 +9,7 @@ side by side, then the engine's ``push`` and ``actuate`` sweeps; the engine is
 swept once, under the default rule (its finger moves physically under either
 rule). Then the grasp study (problem.md section 8) on the report's grasp grid
 (:func:`report.grasp.grasp_grid_for`: the 15-deg grid, or a small subset of the
-quick grid under ``--quick``), reusing the engine's stored pushes; its time is
+quick grid under ``--quick``: one scan, 45/45 at k1/k2 0.1 and r/l 0.9), reusing the engine's stored pushes; its time is
 a line of its own. ``--quick`` uses :data:`QUICK_GRID`, a coarser grid labelled as such
 in every output, and leaves out the convergence study (unless cached) and the
 videos, to stay within two minutes.
@@ -27,7 +27,7 @@ from pathlib import Path
 from compliant_grasp.analysis import solver
 from compliant_grasp.analysis.evaluation import named_cells
 from compliant_grasp.analysis.report import build_report, gallery_examples
-from compliant_grasp.analysis.report.grasp import grasp_grid_for
+from compliant_grasp.analysis.report.grasp import grasp_cells_for, grasp_grid_for
 from compliant_grasp.analysis.runs.grasp_runner import engine_grasp_runner
 from compliant_grasp.analysis.runs import SweepSummary, analytic_runner, engine_runner, run_sweep
 from compliant_grasp.analysis.store import ResultStore
@@ -182,7 +182,7 @@ def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool
     t1 = time.monotonic()
     grasp_grid = grasp_grid_for(grid)
     with ResultStore(store_path) as store:
-        run_grasp_study(grasp_grid, store, engine_grasp_runner(store), stream=stream)
+        run_grasp_study(grasp_grid, store, engine_grasp_runner(store), stream=stream, only=grasp_cells_for(grid))
     stream.write(f"grasp study on {grid_label(grasp_grid)} done in {time.monotonic() - t1:.1f} s\n")
     if quick:
         clips = {"status": "skipped", "message": "the quick run makes no videos"}

@@ -26,10 +26,11 @@ from compliant_grasp.models import QUICK_GRID, SweepGrid, grid_label
 from . import figures
 
 # the grasp study's grid beside each report grid: the full report's is the paper's grid at a 15-deg phi step (the
-# full grid's grasp study adds hours; ``compliant-grasp grasp`` runs it); the quick report's is a small subset of the
-# quick grid (r/l 0.9, k1/k2 0.1, phi step 45 deg, xc step 0.1), labelled as such, so --quick stays quick
+# full grid's grasp study adds hours; ``compliant-grasp grasp`` runs it); the quick report's is one scan of the
+# quick grid (phi1 = phi2 = 45 deg, k1/k2 0.1, r/l 0.9, xc step 0.1), labelled as such, so --quick stays quick
 VALIDATE_GRASP_GRID = SweepGrid(phi_step_deg=15.0)
 QUICK_GRASP_GRID = SweepGrid(phi_step_deg=45.0, k_ratios=(0.1,), radii=(0.9,), xc_step=0.1)
+QUICK_GRASP_CELLS = ((45.0, 45.0, 0.1, 0.9),)
 
 
 def grasp_grid_for(grid: SweepGrid) -> SweepGrid:
@@ -37,7 +38,13 @@ def grasp_grid_for(grid: SweepGrid) -> SweepGrid:
     return QUICK_GRASP_GRID if grid == QUICK_GRID else VALIDATE_GRASP_GRID
 
 
-STOP_TEXT = {"two_point": "stop at two-point contact (the paper's)", "deflection_limit": "push on to the deflection limit"}
+def grasp_cells_for(grid: SweepGrid):
+    """The cells of the grasp grid that validate runs for a report grid (None: every cell)."""
+    return QUICK_GRASP_CELLS if grid == QUICK_GRID else None
+
+
+STOP_TEXT = {"two_point": "stop at two-point contact (the paper's: only captures are grasped)",
+             "push_end": "stop where the push ends (capture, deflection limit or jam)"}
 
 
 @dataclass
@@ -71,7 +78,7 @@ def collect_grasp(store: ResultStore, grid: SweepGrid, levels=None, version: str
         if not scans.scans:
             continue
         d.counts[rule] = Counter((g.push_outcome.value if g.push_outcome else "error",
-                                  (g.verdict or "not tested") if g.ok else "error") for g in scans.tests)
+                                  (g.judged(rule)[0] or "not tested") if g.ok else "error") for g in scans.tests)
         for c in held:
             ws = scans.workspace(c)
             d.workspaces[rule, c.name] = ws
@@ -115,8 +122,16 @@ def section_json(d: GraspData, figs: list) -> dict:
                  for key, ws in d.workspaces.items()],
         "paper_xc_max": {f"{p1:g}/{p2:g}": v for (p1, p2), v in PAPER_XC_MAX.items()},
         "cost": cost_json(d.rows),
+        "engine_errors": error_counts(d.rows),
         "figures": [f.to_json() for f in figs],
     }
+
+
+def error_counts(rows: list[GraspRow]) -> dict[str, int]:
+    """Engine errors of the finger grasp tests by message (an error is never a verdict: it holds under no
+    criterion)."""
+    counts = Counter(t["message"] for g in rows for t in g.record.get("tests", ()) if t["status"] == "error")
+    return dict(counts.most_common())
 
 
 def cost_json(rows: list[GraspRow]) -> dict:
@@ -166,6 +181,10 @@ def grasp_html(d: GraspData, figs: list, extra_html: str = "") -> str:
     parts.append(f"<p>Cost: {cost['grasp_tests']:,} finger grasp tests in {cost['trials_tested']:,} trials, "
                  f"{cost['engine_wall_s']:.0f} s of engine wall time attributed to them "
                  f"({_f(cost['s_per_tested_trial'], 3)} s per tested trial).</p>")
+    errors = error_counts(d.rows)
+    if errors:
+        parts.append("<p>Engine errors of the finger grasp tests (an error holds under no criterion):</p>"
+                     + _table(["message", "tests"], [[_e(m), n] for m, n in errors.items()]))
     parts.append(extra_html)
     for f in figs:
         parts.append(f'<figure><img src="{_e(f.png)}" alt="{_e(f.name)}"><figcaption>{_e(f.caption)}</figcaption>'

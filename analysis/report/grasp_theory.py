@@ -21,9 +21,10 @@ from compliant_grasp.analysis.evaluation.grasp_friction import (
     critical_friction_cases, score_critical_friction, strength_correlation,
 )
 from compliant_grasp.analysis.evaluation.grasp_readings import mirror_statistics, reading_predictions
-from compliant_grasp.models import GraspResult, Status
+from compliant_grasp.models import Ending, GraspResult, Status
 
-STOP_TEXT = {"two_point": "stop at two-point contact (the paper's)", "deflection_limit": "push on to the deflection limit"}
+STOP_TEXT = {"two_point": "stop at two-point contact (the paper's: only captures are grasped)",
+             "push_end": "stop where the push ends (capture, deflection limit or jam)"}
 
 
 def _pre(lines) -> str:
@@ -66,7 +67,8 @@ def theory_section(d, friction_holds=None) -> tuple[str, dict]:
     """(HTML, numbers) of the comparisons for each stopping rule of a GraspData with finger grasp tests."""
     parts, numbers = [], {}
     for rule, scans in d.scans.items():
-        tests = [t for g in scans.tests if g.tested and g.ok for t in g.tests() if t.status is Status.OK]
+        tests = [t for g in scans.tests if g.tested and g.ok for t in g.tests() if t.status is Status.OK
+                 and (rule == "push_end" or t.push_ending is Ending.TWO_POINT)]
         if not tests:
             continue
         body, numbers[rule] = compare(tests, friction_holds)

@@ -40,7 +40,7 @@ class GraspRunner:
     grasp_options: dict | None
     version: str
     run: Callable[[list[GraspSpec]], Iterator[list[GraspRow]]]
-    stop_rules: tuple[str, ...] = ("two_point", "deflection_limit")  # the stopping rules it can simulate
+    stop_rules: tuple[str, ...] = ("push_end",)  # the stopping points it can simulate (stored with each row)
 
     def trial_key(self, design, obj, scenario) -> str:
         """The key the trials table gives this push (the sweep's row of the same push, if it ran)."""
@@ -92,7 +92,7 @@ def grasp_version() -> str:
     return source_version([Path(sim.__file__).resolve().parent])
 
 
-SIMULATED_RULES = ("two_point",)  # the engine's grasp API stops the robot where the tested finger's push ended
+SIMULATED_RULES = ("push_end",)  # the engine's grasp API stops the robot where the tested finger's push ended
 PUSH_GROUP = 64  # trials whose grasps are simulated and committed together
 
 
@@ -102,8 +102,8 @@ def engine_grasp_runner(store: ResultStore, engine_options: EngineOptions | None
     row of the same trial, engine options and version) is reused; a missing one is run (``sim.run_trials``) and
     stored in the trials table too. Each group of ``group`` trials is one commit.
 
-    Only the paper's stopping rule (``two_point``) is simulated by the engine's grasp API; another rule is refused
-    with a ParameterError naming the valid one.
+    The engine's grasp test stops the robot where the tested finger's push ended (``push_end``); another stored
+    rule is refused with a ParameterError naming the valid one.
     """
     engine = engine_options or sim.DEFAULT_OPTIONS
     grasp = grasp_options or GraspOptions()

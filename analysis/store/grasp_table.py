@@ -74,8 +74,8 @@ def grasp_key(design: FingerDesign, obj: GraspObject, scenario: Scenario, stop_r
 class GraspRow:
     """One grasp test as stored.
 
-    stop_rule: where the push stopped before the close (``two_point``: the paper's, at two-point contact;
-        ``deflection_limit``: pushed on to the deflection limit).
+    stop_rule: where the robot stopped before the close (``push_end``: where the tested finger's push ended, at
+        two-point contact, the deflection limit or a jam; the engine's grasp test, problem.md section 8.1).
     push_outcome: how the push ended under the default reading (None: an engine error in the push).
     finger: the finger the push's outcome is credited to; first_contact: that finger's first contact site.
     tested: whether the fingers were closed and held (the object touched a finger during the push).
@@ -113,6 +113,20 @@ class GraspRow:
     @property
     def ok(self) -> bool:
         return self.status is Status.OK
+
+    def judged(self, view: str) -> tuple[str | None, float]:
+        """(verdict, strength) over the tests a stopping rule's view counts: ``two_point`` (the paper's rule) only
+        the tests whose push was a capture, ``push_end`` every test (the row's own verdict and strength); the best
+        verdict and the larger strength."""
+        if view == "push_end":
+            return self.verdict, self.strength
+        tests = [t for t in self.record.get("tests", ()) if t.get("hold") and t["status"] == "ok"
+                 and t["push_ending"] == "two_point"]
+        if not tests or not self.ok:
+            return None, math.nan
+        verdict = min((t["hold"]["verdict"] for t in tests), key=VERDICTS.index)
+        strength = max(math.inf if t["hold"]["strength_min"] is None else t["hold"]["strength_min"] for t in tests)
+        return verdict, strength
 
     def push(self) -> TrialResult:
         """The push this row starts from (both fingers, no paths), to classify under any closure reading."""

@@ -19,7 +19,7 @@ import sys
 import time
 from dataclasses import dataclass, field, replace
 
-from compliant_grasp.analysis.evaluation.held import STOP_RULES, HeldCriterion, criteria
+from compliant_grasp.analysis.evaluation.held import STOP_RULES, STORED_RULE, HeldCriterion, criteria
 from compliant_grasp.analysis.runs.grasp_runner import GraspRunner
 from compliant_grasp.analysis.runs.progress import Progress
 from compliant_grasp.analysis.store import ResultStore
@@ -73,10 +73,10 @@ class _Scan:
         return len(self.held) < wanted and self.pos < len(self.xcs)
 
 
-def check_stop_rules(rules, simulated=STOP_RULES) -> tuple[str, ...]:
-    """The stopping rules as a tuple, or a ParameterError naming the first one not valid (or not simulated)."""
+def check_stop_rules(rules, simulated=(STORED_RULE,)) -> tuple[str, ...]:
+    """The stored stopping rules as a tuple, or a ParameterError naming the first one not valid (or not simulated)."""
     rules = tuple(rules)
-    valid = [r for r in STOP_RULES if r in simulated]
+    valid = [r for r in simulated]
     bad = [r for r in rules if r not in valid]
     if not rules or bad:
         raise ParameterError(f"stop rule {bad[0] if bad else '(none)'!r} is not valid; choose one or more of: "
@@ -115,8 +115,8 @@ def run_grasp_study(grid: SweepGrid, store: ResultStore, runner: GraspRunner, st
         return table.key(scan.design, GraspObject(scan.r, xc), scenario, scan.stop_rule, runner.engine_options,
                          runner.grasp_options, runner.version)
 
-    def note(scan: _Scan, g: GraspRow) -> None:
-        scan.held |= {c.name for c in held if c.holds(g)}
+    def note(scan: _Scan, g: GraspRow) -> None:  # a criterion is found once it holds under every view
+        scan.held |= {c.name for c in held if all(c.holds(g, view) for view in STOP_RULES)}
 
     while True:
         batch: list[tuple[int, float]] = []
