@@ -213,7 +213,8 @@ def test_report_only_writes_the_page_of_a_stopped_study_without_simulating(tmp_p
     small = SweepGrid(phi_step_deg=45.0, k_ratios=(1.0,), radii=(0.9,), xc_step=0.1)
     with ResultStore(tmp_path / "s.sqlite") as store:
         run_grasp_study(small, store, fake_grasp_runner(version=grasp_version()), stream=io.StringIO())
-    rc = main(["grasp", "--report-only", "--phi-step", "45", "--k-ratio", "1", "--r", "0.9", "--xc-step", "0.1",
+    rc = main(["grasp", "--report-only", "--friction", "0", "--phi-step", "45", "--k-ratio", "1", "--r", "0.9",
+               "--xc-step", "0.1",
                "--store", str(tmp_path / "s.sqlite"), "-o", str(tmp_path / "out")])
     assert rc == 0 and (tmp_path / "out" / "grasp.html").exists()
     import json
@@ -256,3 +257,28 @@ def test_the_engine_runner_reuses_stored_pushes_runs_the_missing_ones_and_groups
     assert by_xc[1.5].tested is False and by_xc[1.5].push_outcome is not None
     with pytest.raises(ParameterError, match="stop rule 'deflection_limit' is not simulated"):
         list(runner.run([(specs[0], "deflection_limit")]))
+
+
+def test_the_friction_reruns_hold_the_same_trial_at_each_cases_two_frictions(tmp_path, monkeypatch):
+    from compliant_grasp import sim
+    from compliant_grasp.analysis.evaluation.grasp_friction import FrictionCase
+    from compliant_grasp.analysis.runs import grasp_runner
+    from fake_backend import fake_trial
+    from fake_grasp import _fake_test
+
+    asked = []
+
+    def grasp_trials(trials, engine=None, options=None, nthread=0):
+        for t in trials:
+            asked.append((t.obj.xc, options.hold_mu))
+            yield _fake_test(t.design, t.obj, t.scenario, t.right)
+
+    monkeypatch.setattr(sim, "grasp_trials", grasp_trials)
+    spec = (FingerDesign(30.0, 30.0, 1.0), GraspObject(0.5, 0.05), Scenario())
+    with ResultStore(tmp_path / "s.sqlite") as store:
+        store.put([fake_trial(*spec, backend="engine")], sim.DEFAULT_OPTIONS.as_dict())
+        test = _fake_test(*spec, fake_trial(*spec, backend="engine").right)
+        cases = [FrictionCase(0, "a", 0.5, 0.4, 0.625), FrictionCase(0, "b", 1.0, 0.8, 1.25)]
+        run, low, high = grasp_runner.engine_friction_holds(store, limit=1)([test], cases)
+    assert run == cases[:1] and asked == [(0.05, 0.4), (0.05, 0.625)]
+    assert low[0] == test.hold and high[0] == test.hold

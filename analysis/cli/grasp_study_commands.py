@@ -27,6 +27,9 @@ def add_parser(sub, add_grid, count) -> None:
                    help="xc values of each open scan per round, 1..1000 (default 4)")
     p.add_argument("--report-only", action="store_true",
                    help="simulate nothing: write the page from the grasp tests the store holds (a stopped study's)")
+    p.add_argument("--friction", type=count(0, 10000), default=12,
+                   help="critical-friction cases rerun in the engine for the page (each two grasp tests), 0..10000 "
+                        "(default 12)")
     p.add_argument("--store", default="results/results.sqlite", help="SQLite result store")
     p.add_argument("-o", "--output", default="results/grasp", help="output directory (grasp.html, grasp.json)")
     defaults = GraspOptions()
@@ -59,9 +62,9 @@ def cmd_grasp(args) -> int:
                                  f"{grid.phi_step_deg:g} deg); valid: multiples of the --phi-step")
         only = [(p1, p2, k, r) for p1, p2 in args.designs for k in grid.k_ratios for r in grid.radii]
     if args.report_only:
-        print(f"wrote {grasp_page(grid, args.store, args.output)}")
+        print(f"wrote {grasp_page(grid, args.store, args.output, friction_cases=args.friction)}")
         return 0
-    page, summary = run_grasp(grid, args.store, args.output, grasp_options=options,
+    page, summary = run_grasp(grid, args.store, args.output, grasp_options=options, friction_cases=args.friction,
                               chunk=args.chunk, stream=sys.stderr, only=only)
     print(summary.line())
     print(f"wrote {page}")

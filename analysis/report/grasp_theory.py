@@ -34,8 +34,8 @@ def _pre(lines) -> str:
 def compare(tests: list[GraspResult], friction_holds=None) -> tuple[str, dict]:
     """(HTML, numbers) of every comparison over one stopping rule's finger grasp tests.
 
-    friction_holds: a function (tests, cases) -> (holds at mu_low, holds at mu_high), one per case, or None when
-        the engine's reruns are not available (the cases are then listed, not scored).
+    friction_holds: a function (tests, cases) -> (cases run, holds at mu_low, holds at mu_high), one hold per case
+        run, or None (the cases are then counted, not scored).
     """
     theory = theories(tests)
     agreement = verdict_agreement(tests, theory)
@@ -49,10 +49,13 @@ def compare(tests: list[GraspResult], friction_holds=None) -> tuple[str, dict]:
                "mirror": mirror.__dict__ | {"match_share": mirror.match_share},
                "critical_friction": {"cases": len(cases)}}
     if friction_holds is not None and cases:
-        low, high = friction_holds(tests, cases)
-        score = score_critical_friction(cases, low, high)
-        parts.append(_pre(score.lines()))
-        numbers["critical_friction"] = score.to_json()
+        run, low, high = friction_holds(tests, cases)
+        score = score_critical_friction(run, low, high)
+        parts.append(f"<p>Critical-friction test on the first {len(run)} of {len(cases)} grasps with "
+                     "0.05 &lt;= mu* &lt;= 2 (the rigid hold rerun on the same closed grasp at 0.8 mu* and "
+                     "1.25 mu*):</p>" + _pre(score.lines()))
+        numbers["critical_friction"] = score.to_json() | {"cases": len(cases), "run": len(run),
+                                                          "share": score.share}
     else:
         parts.append(f"<p>Critical-friction test: {len(cases)} grasps have 0.05 &lt;= mu* &lt;= 2; the engine's rigid "
                      "holds at 0.8 mu* and 1.25 mu* were not run for this page.</p>")

@@ -11,7 +11,6 @@ import math
 import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, replace
-from pathlib import Path
 
 from compliant_grasp import sim
 from compliant_grasp.analysis.store import ResultStore
@@ -20,7 +19,7 @@ from compliant_grasp.analysis.store.result_store import trial_key
 from compliant_grasp.analysis.store.versions import version_of
 from compliant_grasp.models import (
     TWO_POINT, EngineOptions, Finger, FingerResult, FingersOption, GraspOptions, GraspResult, HoldVerdict,
-    ParameterError, Spec, Status, TrialResult, source_version,
+    ParameterError, Spec, Status, TrialResult,
 )
 
 GraspSpec = tuple[Spec, str]  # ((design, object, scenario), stop rule)
@@ -87,9 +86,9 @@ def grasp_row(spec: Spec, stop_rule: str, push: TrialResult, tests: Sequence[Gra
 
 
 def grasp_version() -> str:
-    """The version keying every grasp row: the package version and a hash of ``models/`` and all of ``sim/`` (the
-    push, the close and the holds decide a grasp test)."""
-    return source_version([Path(sim.__file__).resolve().parent])
+    """The version keying every grasp row: the engine's grasp code version (:func:`sim.grasp_code_version`: the
+    package version and a hash of ``models/``, the push's and the grasp test's sources)."""
+    return sim.grasp_code_version()
 
 
 SIMULATED_RULES = ("push_end",)  # the engine's grasp API stops the robot where the tested finger's push ended
@@ -141,3 +140,36 @@ def engine_grasp_runner(store: ResultStore, engine_options: EngineOptions | None
                    for (spec, rule), t in zip(part, trials)]
 
     return GraspRunner(sim.BACKEND, opts, grasp.as_dict(), grasp_version(), run, SIMULATED_RULES)
+
+
+FRICTION_CASES = 12  # critical-friction cases rerun for a page: each is two more grasp tests
+
+
+def engine_friction_holds(store: ResultStore, engine_options: EngineOptions | None = None,
+                          grasp_options: GraspOptions | None = None, limit: int = FRICTION_CASES):
+    """The critical-friction reruns: a function (tests, cases) -> (cases run, holds at mu_low, holds at mu_high).
+
+    The first ``limit`` cases (in the tests' order) are rerun: the case's trial (its push from the store) gets the
+    grasp test again with the rigid hold's friction at the case's mu_low and mu_high (``GraspOptions.hold_mu``,
+    the same closed grasp), and the tested finger's HoldResult is kept (None on an engine error).
+    """
+    engine = engine_options or sim.DEFAULT_OPTIONS
+    grasp = grasp_options or GraspOptions()
+    opts = engine.as_dict()
+
+    def hold_at(test: GraspResult, mu: float):
+        hit = store.find(sim.BACKEND, test.design, test.obj, test.scenario, opts)
+        if hit is None:
+            return None
+        trial = replace(hit.trial(), reading=TWO_POINT, fingers=FingersOption.INDEPENDENT)
+        for g in sim.grasp_trials([trial], engine, grasp.replace(hold_mu=float(mu))):
+            if g.finger is test.finger:
+                return g.hold if g.status is Status.OK else None
+        return None
+
+    def holds(tests: Sequence[GraspResult], cases):
+        run = list(cases)[:limit]
+        return (run, [hold_at(tests[c.index], c.mu_low) for c in run],
+                [hold_at(tests[c.index], c.mu_high) for c in run])
+
+    return holds
