@@ -78,8 +78,10 @@ class GraspOptions:
             or None (default) for the scenario's mu. The push and the close always
             use the scenario's mu; this lets the critical-friction test hold the
             same closed grasp at 0.8 and 1.25 times its critical mu.
-        close_time: how long grip_torque is applied [s], in (0, 60]. Default 5:
-            a joint that meets nothing turns 2.5 rad, and link 2 twice that.
+        close_time: how long grip_torque is applied before the close is first judged
+            at rest [s], in (0, 60]; a close still moving then runs on, settle_time at a
+            time, up to a further close_time. Default 5: a joint that meets nothing
+            turns 2.5 rad, past joint 1's whole range (90 deg).
         settle_time: time added to the close before the closed state is read [s],
             in (0, 60]. Default 1.
         directions: number of disturbance directions, evenly spaced from +x,

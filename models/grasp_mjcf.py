@@ -4,8 +4,9 @@ All three are in the grasper frame at the stop: the base is fixed at the
 origin (no base joint, no base drive), and both fingers are the push model's.
 
 - ``close``: the object is the push model's fixed (mocap) body; every finger
-  joint carries a motor, and joint 2 gets a range (link 2 folds onto link 1
-  no closer than ``FOLD_MIN``). The actuator in series with each joint's
+  joint carries a motor, joint 1's range ends inward at ``A1_MAX`` (link 1
+  upright, at the robot face's normal) and joint 2 gets a range (link 2
+  folds onto link 1 no closer than ``FOLD_MIN``). The actuator in series with each joint's
   spring winds the spring's rest angle so that the link gets grip_torque:
   the close model leaves the spring out (stiffness 0) and applies the torque
   itself, through a joint damping of grip_torque / close_speed, so a joint
@@ -13,7 +14,7 @@ origin (no base joint, no base drive), and both fingers are the push model's.
   with grip_torque.
 - ``compliant``: the push model's springs, a motor on every joint (a torque
   ``u`` on a joint of stiffness k moves its spring's rest angle by ``u / k``),
-  joint 2's range, and the object freed in the plane (slide x,
+  the same joint ranges, and the object freed in the plane (slide x,
   slide y, hinge z) and pushed by two force motors at its centre
   (``object_fx``, ``object_fy``).
 - ``rigid``: the object freed as in ``compliant``; the fingers have no joints,
@@ -39,6 +40,7 @@ from .params import EngineOptions, FingerDesign, GraspObject, Scenario
 
 FINGERS = (Finger.RIGHT, Finger.LEFT)
 FOLD_MIN = math.radians(10.0)  # joint 2's range ends where link 2 folds to 10 deg from link 1
+A1_MAX = math.pi / 2  # joint 1's range ends inward where link 1 stands upright, at the robot face's normal
 PHASES = ("close", "compliant", "rigid")
 OBJECT_JOINTS = ("object_x", "object_y", "object_turn")
 
@@ -85,9 +87,11 @@ def _fix_base(spec: mujoco.MjSpec) -> None:
 
 
 def _add_joint_motors(spec: mujoco.MjSpec, design: FingerDesign) -> None:
-    """A torque motor on every finger joint (joint 2's exists), and joint 2's range."""
+    """A torque motor on every finger joint (joint 2's exists), joint 1's inward stop and joint 2's range."""
     for f in FINGERS:
         s = f.value
+        # a1 = phi1 + th1 from the deflection limit (link 1 on the face) to the stop at the face's normal
+        spec.joint(f"{s}_joint1").range = [-design.phi1, A1_MAX - design.phi1]
         j2 = spec.joint(f"{s}_joint2")
         j2.limited = mujoco.mjtLimited.mjLIMITED_TRUE
         # th2 from link 2 straight back along link 1's line (a2 - a1 = -pi + FOLD_MIN) to folded onto it

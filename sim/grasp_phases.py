@@ -23,7 +23,7 @@ import numpy as np
 from mujoco import batch as mjbatch
 
 from compliant_grasp.models import EngineOptions, FingerDesign, GraspObject, GraspOptions, Scenario
-from compliant_grasp.models.grasp_mjcf import FINGERS, FOLD_MIN, grasp_model, link_quats
+from compliant_grasp.models.grasp_mjcf import A1_MAX, FINGERS, FOLD_MIN, grasp_model, link_quats
 from compliant_grasp.models.mjcf import build_model
 
 JOINTS = tuple(f"{f.value}_joint{j}" for f in FINGERS for j in (1, 2))  # right j1, j2, left j1, j2
@@ -160,7 +160,8 @@ def _ramp_steps(seconds: float, engine: EngineOptions) -> int:
 
 def close(grasps: Sequence[Grasp], theta, centre_y, engine: EngineOptions, options: GraspOptions,
           nthread: int = 0, trace: list | None = None):
-    """Close both fingers on the fixed object: grip_torque on every joint, until every joint is at rest.
+    """Close both fingers on the fixed object: grip_torque on every joint, until every joint is at rest (on the
+    object, or at the end of its range).
 
     Returns (closed deflections (n, 4), closed sensordata rows (n, nsensordata), the close model's sensor
     addresses by name, errors).
@@ -175,23 +176,26 @@ def close(grasps: Sequence[Grasp], theta, centre_y, engine: EngineOptions, optio
     bt.b.forward(bt.ids)
     active = np.ones(bt.n, dtype=bool)
     ramp, settle = _ramp_steps(options.close_time, engine), _ramp_steps(options.settle_time, engine)
-    grip = options.grip_torque
-
-    def run(steps, torque, what):
-        for s in range(steps):
-            bt.ctrl[:, us] = torque
-            bt.step(active)
-        # a link meeting the object at close_speed dents it for a few contact time constants: only the
-        # settled state must respect penetration_tol
-        bt.b.forward(bt.ids)
-        for i in np.flatnonzero(active & (bt.penetration() > engine.penetration_tol)):
-            bt.fail(int(i), f"penetration beyond penetration_tol={engine.penetration_tol:g} l at the end of {what}")
-            active[i] = False
-
-    run(ramp + settle, grip, "the close")
     vs = [bt.v(j) for j in JOINTS]
-    for i in np.flatnonzero(active & (np.abs(bt.qvel[:, vs]).max(axis=1) > SETTLED_SPEED)):
+    bt.ctrl[:, us] = options.grip_torque
+    # judged at rest: after close_time + settle_time, on settle_time at a time while a joint still turns, up to a
+    # further close_time (a joint that meets nothing reaches its range end within it)
+    moving = active.copy()
+    for steps in [ramp + settle] + [settle] * max(1, -(-ramp // settle)):
+        for _ in range(steps):
+            bt.step(moving)
+        active &= ~np.asarray([bool(e) for e in bt.error])
+        bt.b.forward(bt.ids)
+        moving = active & (np.abs(bt.qvel[:, vs]).max(axis=1) > SETTLED_SPEED)
+        if not moving.any():
+            break
+    for i in np.flatnonzero(moving):
         bt.fail(int(i), f"the close did not come to rest (a joint turns faster than {SETTLED_SPEED:g} rad/s)")
+        active[i] = False
+    # a link meeting the object at close_speed dents it for a few contact time constants: only the settled
+    # state must respect penetration_tol
+    for i in np.flatnonzero(active & (bt.penetration() > engine.penetration_tol)):
+        bt.fail(int(i), f"penetration beyond penetration_tol={engine.penetration_tol:g} l at the end of the close")
         active[i] = False
     closed = bt.qpos[:, qs].copy()
     sensed = bt.sensordata.copy()
@@ -316,7 +320,7 @@ def at_range(design: FingerDesign, theta: np.ndarray, tol: float) -> tuple[bool,
     out = []
     for t1, t2 in (theta[0:2], theta[2:4]):
         a1, bend = design.phi1 + t1, design.phi2 + t2
-        out.append(bool(a1 <= tol or a1 >= math.pi - tol or bend >= math.pi - FOLD_MIN - tol
+        out.append(bool(a1 <= tol or a1 >= A1_MAX - tol or bend >= math.pi - FOLD_MIN - tol
                         or bend <= -math.pi + FOLD_MIN + tol))
     return out[0], out[1]
 
