@@ -16,6 +16,7 @@ from compliant_grasp.models import (
 
 from .grasp_commands import add_grasp_arguments
 from .argparser import Parser as _Parser
+from .grasp_study_commands import add_parser as add_grasp_study_parser
 from .help_texts import BACKEND_HELP, EXIT_STATUS, FINGERS_HELP, LINK1_HELP, SWEEP_EXIT_STATUS
 from .sample_commands import add_parser as add_samples_parser
 
@@ -385,5 +386,6 @@ def build_parser() -> argparse.ArgumentParser:
                    help="with --grid-step: folder of the per-setting stores (reruns resume)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     add_samples_parser(sub)
+    add_grasp_study_parser(sub, _add_grid, count)
     return parser
 
