@@ -166,7 +166,8 @@ def cmd_validate(args):
     writable_store(args.store)
     output_folder(args.output)
     with _executor(args) as executor:
-        print(validate(args.store, args.output, quick=args.quick, engine_scan=_engine_scan(args), executor=executor))
+        print(validate(args.store, args.output, quick=args.quick, engine_scan=_engine_scan(args), executor=executor,
+                       grasp=True if args.grasp else None))
         sys.stderr.write(executor.line() + "\n")
 
 

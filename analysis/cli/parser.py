@@ -271,6 +271,9 @@ def build_parser() -> argparse.ArgumentParser:
         if name != "sweep":
             p.add_argument("-o", "--output", default="report", help="output folder of index.html and its figures")
             p.add_argument("--quick", action="store_true", help="a coarser grid, labelled as such")
+            if name == "validate":
+                p.add_argument("--grasp", action="store_true", help="also run the grasp study on the 15-deg grid "
+                               "(hours on 2 cores; --quick always runs its one-scan grasp study)")
         if name == "report":
             p.add_argument("--phi-step", type=report_phi_step, default=None,
                            help="report on this phi sub-grid [deg] of the paper's grid, 5..45, a multiple of 5 dividing 90 "

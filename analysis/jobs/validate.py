@@ -7,10 +7,11 @@ analytic ``push`` sweep once more under ``jam_rule=stop`` (the push ends
 ``jammed`` where equilibrium is lost), so the report can set both jam rules
 side by side, then the engine's ``push`` and ``actuate`` sweeps; the engine is
 swept once, under the default rule (its finger moves physically under either
-rule). Then the grasp study (problem.md section 8) on the report's grasp grid
-(:func:`report.grasp.grasp_grid_for`: the 15-deg grid, or a small subset of the
-quick grid under ``--quick``: one scan, 45/45 at k1/k2 0.1 and r/l 0.9), reusing the engine's stored pushes; its time is
-a line of its own. ``--quick`` uses :data:`QUICK_GRID`, a coarser grid labelled as such
+rule). Then, under ``--quick`` or when asked (``--grasp``), the grasp study
+(problem.md section 8) on the report's grasp grid (:func:`report.grasp.grasp_grid_for`:
+one scan of the quick grid under ``--quick``, 45/45 at k1/k2 0.1 and r/l 0.9; else the
+15-deg grid, hours of engine time on two cores), reusing the engine's stored pushes;
+its time is a line of its own. ``--quick`` uses :data:`QUICK_GRID`, a coarser grid labelled as such
 in every output, and leaves out the convergence study (unless cached) and the
 videos, to stay within two minutes.
 """
@@ -168,12 +169,16 @@ def convergence(store_path, stream) -> dict | None:
 
 
 def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool = True,
-             engine_scan: EngineScan = EngineScan(), executor=None, grid: SweepGrid | None = None) -> Path:
+             engine_scan: EngineScan = EngineScan(), executor=None, grid: SweepGrid | None = None,
+             grasp: bool | None = None) -> Path:
     """Sweep what is missing for both backends and both link-1 policies, then report and videos.
 
     executor: an entered executor of :mod:`..runs.executors` that every sweep's solving goes through (None:
         this process), as in :func:`run_sweeps`.
     grid: the grid swept and reported (default: the paper's, or the quick one).
+    grasp: run the grasp study (problem.md section 8) on the report's grasp grid; None: only for the quick grid,
+        whose grasp grid is one scan. On the paper's grid it is the 15-deg grid, hours of engine time on two
+        cores, so it runs only when asked (``validate --grasp``, or ``compliant-grasp grasp``).
     """
     stream = stream if stream is not None else sys.stderr
     grid = grid or (QUICK_GRID if quick else PAPER_GRID)
@@ -188,11 +193,12 @@ def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool
     summaries += sweeps("analytic", ("push",), jam_rule=JamRule.STOP)
     summaries += sweeps("engine", ("push", "actuate"), engine_scan=engine_scan)
     stream.write(f"sweeps done in {time.monotonic() - t0:.1f} s\n")
-    t1 = time.monotonic()
-    grasp_grid = grasp_grid_for(grid)
-    with ResultStore(store_path) as store:
-        run_grasp_study(grasp_grid, store, engine_grasp_runner(store), stream=stream, only=grasp_cells_for(grid))
-    stream.write(f"grasp study on {grid_label(grasp_grid)} done in {time.monotonic() - t1:.1f} s\n")
+    if grasp if grasp is not None else grid == QUICK_GRID:
+        t1 = time.monotonic()
+        grasp_grid = grasp_grid_for(grid)
+        with ResultStore(store_path) as store:
+            run_grasp_study(grasp_grid, store, engine_grasp_runner(store), stream=stream, only=grasp_cells_for(grid))
+        stream.write(f"grasp study on {grid_label(grasp_grid)} done in {time.monotonic() - t1:.1f} s\n")
     if quick:
         clips = {"status": "skipped", "message": "the quick run makes no videos"}
     else:
