@@ -193,7 +193,8 @@ def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool
     summaries += sweeps("analytic", ("push",), jam_rule=JamRule.STOP)
     summaries += sweeps("engine", ("push", "actuate"), engine_scan=engine_scan)
     stream.write(f"sweeps done in {time.monotonic() - t0:.1f} s\n")
-    if grasp if grasp is not None else grid == QUICK_GRID:
+    run_grasp = grid == QUICK_GRID if grasp is None else grasp
+    if run_grasp:
         t1 = time.monotonic()
         grasp_grid = grasp_grid_for(grid)
         with ResultStore(store_path) as store:
