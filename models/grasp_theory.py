@@ -65,6 +65,7 @@ class Verdict(str, enum.Enum):
 LP_TOL = 1e-9  # least margin n * w [-] counted as strictly positive
 RANK_TOL = 1e-9  # singular value [-] below which the unit vectors' span loses a dimension
 MU_CEILING = 1e3  # critical_mu reports inf where even this mu gives no force closure
+HULL_TOL = 1e-12  # least distance [-] of the origin inside the unit vectors' hull counted as interior
 BISECTIONS = 32  # critical_mu's halvings of the cone half-angle bracket [0, atan(MU_CEILING)]: < 4e-10 rad
 
 
@@ -154,6 +155,30 @@ def positive_span(vectors) -> Closure:
         return Closure(False, margin, rank, "the vectors lie in a closed half-space: no strictly positive "
                                             "combination of them vanishes")
     return Closure(True, margin, rank, f"the {m} vectors positively span R^{d}")
+
+
+def spans_by_hull(vectors) -> bool:
+    """Whether the unit rows of ``vectors`` (shape (n, d)) positively span R^d, by their convex hull.
+
+    A set positively spans R^d exactly when the origin is an interior point of
+    its convex hull (Steinitz); here when the origin lies more than
+    :data:`HULL_TOL` inside every facet: near the exact boundary, well inside
+    the LP's margin threshold (the hull's distance grows with the cone's
+    half-angle past closure up to a hundred times slower than the LP's margin,
+    at nearly parallel contacts). A flat set (rank below d) has no hull
+    and spans nothing. The answer of :func:`positive_span` without its margin,
+    for the bisection of :func:`critical_mu`.
+    """
+    from scipy.spatial import ConvexHull, QhullError
+
+    v = np.asarray(vectors, dtype=float)
+    if len(v) <= v.shape[1]:
+        return False
+    try:
+        hull = ConvexHull(v)
+    except QhullError:
+        return False
+    return bool(np.max(hull.equations[:, -1]) < -HULL_TOL)
 
 
 def form_closed(points, normals, centre, r: float) -> Closure:
@@ -252,25 +277,56 @@ def critical_mu(points, normals, centre, r: float, torque: bool = True) -> float
 
     Either closure is monotone in mu (a wider cone holds the narrower one), so
     the cone half-angle atan(mu) is bisected :data:`BISECTIONS` times on the
-    exact LP. The result is an upper bound on mu*: the LP calls a set closed
-    once its margin passes :data:`LP_TOL`, which leaves the half-angle high by
-    1.4 to 1.6 LP_TOL, so mu* high by about 1.5 LP_TOL (1 + mu*^2) (measured
-    on the wedges of the tests: 1.4e-8 at mu* = 2.75, 4.7e-4 at mu* = 573).
+    exact closure test. Force closure is tested by the convex hull of the unit
+    edge wrenches (:func:`spans_by_hull`, the same question as
+    :func:`force_closed`'s LP at a fiftieth of its cost); the forces-only
+    question by its LP. The result is an upper bound on mu*: a set counts as
+    closed once the origin lies HULL_TOL inside the hull (the LP's margin
+    LP_TOL, forces only), which leaves mu* high by less than 3 LP_TOL
+    (1 + mu*^2) (the wedges of the tests).
     """
     _contacts(points, normals, centre, r)
-    closed = force_closed if torque else forces_resisted
-    if not closed(points, normals, centre, r, MU_CEILING):
+
+    def exact(mu: float) -> bool:
+        return bool((force_closed if torque else forces_resisted)(points, normals, centre, r, mu))
+
+    def fast(mu: float) -> bool:
+        w = edge_wrenches(points, normals, centre, r, mu)
+        return spans_by_hull(w / np.linalg.norm(w, axis=1)[:, None])
+
+    if not exact(MU_CEILING):
         return math.inf
-    if closed(points, normals, centre, r, 0.0):
+    if exact(0.0):
         return 0.0
-    lo, hi = 0.0, math.atan(MU_CEILING)
-    for _ in range(BISECTIONS):
+    lo, hi = _bisect(fast if torque else exact, 0.0, math.atan(MU_CEILING), BISECTIONS)
+    if torque:  # the hull's bracket sits at the exact boundary; the LP's threshold lies just above it
+        lo, hi = _lp_bracket(exact, lo, hi)
+        lo, hi = _bisect(exact, lo, hi, BISECTIONS, width=BRACKET_RAD)
+    return math.tan(hi)
+
+
+BRACKET_RAD = 4e-10  # critical_mu's final bracket on the cone half-angle [rad]
+
+
+def _bisect(closed, lo: float, hi: float, steps: int, width: float = 0.0) -> tuple[float, float]:
+    """Halve [lo, hi] on the cone half-angle (closed at tan(hi), open at tan(lo)) steps times or to width."""
+    for _ in range(steps):
+        if hi - lo <= width:
+            break
         mid = 0.5 * (lo + hi)
-        if closed(points, normals, centre, r, math.tan(mid)):
+        if closed(math.tan(mid)):
             hi = mid
         else:
             lo = mid
-    return math.tan(hi)
+    return lo, hi
+
+
+def _lp_bracket(closed, lo: float, hi: float) -> tuple[float, float]:
+    """Move hi up (doubling steps from 1e-9 rad) until the set is closed at tan(hi); lo stays open."""
+    step = 1e-9
+    while not closed(math.tan(hi)) and hi < math.atan(MU_CEILING):
+        lo, hi, step = hi, min(hi + step, math.atan(MU_CEILING)), 2.0 * step
+    return lo, hi
 
 
 def ferrari_canny(points, normals, centre, r: float, mu: float) -> float:
@@ -283,7 +339,7 @@ def ferrari_canny(points, normals, centre, r: float, mu: float) -> float:
     not force-closed (a disc at mu = 0 included).
     """
     w = edge_wrenches(points, normals, centre, r, mu)
-    if not positive_span(w):
+    if not spans_by_hull(w / np.linalg.norm(w, axis=1)[:, None]):
         return 0.0
     return max(0.0, float(np.min(-_hull(w).equations[:, -1])))
 

@@ -223,6 +223,19 @@ def test_report_only_writes_the_page_of_a_stopped_study_without_simulating(tmp_p
     assert numbers["tests"] > 0 and numbers["study"] is None
 
 
+def test_a_study_without_its_page_stores_every_test_and_writes_nothing(tmp_path):
+    from compliant_grasp.analysis.jobs.grasp import run_grasp
+
+    small = SweepGrid(phi_step_deg=45.0, k_ratios=(1.0,), radii=(0.9,), xc_step=0.1)
+    runner = fake_grasp_runner()
+    page, summary = run_grasp(small, tmp_path / "s.sqlite", tmp_path / "out", runner=runner, page=False,
+                              stream=io.StringIO())
+    assert page is None and not (tmp_path / "out").exists() and summary.trials_run > 0
+    again, rerun = run_grasp(small, tmp_path / "s.sqlite", tmp_path / "out", runner=runner, friction_cases=0,
+                             stream=io.StringIO())
+    assert rerun.trials_run == 0 and again.exists()  # the stored tests are the page's
+
+
 def test_the_engine_runner_reuses_stored_pushes_runs_the_missing_ones_and_groups_tests_by_trial(tmp_path, monkeypatch):
     """The runner's wiring with the engine's two calls stood in for: a stored push is not run again, a missing one
     is run and stored in the trials table, and each trial's row gets its own fingers' grasp tests."""

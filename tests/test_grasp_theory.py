@@ -217,3 +217,23 @@ def test_directions_are_mirror_symmetric():
     mirror = np.array([-1.0, 1.0])
     mirrored = directions_resisted(p * mirror, n * mirror, np.asarray(C) * mirror, R, 0.4, math.pi - angles)
     assert held.tolist() == mirrored.tolist() and 0 < held.sum() < 16
+
+
+def test_hull_and_lp_agree_on_positive_span_and_critical_mu_is_the_lp_boundary():
+    """The hull test (critical_mu's bisection) answers force closure as the LP does on random contact sets away
+    from the boundary, and critical_mu sits on the LP's own boundary: closed just above it, open just below."""
+    from compliant_grasp.models.grasp_theory import edge_wrenches, spans_by_hull
+
+    rng = np.random.default_rng(17)
+    for _ in range(40):
+        p, n = contacts(*rng.uniform(-180.0, 180.0, size=int(rng.integers(2, 5))))
+        for mu in (0.1, 0.5, 2.0):
+            w = edge_wrenches(p, n, C, R, mu)
+            lp = force_closed(p, n, C, R, mu)
+            if lp.margin > 1e-6 or not lp:
+                assert spans_by_hull(w / np.linalg.norm(w, axis=1)[:, None]) == bool(lp)
+        star = critical_mu(p, n, C, R)
+        if 1e-3 < star < 100.0:
+            g = math.atan(star)
+            assert force_closed(p, n, C, R, star)
+            assert not force_closed(p, n, C, R, math.tan(g - 1e-8))

@@ -27,6 +27,8 @@ def add_parser(sub, add_grid, count) -> None:
                    help="xc values of each open scan per round, 1..1000 (default 4)")
     p.add_argument("--report-only", action="store_true",
                    help="simulate nothing: write the page from the grasp tests the store holds (a stopped study's)")
+    p.add_argument("--no-page", action="store_true",
+                   help="simulate and store only; write no page (a later --report-only writes it: a grid run in parts)")
     p.add_argument("--friction", type=count(0, 10000), default=12,
                    help="critical-friction cases rerun in the engine for the page (each two grasp tests), 0..10000 "
                         "(default 12)")
@@ -65,7 +67,8 @@ def cmd_grasp(args) -> int:
         print(f"wrote {grasp_page(grid, args.store, args.output, friction_cases=args.friction)}")
         return 0
     page, summary = run_grasp(grid, args.store, args.output, grasp_options=options, friction_cases=args.friction,
-                              chunk=args.chunk, stream=sys.stderr, only=only)
+                              chunk=args.chunk, stream=sys.stderr, only=only, page=not args.no_page)
     print(summary.line())
-    print(f"wrote {page}")
+    if page is not None:
+        print(f"wrote {page}")
     return 1 if summary.errors else 0

@@ -25,15 +25,18 @@ from compliant_grasp.models import EngineOptions, GraspOptions, SweepGrid, grid_
 def run_grasp(grid: SweepGrid, store_path, out_dir, stop_rules=None,
               engine_options: EngineOptions | None = None, grasp_options: GraspOptions | None = None,
               stream=None, chunk: int = 4, runner: GraspRunner | None = None,
-              only=None, friction_cases: int = 12) -> tuple[Path, GraspStudySummary]:
+              only=None, friction_cases: int = 12, page: bool = True) -> tuple[Path | None, GraspStudySummary]:
     """Run the study (what the store lacks) and write out_dir/grasp.html and grasp.json; returns the page's path
     and the study's summary. only: (phi1, phi2, k_ratio, r) cells to run (None: every cell). friction_cases:
-    how many of the critical-friction test's cases to rerun in the engine (:func:`runs.grasp_runner.engine_friction_holds`)."""
+    how many of the critical-friction test's cases to rerun in the engine (:func:`runs.grasp_runner.engine_friction_holds`).
+    page: False stores the tests and writes nothing (the path is then None; :func:`grasp_page` writes it later)."""
     stream = stream if stream is not None else sys.stderr
     stream.write(f"grasp study on {grid_label(grid)}\n")
     with ResultStore(store_path) as store:
         runner = runner or engine_grasp_runner(store, engine_options, grasp_options)
         summary = run_grasp_study(grid, store, runner, stop_rules, chunk=chunk, stream=stream, only=only)
+        if not page:
+            return None, summary
         friction = (engine_friction_holds(store, engine_options, grasp_options, friction_cases) if friction_cases
                     else None)
         page = write_grasp_page(store, grid, out_dir, summary, runner.version, friction)
