@@ -18,7 +18,7 @@ from compliant_grasp.analysis.store import StoreError
 from compliant_grasp.models import CompliantGraspError, MissingDependencyError, ParameterError
 from compliant_grasp.sim import mjwarp
 
-from . import commands, grasp_study_commands, interrupts, preflight, sample_commands, study_commands
+from . import atlas_commands, commands, grasp_study_commands, interrupts, preflight, sample_commands, study_commands
 from .parser import build_parser
 from .tables import option_words
 
@@ -38,6 +38,7 @@ COMMANDS = {
     "render": commands.cmd_render,
     "samples": sample_commands.cmd_samples,
     "grasp": grasp_study_commands.cmd_grasp,
+    "atlas": atlas_commands.cmd_atlas,
 }
 
 

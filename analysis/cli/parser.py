@@ -18,6 +18,7 @@ from .grasp_commands import add_grasp_arguments
 from .argparser import Parser as _Parser
 from .grasp_study_commands import add_parser as add_grasp_study_parser
 from .help_texts import BACKEND_HELP, EXIT_STATUS, FINGERS_HELP, LINK1_HELP, SWEEP_EXIT_STATUS
+from .atlas_commands import add_parser as add_atlas_parser
 from .sample_commands import add_parser as add_samples_parser
 
 BACKENDS = ("analytic", "engine")
@@ -390,5 +391,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     add_samples_parser(sub)
     add_grasp_study_parser(sub, _add_grid, count)
+    add_atlas_parser(sub, count)
     return parser
 

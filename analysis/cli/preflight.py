@@ -23,6 +23,7 @@ OUTPUTS = {
     ("sensitivity", "output"): "file", ("study", "output"): "file", ("convergence", "output"): "file",
     ("export", "output"): "file", ("report", "output"): "folder", ("validate", "output"): "folder",
     ("samples", "output"): "folder", ("samples", "xml_dir"): "folder", ("convergence", "store_dir"): "folder",
+    ("atlas", "output"): "folder",
 }
 
 _GRID = ("phi_step", "k_ratio", "r", "mu", "xc_step")

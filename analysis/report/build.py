@@ -19,6 +19,7 @@ from compliant_grasp.analysis.store import ResultStore, write_text_atomic
 from compliant_grasp.models import EngineScan, FingerDesign, SweepGrid
 
 from . import figures
+from .atlas import atlas_html, stored_atlas
 from .beyond import beyond_sections
 from .citations import link_citations, write_problem_page
 from .figure4_pair import difference_steps, figure4_pair
@@ -118,9 +119,15 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, summaries=(), vid
     grasp_html, grasp_summary, grasp_figs = grasp_section(store, grasp_grid_for(grid), out, extra=theory_section)
     beyond_html, beyond_summary, beyond_figs = (beyond_html + grasp_html, beyond_summary | {"grasp": grasp_summary},
                                                 beyond_figs + grasp_figs)
+    # the disagreement atlas, where the store holds its experiment trials (compliant-grasp atlas runs them)
+    atlas = stored_atlas(store, d.push.get("analytic"), d.push.get("engine"))
+    if atlas is not None:
+        beyond_html = atlas_html(atlas) + beyond_html
     generated = datetime.now(timezone.utc).isoformat(timespec="seconds")
     all_figs = figs + snap_figs + ([threshold_fig] if threshold_fig else []) + beyond_figs
     summary = summary_json(d, store, all_figs, summaries, videos, beyond_summary, generated)
+    if atlas is not None:
+        summary["atlas"] = atlas
     write_text_atomic(out / "summary.json", json.dumps(summary, indent=1, default=str))
     page = render_page(d, figs, threshold_fig, conv_fig, beyond_html, summaries, videos, store.version, store.path,
                        store.size_bytes(), generated, snap_figs)
