@@ -19,9 +19,14 @@ from compliant_grasp.analysis.cli.main import main
 from compliant_grasp.analysis.evaluation.atlas import KNEE_SINGULARITY_TEXT, disagreements, entries, sample
 from compliant_grasp.analysis.evaluation.workspace import Scans
 from compliant_grasp.analysis.jobs.atlas import run_atlas_job
+from compliant_grasp.analysis.evaluation import confusion
+from compliant_grasp.analysis.report.atlas import stored_atlas
+from compliant_grasp.analysis.report.build import build_report
+from compliant_grasp.analysis.report.collect import report_scans
 from compliant_grasp.analysis.runs import run_sweep
 from compliant_grasp.analysis.store import ResultStore, StoredTrial
 from compliant_grasp.analysis.store.atlas_table import AtlasTable
+from compliant_grasp.analysis.studies.atlas import EXPERIMENTS, Runner, run_level
 from compliant_grasp.models import (
     ContactSite, Ending, Finger, FingerDesign, FingerPath, FingerResult, GraspObject, Link1Policy, Scenario, Status,
     SweepGrid,
@@ -67,7 +72,7 @@ def test_both_directions_of_a_cell_are_separate_classes_with_their_mechanisms():
     found = {(e.stratum, e.analytic, e.engine, e.mechanism): [(m.cell, m.xc) for m in e.members]
              for e in entries(members)}
     assert found == {
-        ("quasi_static", "success", "jammed", "contact_compliance"): [(QS, 0.2)],
+        ("quasi_static", "success", "jammed", "engine_dynamics"): [(QS, 0.2)],
         ("quasi_static", "jammed", "success", "knee_singularity"): [(QS, 0.25)],
         ("degenerate", "jammed", "deflection_limit", "knee_bifurcation"): [(STRAIGHT, 0.2)],
         ("degenerate", "deflection_limit", "error", "engine_error"): [(STRAIGHT, 0.25)],
@@ -148,5 +153,44 @@ def test_a_rerun_simulates_nothing_and_writes_the_same_atlas(tmp_path, counted):
     with ResultStore(store) as s:
         assert AtlasTable(s).count() == ran["engine"] + ran["analytic"]
     # the stand-in's disagreement (engine edge 0.05 l out) is undone by the stiffer contact: that level moves all
-    compliance = [r for r in first["entries"] if r["mechanism"] == "contact_compliance"]
-    assert compliance and all(r["share_moved"] == 1.0 and r["control_share"] == 0.0 for r in compliance)
+    dynamics = [r for r in first["entries"] if r["mechanism"] == "engine_dynamics"]
+    assert dynamics and all(r["share_moved"] == 1.0 and r["control_share"] == 0.0 for r in dynamics)
+
+
+def test_the_knee_class_engine_jams_where_the_analytic_push_does_once_its_knee_is_sharp(tmp_path):
+    """50/15, k1/k2 10, r/l 0.5, xc 0.74: the analytic contact runs into the knee and jams (travel 0.88); the
+    engine, whose capsules of radius eps round the knee, rolls past to two-point contact (travel 1.24). Halving
+    eps sharpens the engine's knee and it jams too (at 0.93 l); doubling it leaves the success."""
+    design, obj = FingerDesign(50.0, 15.0, 10.0), GraspObject(0.5, 0.74)
+    analytic = solver.run_trial(design, obj, Scenario())
+    assert analytic.outcome.value == "jammed" and KNEE_SINGULARITY_TEXT in analytic.right.message
+    ta = StoredTrial("a", "analytic", design, obj, Scenario(), "", "v", analytic.right, analytic.left)
+    levels = EXPERIMENTS["knee_singularity"]
+    sharp, rounder = levels[0], levels[2]
+    assert sharp.engine == {"eps": 0.005} and rounder.engine == {"eps": 0.02} and sharp.toward and not rounder.toward
+    with ResultStore(tmp_path / "s.sqlite") as store:
+        runner = Runner(store)
+        moved = run_level(runner, sharp, [(ta, None)], False, "knee")
+        kept = run_level(runner, rounder, [(ta, None)], False, "knee")
+    assert moved["run"] == 1 and moved["moved"] == 1  # engine jammed, as the analytic push
+    assert kept["run"] == 1 and kept["moved"] == 0  # a rounder knee: the engine still succeeds
+
+
+def test_the_report_shows_the_atlas_only_when_the_store_holds_its_trials(tmp_path, counted):
+    store = tmp_path / "s.sqlite"
+    with ResultStore(store) as s, open("/dev/null", "w") as null:
+        run_sweep(GRID, fake_runner("analytic"), s, Scenario(), stream=null)
+        run_sweep(GRID, fake_runner("engine", shift=0.05), s, Scenario(), stream=null)
+        scans = [report_scans(s, b, GRID, Link1Policy.PUSH) for b in ("analytic", "engine")]
+        assert stored_atlas(s, *scans) is None  # no atlas trials: no section, no summary entry
+        before = confusion(*scans).to_json()
+    with open("/dev/null", "w") as null:
+        atlas, _ = run_atlas_job(store, tmp_path / "a", GRID, 4, null)
+    ran = dict(counted)
+    with ResultStore(store, readonly=True) as s:
+        page = build_report(s, GRID, tmp_path / "r", rerun_overlays=False)
+    summary = json.loads((page.parent / "summary.json").read_text())
+    assert counted == ran  # the report simulated nothing
+    strip = (lambda a: {k: v for k, v in a.items() if k not in ("simulated_this_run", "grid", "sample_size")})
+    assert strip(summary["atlas"]) == strip(atlas) and 'id="atlas"' in page.read_text()
+    assert summary["confusion"] == before  # the atlas's trials never enter the main comparison

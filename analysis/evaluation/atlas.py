@@ -26,18 +26,24 @@ from .workspace import Scans
 # the analytic solver's messages (analysis/solver/trials.py MESSAGES) that name a mechanism
 KNEE_SINGULARITY_TEXT = "the contact runs into the knee"
 KNEE_STRAIGHT_TEXT = "the finger rests where its knee is straight"
+TIP_PASSED_TEXT = "the object passed the tip on the outside"
+RACE_TRAVEL = 0.02  # [l]: two-point contact and the deflection limit this close in travel are a race
 SMALL_OBJECT_R = 0.1  # [l]: eps / r = 0.1 at the default eps, where the capsule's end cap rolls (issue evidence 3)
 
 MECHANISMS = {
-    "engine_error": "the engine ends the push as an error (penetration beyond penetration_tol, an instability): "
-                    "the contact's stiffness or the time step cannot hold the object out of the finger",
+    "engine_error": "the engine ends the push as an error; on the straight fingers (phi2 = 0) a penetration "
+                    "beyond penetration_tol at the first contact: the soft contact (solref) lets the object sink "
+                    "deeper than the tolerance before the straight finger, whose springs have little moment arm "
+                    "against a push along it, gives way",
     "drive_saturation_face": "the analytic push reaches the deflection limit (the finger or the object at the "
                              "robot face), while the engine's base drive, bounded at jam_force, saturates first: "
                              "pressing the object onto the finger near the face needs a base force that grows "
                              "without bound there (on a straight finger, also where its knee bends inward)",
     "knee_singularity": "the analytic contact runs into the knee, where f_n = k2 th2 / s2 grows without bound "
-                        "and a force through joint 2 has no moment about it; the engine's soft contact "
-                        "(solref) and bounded drive (jam_force) squeeze the object past the sharp knee",
+                        "(a force on link 2's line has no moment about joint 2 as s2 goes to 0); the engine's "
+                        "contact acts on a capsule's surface, eps from the link's line, so its friction keeps a "
+                        "moment arm eps about joint 2 and the force needed stays bounded: the thinner the links "
+                        "(eps), the more the engine jams where the analytic push does",
     "phi1_edge": "phi1 = 0: link 1 lies on the face, the finger starts at the deflection limit, and a tiny "
                  "perturbation of phi1 changes the outcome (problem.md section 2.5)",
     "knee_bifurcation": "phi2 = 0: the straight finger's knee is a bifurcation; the analytic solver takes the "
@@ -45,13 +51,19 @@ MECHANISMS = {
                         "(problem.md section 2.5)",
     "knee_straight_rest": "the analytic finger rests with its knee straight, where the contact states' outward "
                           "knee branch ends; the engine's knee passes straight and bends on",
-    "snap_landing": "a snap decides the push: the analytic jump is instantaneous at frozen travel, while the "
-                    "engine's base travels on at the push speed while its finger relaxes",
+    "snap_landing": "a snap decides the push: the analytic finger jumps at frozen travel where its branch ends, "
+                    "while the engine's finger follows its own dynamics (joint damping, push speed) and may stay "
+                    "on a branch or land elsewhere",
+    "tip_pass": "the analytic object passes the point tip on the outside and is released; the engine's tip is "
+                "a capsule end cap of radius eps, round which the object rolls on towards the face",
+    "two_point_face_race": "two-point contact and the deflection limit arrive within 0.02 l of travel of each other: "
+                           "a race that the engine's push speed (how closely it follows the quasi-static limit) and "
+                           "its soft contact (solref) can tip",
     "capsule_cap": "a small object (r/l 0.1): the engine's sticking tip is a capsule cap of radius eps that "
                    "rolls round the object by (eps / r) x the change of link 2's angle, which the point tip "
                    "of the line model does not",
-    "contact_compliance": "no named mechanism: the engine's soft contact (solref) against the analytic rigid "
-                          "contact",
+    "engine_dynamics": "no named rule holds: the engine's push at a finite speed (0.1 l/s, its finger's inertia "
+                       "and damping) against the analytic quasi-static limit, and its soft contact",
 }
 
 
@@ -125,9 +137,21 @@ def mechanism_of(m: Member) -> str:
         return "knee_straight_rest"
     if m.stratum == "snap":
         return "snap_landing"
+    if a is Outcome.RELEASED and TIP_PASSED_TEXT in m.analytic_message:
+        return "tip_pass"
+    if {a, e} == {Outcome.SUCCESS, Outcome.DEFLECTION_LIMIT} and _travel_gap(m) < RACE_TRAVEL:
+        return "two_point_face_race"
     if r <= SMALL_OBJECT_R + 1e-9:
         return "capsule_cap"
-    return "contact_compliance"
+    return "engine_dynamics"
+
+
+def _travel_gap(m: Member) -> float:
+    """|analytic - engine| travel at the end of the deciding fingers' pushes [l] (the right finger's where the
+    left never touched)."""
+    fa = m.analytic.right if m.analytic.left.ending.value == "no_contact" else m.analytic.left
+    fb = m.engine.right if m.engine.left.ending.value == "no_contact" else m.engine.left
+    return abs(fa.travel - fb.travel)
 
 
 def _deciding(scans: Scans, t, reading, fingers):

@@ -45,7 +45,18 @@ def _levels(r: dict) -> str:
 
 def _flag(r: dict) -> str:
     flag = "unexplained" if r["unexplained"] else ("explained" if r["explained"] else "partly explained")
+    flag += "; fragile (the control direction moves as many)" if r["fragile"] else ""
     return flag if r["complete"] else f"{flag} (experiment not fully run)"
+
+
+def idealisation_sentence(atlas: dict) -> str:
+    """The verdict's sentence on where the analytic reference is the idealisation ('' where no experiment shows it)."""
+    if not atlas["idealisations"]:
+        return ""
+    named = "; ".join(f"{i['idealisation']} ({i['mechanism']}, {_pct(i['share_moved'])} moved)"
+                      for i in atlas["idealisations"])
+    return (f" The disagreement atlas shows where the analytic reference is the idealisation and the engine the "
+            f"more detailed model: {named} (problem.md section 7.9).")
 
 
 def atlas_html(atlas: dict) -> str:
@@ -70,6 +81,9 @@ def atlas_html(atlas: dict) -> str:
              table(headers, rows)]
     if atlas["unexplained"]:
         parts.append(f"<p>Unexplained (no experiment level moves any trial): {esc('; '.join(atlas['unexplained']))}.</p>")
+    if atlas["fragile"]:
+        parts.append(f"<p>Fragile (the other direction of the change moves at least as many, so the outcome tips "
+                     f"either way, like a degenerate design's): {esc('; '.join(atlas['fragile']))}.</p>")
     for i in atlas["idealisations"]:
         parts.append(f"<p>Where the engine is moved to the analytic outcome by {esc(i['mechanism'])}'s experiment "
                      f"({_pct(i['share_moved'])}), the analytic reference is the idealisation: {esc(i['idealisation'])}."

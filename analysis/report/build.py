@@ -19,7 +19,7 @@ from compliant_grasp.analysis.store import ResultStore, write_text_atomic
 from compliant_grasp.models import EngineScan, FingerDesign, SweepGrid
 
 from . import figures
-from .atlas import atlas_html, stored_atlas
+from .atlas import atlas_html, idealisation_sentence, stored_atlas
 from .beyond import beyond_sections
 from .citations import link_citations, write_problem_page
 from .figure4_pair import difference_steps, figure4_pair
@@ -123,6 +123,7 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, summaries=(), vid
     atlas = stored_atlas(store, d.push.get("analytic"), d.push.get("engine"))
     if atlas is not None:
         beyond_html = atlas_html(atlas) + beyond_html
+        d = replace(d, explanation=d.explanation + idealisation_sentence(atlas))
     generated = datetime.now(timezone.utc).isoformat(timespec="seconds")
     all_figs = figs + snap_figs + ([threshold_fig] if threshold_fig else []) + beyond_figs
     summary = summary_json(d, store, all_figs, summaries, videos, beyond_summary, generated)

@@ -63,24 +63,30 @@ def _times(name: str, factor: float, toward: bool) -> Level:
 
 
 STIFFER, SOFTER = _times("solref", 0.5, True), _times("solref", 2.0, False)
+# the push speed: the engine's quasi-static limit is approached as it falls (docs/engine.md)
+SLOWER = Level("push_speed x0.25 (0.025 l/s)", push_speed=0.025)
+FASTER = Level("push_speed x2 (0.2 l/s)", push_speed=0.2, toward=False)
 EXPERIMENTS: dict[str, tuple[Level, ...]] = {
     "engine_error": (_times("timestep", 0.5, True), _times("timestep", 2.0, False), STIFFER, SOFTER,
                      _times("penetration_tol", 2.0, True), _times("penetration_tol", 0.5, False)),
     "drive_saturation_face": (_times("jam_force", 2.0, True), _times("jam_force", 0.5, False),
                               Level("phi2 +0.5 deg, both backends", design={"phi2_deg": 0.5})),
-    "knee_singularity": (_times("jam_force", 0.5, True), _times("jam_force", 2.0, False), STIFFER, SOFTER),
+    "knee_singularity": (_times("eps", 0.5, True), _times("eps", 0.25, True), _times("eps", 2.0, False),
+                         _times("jam_force", 0.5, True), _times("jam_force", 2.0, False), STIFFER, SOFTER),
     "phi1_edge": (Level("phi1 +0.5 deg, both backends", design={"phi1_deg": 0.5}),),
     "knee_bifurcation": (Level("phi2 +0.5 deg, both backends", design={"phi2_deg": 0.5}),),
     "knee_straight_rest": (Level("phi2 +0.5 deg, both backends", design={"phi2_deg": 0.5}),
                            Level("phi2 -0.5 deg, both backends", design={"phi2_deg": -0.5})),
-    "snap_landing": (Level("push_speed x0.5 (0.05 l/s)", push_speed=0.05), Level("push_speed x2 (0.2 l/s)",
-                                                                                 push_speed=0.2, toward=False)),
+    "snap_landing": (SLOWER, FASTER, _times("joint_damping", 0.5, True), _times("joint_damping", 2.0, False)),
     "capsule_cap": (_times("eps", 0.5, True), _times("eps", 2.0, False)),
-    "contact_compliance": (STIFFER, SOFTER),
+    "tip_pass": (_times("eps", 0.5, True), _times("eps", 2.0, False)),
+    "two_point_face_race": (SLOWER, FASTER, STIFFER, SOFTER),
+    "engine_dynamics": (SLOWER, FASTER, STIFFER, SOFTER),
 }
 # where a design level of a mechanism has only one valid side (problem.md section 1.4: phi1, phi2 >= 0)
-ONE_SIDED = {"phi1_edge": "phi1 -0.5 deg is no valid design (phi1 >= 0)",
-             "knee_bifurcation": "phi2 -0.5 deg is no valid design (phi2 >= 0)"}
+ONE_SIDED = {"phi1_edge": "phi1 -0.5 deg is no valid design (phi1 >= 0); at phi1 + phi2 = 90, phi2 is lowered by 0.5",
+             "knee_bifurcation": "phi2 -0.5 deg is no valid design (phi2 >= 0); at phi1 + phi2 = 90, phi1 is lowered "
+                                 "by 0.5"}
 
 
 @dataclass(frozen=True)
@@ -99,12 +105,13 @@ class Run:
 
 
 def _perturbed(design, change: dict):
-    """The design with its angles changed by change [deg]; at phi1 + phi2 = 90 a raised phi2 lowers phi1 by as
-    much (the nearest valid design); None where no valid design is that near (phi1 or phi2 below 0)."""
+    """The design with one angle changed by change [deg]; where phi1 + phi2 would pass 90, the other angle is
+    lowered by as much (the nearest valid design); None where no valid design is that near (an angle below 0)."""
     changed = {k: getattr(design, k) + v for k, v in change.items()}
-    rise = change.get("phi2_deg", 0.0)
-    if rise > 0 and design.phi1_deg + changed["phi2_deg"] > 90.0 + 1e-9:
-        changed["phi1_deg"] = design.phi1_deg - rise
+    for name, other in (("phi1_deg", "phi2_deg"), ("phi2_deg", "phi1_deg")):
+        rise = change.get(name, 0.0)
+        if rise > 0 and changed[name] + getattr(design, other) > 90.0 + 1e-9:
+            changed[other] = getattr(design, other) - rise
     try:
         return design.replace(**changed)
     except ParameterError:
@@ -186,7 +193,7 @@ class Runner:
             self.stream.flush()
 
 
-def _level_result(runner: Runner, level: Level, trials: list, error_class: bool, label: str) -> dict:
+def run_level(runner: Runner, level: Level, trials: list, error_class: bool, label: str) -> dict:
     """Run one level on the sampled (analytic, engine) stored trials; the share whose engine outcome moves."""
     pairs = [(ta, tb, _runs(level, ta)) for ta, tb in trials]
     pairs = [(ta, tb, rr) for ta, tb, rr in pairs if rr is not None]
@@ -237,7 +244,7 @@ def run_entry(runner: Runner, entry: Entry, a: Scans, b: Scans, sample_size: int
         agreeing = agreeing_trials(a, b, set(entry.designs))
         controls = [(ta, tb) for _, _, ta, tb in _evenly(agreeing, control_size)]
     for level in EXPERIMENTS[entry.mechanism]:
-        result = _level_result(runner, level, trials, error_class, entry.name)
+        result = run_level(runner, level, trials, error_class, entry.name)
         if error_class:
             result["control"] = _controls(runner, level, controls, entry.name)
         levels.append(result)

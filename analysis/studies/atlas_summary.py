@@ -10,7 +10,8 @@ TARGET_SHARE = 0.9  # of the disagreeing non-degenerate trials, in entries an ex
 LISTED_DESIGNS = 8
 # where an experiment that moves the engine to the analytic outcome shows the analytic reference is the idealisation
 IDEALISATIONS = {"knee_singularity": "a sharp knee (the line model's force through joint 2, unbounded at the knee)",
-                 "capsule_cap": "a point tip (the line model's tip, against the engine's rolling end cap)"}
+                 "capsule_cap": "a point tip (the line model's tip, against the engine's rolling end cap)",
+                 "tip_pass": "a point tip (the object passes it, where the engine's end cap holds it)"}
 
 
 def _shares(levels: list[dict], toward: bool) -> list[float]:
@@ -35,6 +36,8 @@ def entry_json(e: Entry, experiment: dict) -> dict:
             "levels": levels, "note": experiment.get("note"), "share_moved": share,
             "control_share": max(away) if away else None,
             "explained": share is not None and share >= EXPLAINED,
+            # the other direction moves as many: the outcome tips either way (a race), the direction is not shown
+            "fragile": share is not None and bool(away) and max(away) >= max(share, EXPLAINED),
             "unexplained": run > 0 and moved_any == 0, "complete": all(lv["run"] == lv["trials"] for lv in levels),
             "engine_substeps": steps, "engine_wall_s": round(wall, 3)}
 
@@ -88,6 +91,7 @@ def atlas_json(entries: list[Entry], experiments: dict[str, dict], simulated: in
         "target_share": TARGET_SHARE, "explained_at": EXPLAINED,
         "target_met": (nd_explained / nd_total >= TARGET_SHARE) if nd_total else None,
         "unexplained": [r["name"] for r in rows if r["unexplained"]],
+        "fragile": [r["name"] for r in rows if r["fragile"]],
         "not_run": [r["name"] for r in rows if not r["complete"]],
         "idealisations": idealised,
         "engine_errors": _error_finding(rows),
@@ -102,6 +106,7 @@ def table_lines(atlas: dict) -> list[str]:
     out = [f"{'entry':<78} {'count':>6} {'designs':>7} {'sample':>6} {'moved':>6} {'control':>7}  flag"]
     for r in atlas["entries"]:
         flag = "unexplained" if r["unexplained"] else ("explained" if r["explained"] else "partly")
+        flag += ", fragile" if r["fragile"] else ""
         if not r["complete"]:
             flag += " (not all run)"
         out.append(f"{r['name']:<78} {r['count']:>6} {r['designs']:>7} {r['sample_size']:>6} "
