@@ -51,9 +51,9 @@ MECHANISMS = {
                         "(problem.md section 2.5)",
     "knee_straight_rest": "the analytic finger rests with its knee straight, where the contact states' outward "
                           "knee branch ends; the engine's knee passes straight and bends on",
-    "snap_landing": "a snap decides the push: the analytic finger jumps at frozen travel where its branch ends, "
-                    "while the engine's finger follows its own dynamics (joint damping, push speed) and may stay "
-                    "on a branch or land elsewhere",
+    "snap_landing": "a snap decides the push: the analytic tip reaches the edge of its friction cone, loses "
+                    "equilibrium and jumps; the engine's tip, whose friction MuJoCo's noslip post-solver and "
+                    "elliptic cone resolve, does not slip there, and its finger follows another branch",
     "tip_pass": "the analytic object passes the point tip on the outside and is released; the engine's tip is "
                 "a capsule end cap of radius eps, round which the object rolls on towards the face",
     "two_point_face_race": "two-point contact and the deflection limit arrive within 0.02 l of travel of each other: "
