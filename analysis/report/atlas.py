@@ -62,9 +62,10 @@ def idealisation_sentence(atlas: dict) -> str:
 def atlas_html(atlas: dict) -> str:
     """The atlas section: the table, the totals against the targets, the idealisations, the engine errors."""
     rows = [[esc(r["stratum"]), esc(f"{r['analytic']} / {r['engine']}"), esc(r["mechanism_text"]), r["count"],
-             r["designs"], r["sample_size"], _levels(r), _pct(r["share_moved"]), _flag(r)] for r in atlas["entries"]]
+             r["designs"], r["sample_size"], _levels(r), _pct(r["share_moved"]), _pct(r["controls_moved_share"]),
+             _flag(r)] for r in atlas["entries"]]
     headers = ["stratum", "analytic / engine", "mechanism", "trials", "designs", "sample", "experiment",
-               "share moved", "flag"]
+               "share moved", "agreeing controls moved", "flag"]
     share = atlas["share_non_degenerate_explained"]
     parts = ['<h2 id="atlas">The disagreement atlas</h2>',
              f"<p>Every disagreeing matched trial ({atlas['disagreeing_trials']:,}; "
@@ -73,21 +74,24 @@ def atlas_html(atlas: dict) -> str:
              "the mechanism both ways on a deterministic sample of the entry's trials; a trial moves when its engine "
              "outcome becomes the analytic one (for a design perturbation: when both backends agree at the perturbed "
              "design; for an engine error: when the error is gone). <b>share moved</b> is the predicted direction's "
-             f"best level. Off the degenerate designs {atlas['non_degenerate_in_explained_entries']:,} of "
-             f"{atlas['disagreeing_non_degenerate']:,} disagreeing trials ({_pct(share)}) lie in entries an "
+             "best level; <b>agreeing controls moved</b> is the share of agreeing trials of the same designs whose "
+             "engine outcome that level changes. Off the degenerate designs "
+             f"{atlas['non_degenerate_in_explained_entries']:,} of {atlas['disagreeing_non_degenerate']:,} disagreeing "
+             f"trials ({_pct(share)}) lie in entries an "
              f"experiment moves by at least {_pct(atlas['explained_at'])} (target {_pct(atlas['target_share'])}). "
              f"Engine cost of the experiments: {atlas['engine_substeps']:.3g} substeps, "
              f"{atlas['engine_wall_s']:.0f} s wall as run.</p>",
              table(headers, rows)]
     if atlas["unexplained"]:
-        parts.append(f"<p>Unexplained (no experiment level moves any trial): {esc('; '.join(atlas['unexplained']))}.</p>")
+        parts.append("<p>Unexplained (no experiment level moves any trial): "
+                     f"{esc('; '.join(atlas['unexplained']))}.</p>")
     if atlas["fragile"]:
         parts.append(f"<p>Fragile (the other direction of the change moves at least as many, so the outcome tips "
                      f"either way, like a degenerate design's): {esc('; '.join(atlas['fragile']))}.</p>")
     for i in atlas["idealisations"]:
         parts.append(f"<p>Where the engine is moved to the analytic outcome by {esc(i['mechanism'])}'s experiment "
-                     f"({_pct(i['share_moved'])}), the analytic reference is the idealisation: {esc(i['idealisation'])}."
-                     "</p>")
+                     f"({_pct(i['share_moved'])}), the analytic reference is the idealisation: "
+                     f"{esc(i['idealisation'])}.</p>")
     err = atlas["engine_errors"]
     if err:
         lv = "; ".join(f"{esc(b['level'])}: removes {b['removed']} of {b['errors_run']}, moves {b['controls_moved']} "

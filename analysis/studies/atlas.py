@@ -9,7 +9,9 @@ trial moves when the two backends agree at the perturbed design. For engine
 errors a trial moves when the change removes the error, and each level also runs
 a control sample of trials of the same designs whose outcomes agree, counting
 how many of them it moves (an engine change that removes the errors must move
-nothing else). ``toward`` is the direction the mechanism predicts moves the
+nothing else); every other engine level runs a smaller control sample, so that
+a change that moves the class to the analytic outcome can be told from one that
+moves everything. ``toward`` is the direction the mechanism predicts moves the
 engine to the analytic outcome; the other direction is its control.
 
 Entries larger than ``sample_size`` run a deterministic sample
@@ -35,6 +37,7 @@ from compliant_grasp.models import ClosureReading, EngineOptions, FingersOption,
 
 SAMPLE_SIZE = 16  # trials per entry and level
 CONTROL_SIZE = 16  # agreeing trials per engine-error level
+OTHER_CONTROL_SIZE = 8  # agreeing trials per engine level of any other entry
 BASE = EngineOptions()
 
 
@@ -235,19 +238,22 @@ def _controls(runner: Runner, level: Level, controls: list, label: str) -> dict:
 
 
 def run_entry(runner: Runner, entry: Entry, a: Scans, b: Scans, sample_size: int = SAMPLE_SIZE,
-              control_size: int = CONTROL_SIZE) -> dict:
-    """The experiment of one entry: every level on its deterministic sample (and, for engine errors, controls)."""
+              control_size: int | None = None) -> dict:
+    """The experiment of one entry: every level on its deterministic sample; every engine level also on a
+    control sample of agreeing trials of the entry's designs (CONTROL_SIZE for engine errors, else
+    OTHER_CONTROL_SIZE, unless control_size is given)."""
     chosen = sample(entry.members, sample_size)
     trials = [(m.analytic, m.engine) for m in chosen]
     error_class = entry.mechanism == "engine_error"
+    size = control_size if control_size is not None else (CONTROL_SIZE if error_class else OTHER_CONTROL_SIZE)
     levels = []
-    controls = []
-    if error_class:
-        agreeing = agreeing_trials(a, b, set(entry.designs))
-        controls = [(ta, tb) for _, _, ta, tb in _evenly(agreeing, control_size)]
+    controls = None
     for level in EXPERIMENTS[entry.mechanism]:
         result = run_level(runner, level, trials, error_class, entry.name)
-        if error_class:
+        if not level.both_backends and size:
+            if controls is None:
+                agreeing = agreeing_trials(a, b, set(entry.designs))
+                controls = [(ta, tb) for _, _, ta, tb in _evenly(agreeing, size)]
             result["control"] = _controls(runner, level, controls, entry.name)
         levels.append(result)
     return {"sample_size": len(chosen), "levels": levels, "note": ONE_SIDED.get(entry.mechanism)}

@@ -18,12 +18,19 @@ def _shares(levels: list[dict], toward: bool) -> list[float]:
     return [lv["share_moved"] for lv in levels if lv["toward"] is toward and lv["share_moved"] is not None]
 
 
+def _control_share(control: dict | None) -> float:
+    return control["moved"] / control["run"] if control and control["run"] else 0.0
+
+
 def entry_json(e: Entry, experiment: dict) -> dict:
     """One atlas entry: the class, the mechanism, the experiment's levels and the share its predicted direction
     moves (``share_moved``: the best such level), the other direction's (``control_share``), and the flags."""
     levels = experiment["levels"]
     toward, away = _shares(levels, True), _shares(levels, False)
     share = max(toward) if toward else None
+    # of the predicted levels that move the most, the one that moves the fewest agreeing controls
+    tied = [lv for lv in levels if lv["toward"] and share is not None and lv["share_moved"] == share]
+    ctl = min((lv.get("control") for lv in tied), key=_control_share, default=None)
     run = sum(lv["run"] for lv in levels)
     moved_any = sum(lv["moved"] for lv in levels)
     steps = sum(lv["engine_substeps"] + lv.get("control", {}).get("engine_substeps", 0) for lv in levels)
@@ -35,6 +42,8 @@ def entry_json(e: Entry, experiment: dict) -> dict:
             "sample_size": experiment["sample_size"], "experiment": [lv["level"] for lv in levels],
             "levels": levels, "note": experiment.get("note"), "share_moved": share,
             "control_share": max(away) if away else None,
+            # the agreeing control trials the best predicted level moves (engine levels only)
+            "controls_moved_share": ctl["moved"] / ctl["run"] if ctl and ctl["run"] else None,
             "explained": share is not None and share >= EXPLAINED,
             # the other direction moves as many: the outcome tips either way (a race), the direction is not shown
             "fragile": share is not None and bool(away) and max(away) >= max(share, EXPLAINED),
@@ -103,17 +112,19 @@ def atlas_json(entries: list[Entry], experiments: dict[str, dict], simulated: in
 
 def table_lines(atlas: dict) -> list[str]:
     """The atlas as text lines (the command's table): entry, count, designs, sample, share moved, flags."""
-    out = [f"{'entry':<78} {'count':>6} {'designs':>7} {'sample':>6} {'moved':>6} {'control':>7}  flag"]
+    out = [f"{'entry':<78} {'count':>6} {'designs':>7} {'sample':>6} {'moved':>6} {'control':>7} {'agreeing':>8}  flag"]
     for r in atlas["entries"]:
         flag = "unexplained" if r["unexplained"] else ("explained" if r["explained"] else "partly")
         flag += ", fragile" if r["fragile"] else ""
         if not r["complete"]:
             flag += " (not all run)"
         out.append(f"{r['name']:<78} {r['count']:>6} {r['designs']:>7} {r['sample_size']:>6} "
-                   f"{_pct(r['share_moved']):>6} {_pct(r['control_share']):>7}  {flag}")
+                   f"{_pct(r['share_moved']):>6} {_pct(r['control_share']):>7} "
+                   f"{_pct(r['controls_moved_share']):>8}  {flag}")
     share = atlas["share_non_degenerate_explained"]
-    out.append(f"non-degenerate disagreeing trials in explained entries: {atlas['non_degenerate_in_explained_entries']} "
-               f"of {atlas['disagreeing_non_degenerate']} ({_pct(share)}; target {_pct(atlas['target_share'])})")
+    out.append("non-degenerate disagreeing trials in explained entries: "
+               f"{atlas['non_degenerate_in_explained_entries']} of {atlas['disagreeing_non_degenerate']} "
+               f"({_pct(share)}; target {_pct(atlas['target_share'])})")
     out.append(f"engine cost of the experiments: {atlas['engine_substeps']:.3g} substeps, "
                f"{atlas['engine_wall_s']:.1f} s wall (as run); simulated in this run: {atlas['simulated_this_run']}")
     return out
