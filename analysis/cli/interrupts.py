@@ -48,7 +48,7 @@ def interrupted() -> bool:
     return _state["interrupted"]
 
 
-_WRITES_STORE = {"sweep", "validate", "sensitivity", "study"}
+_WRITES_STORE = {"sweep", "validate", "sensitivity", "study", "atlas"}
 
 
 def kept_line(command: str, args) -> str:
