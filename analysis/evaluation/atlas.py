@@ -197,7 +197,10 @@ def agreeing_trials(a: Scans, b: Scans, cells: set, reading: ClosureReading = Cl
     """(cell, xc, analytic trial, engine trial) of the matched trials of these cells whose outcomes agree, in
     (cell, xc) order: the control trials an engine change must not move."""
     out = []
-    for cell, xc, ta, tb in a.matched(b, ordered=True):
-        if cell in cells and a.outcome(ta, reading, fingers)[0] == b.outcome(tb, reading, fingers)[0]:
-            out.append((cell, xc, ta, tb))
+    for cell in sorted(cells):
+        mine, theirs = a.cells.get(cell, {}), b.cells.get(cell, {})
+        for xc in sorted(mine, reverse=True):
+            ta, tb = mine[xc], theirs.get(xc)
+            if tb is not None and a.outcome(ta, reading, fingers)[0] == b.outcome(tb, reading, fingers)[0]:
+                out.append((cell, xc, ta, tb))
     return out
