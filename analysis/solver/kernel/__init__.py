@@ -11,6 +11,8 @@
 - :mod:`.jump` and :mod:`.flow`: jam rule 'snap', where a finger whose
   equilibrium is lost comes to rest;
 - :mod:`.actuate`: link-1 policy 'actuate';
+- :mod:`.close_modes` and :mod:`.close`: the analytic close (problem.md section 8.7), the grip torques
+  driving both joints of a finger on the fixed object to rest;
 - :mod:`.record`: the path record (one row a step, named columns) and the contacts.
 
 Everything is scalar code compiled by numba (``cache=True``); the plain
@@ -61,6 +63,7 @@ os.environ["NUMBA_CACHE_DIR"] = str(CACHE_DIR)
 _reload_numba_config()
 
 # numba fixes a function's cache folder where it is decorated: every kernel function is decorated here
+from .close import close_finger  # noqa: E402,F401
 from .continuation import REVERSAL_PROBE, push  # noqa: E402
 from .flow import flow  # noqa: E402
 from .geometry import first_contact, gap, next_touch  # noqa: E402

@@ -1,0 +1,181 @@
+"""The analytic close against the engine's (problem.md section 8.7): the same pushed state, both closes compared.
+
+For every engine grasp test of a store (the grasp study's rows, table ``grasps``),
+:func:`compare_test` runs the analytic close (:func:`compliant_grasp.analysis.solver.close.close_grasp`)
+from the state the engine's close started from and compares the closed
+configurations:
+
+- the closed joint angles of both fingers [deg];
+- the contact sites: which (finger, site) pairs press on the object (force > 0);
+- the rigid closure verdict of the grasp theory (:func:`compliant_grasp.models.grasp_theory.rigid_verdict`,
+  all contacts, the face included, at the scenario's mu) on the analytic contacts against on the engine's.
+
+The start: the object's centre where the engine's close held it; the finger
+under test where its push ended (the row's push record); the other finger in
+the state its own push reached at the same centre height, read from the
+engine trial's stored path (float16 deflections, decimated), at rest where it
+had not touched the object yet. Where the other finger's own push ended before
+that height (the robot pushed it on), its end state is the start and the test
+is marked ``start_beyond`` (the engine pushed it further than its path shows).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from compliant_grasp.models import Finger, GraspResult, Status
+from compliant_grasp.models.grasp_theory import rigid_verdict
+
+from compliant_grasp.analysis.solver.close import FingerClose, close_grasp
+from compliant_grasp.analysis.store import ResultStore
+from compliant_grasp.analysis.store.grasp_table import GraspRow, GraspTable
+
+ANGLE_AGREE_DEG = 1.0  # two closed joint angles agree within this [deg]
+
+
+@dataclass(frozen=True)
+class CloseComparison:
+    """One grasp test's closed state, engine against analytic.
+
+    label: design, object, finger under test and its push ending.
+    engine_deg, analytic_deg: (right th1, th2, left th1, th2) [deg].
+    engine_sites, analytic_sites: the pressing contacts as 'finger:site' (force > 0), sorted.
+    engine_verdict, analytic_verdict: the closure LP's rigid verdict on each contact set.
+    endings: the analytic close's ending per finger (right, left); start_beyond: see the module.
+    """
+
+    label: str
+    engine_deg: tuple[float, float, float, float]
+    analytic_deg: tuple[float, float, float, float]
+    engine_sites: tuple[str, ...]
+    analytic_sites: tuple[str, ...]
+    engine_verdict: str
+    analytic_verdict: str
+    endings: tuple[str, str]
+    start_beyond: bool
+
+    @property
+    def angle_diff_deg(self) -> float:
+        """The largest closed-angle difference over both fingers' joints [deg]."""
+        return max(abs(a - e) for a, e in zip(self.analytic_deg, self.engine_deg))
+
+    @property
+    def sites_agree(self) -> bool:
+        return self.engine_sites == self.analytic_sites
+
+    @property
+    def verdicts_agree(self) -> bool:
+        return self.engine_verdict == self.analytic_verdict
+
+
+def _verdict(contacts, centre, r: float, mu: float) -> str:
+    if not contacts:
+        return "none"
+    points = np.array([c.point for c in contacts], dtype=float).reshape(-1, 2)
+    normals = np.array([c.normal for c in contacts], dtype=float).reshape(-1, 2)
+    return rigid_verdict(points, normals, centre, r, mu).value
+
+
+def _sites(contacts) -> tuple[str, ...]:
+    return tuple(sorted(f"{c.finger.value}:{c.site}" for c in contacts if c.finger is not None))
+
+
+def other_start(push: dict, stored, finger: Finger, centre_y: float) -> tuple[tuple[float, float], bool]:
+    """The other finger's deflections where the object's centre is at centre_y, and whether its push ended before.
+
+    push: the row's push record of that finger; stored: the engine trial (with paths) or None.
+    """
+    if push["ending"] == "no_contact" or push["yc0"] is None:
+        return (0.0, 0.0), False
+    travel = push["yc0"] - centre_y
+    if travel <= 0.0:
+        return (0.0, 0.0), False
+    if travel >= push["travel"]:
+        return (push["th1"], push["th2"]), travel > push["travel"] + 1e-6
+    path = (stored.right if finger is Finger.RIGHT else stored.left).path
+    return (float(np.interp(travel, path.y, path.th1)), float(np.interp(travel, path.y, path.th2))), False
+
+
+def compare_test(row: GraspRow, test: GraspResult, stored) -> CloseComparison:
+    """The analytic close of one engine grasp test from the engine's start, compared with the engine's close."""
+    cl = test.closed
+    push = row.record["push"]
+    other = Finger.LEFT if test.finger is Finger.RIGHT else Finger.RIGHT
+    mine = push[test.finger.value]
+    starts = {test.finger: (mine["th1"], mine["th2"])}
+    starts[other], beyond = other_start(push[other.value], stored, other, cl.centre[1])
+    mu, grip = row.scenario.mu, test.options.grip_torque
+    closed, closes = close_grasp(row.design, cl.r, cl.centre, mu, grip, starts[Finger.RIGHT], starts[Finger.LEFT],
+                                 cl.push_ending, cl.travel)
+    deg = lambda fingers: tuple(math.degrees(v) for f in fingers for v in (f.theta1, f.theta2))  # noqa: E731
+    d = row.design
+    label = (f"{d.phi1_deg:g}/{d.phi2_deg:g} k1/k2 {d.k_ratio:g} r {row.obj.r:g} xc {row.obj.xc:g} "
+             f"{test.finger.value} {test.push_ending.value}")
+    return CloseComparison(label, deg(cl.fingers), deg(closed.fingers), _sites(cl.contacts), _sites(closed.contacts),
+                           _verdict(cl.contacts, cl.centre, cl.r, mu), _verdict(closed.contacts, cl.centre, cl.r, mu),
+                           tuple(c.ending for c in closes), beyond)
+
+
+def compare_store(store: ResultStore, stop_rule: str = "push_end", progress=None) -> list[CloseComparison]:
+    """compare_test on every engine grasp test of the store's grasps table with a closed state."""
+    out = []
+    rows = [r for r in GraspTable(store).rows(stop_rule) if r.ok and r.tested]
+    for i, row in enumerate(rows):
+        stored = store.get(row.trial_key)
+        for test in row.tests():
+            if test.status is Status.OK and test.closed is not None:
+                out.append(compare_test(row, test, stored))
+        if progress is not None:
+            progress(i + 1, len(rows))
+    return out
+
+
+@dataclass(frozen=True)
+class CloseSummary:
+    """The comparison's figures over a set of grasp tests."""
+
+    tests: int
+    angles_within: int
+    median_diff_deg: float
+    max_diff_deg: float
+    sites_agree: int
+    verdicts_agree: int
+    verdict_pairs: dict
+    endings: dict
+    start_beyond: int
+
+
+def summarise(found: Sequence[CloseComparison]) -> CloseSummary:
+    diffs = [c.angle_diff_deg for c in found]
+    pairs: dict = {}
+    endings: dict = {}
+    for c in found:
+        key = f"{c.engine_verdict}->{c.analytic_verdict}"
+        pairs[key] = pairs.get(key, 0) + 1
+        for e in c.endings:
+            endings[e] = endings.get(e, 0) + 1
+    return CloseSummary(len(found), sum(d <= ANGLE_AGREE_DEG for d in diffs),
+                        float(np.median(diffs)) if diffs else math.nan, max(diffs, default=math.nan),
+                        sum(c.sites_agree for c in found), sum(c.verdicts_agree for c in found),
+                        dict(sorted(pairs.items())), dict(sorted(endings.items())), sum(c.start_beyond for c in found))
+
+
+def summary_text(s: CloseSummary) -> str:
+    share = lambda n: f"{n} of {s.tests} ({100.0 * n / max(s.tests, 1):.0f} %)"  # noqa: E731
+    return "\n".join([
+        f"grasp tests compared: {s.tests} (other finger pushed beyond its own end: {s.start_beyond})",
+        f"closed angles within {ANGLE_AGREE_DEG:g} deg on all four joints: {share(s.angles_within)}; largest"
+        f" difference per test: median {s.median_diff_deg:.3g} deg, max {s.max_diff_deg:.3g} deg",
+        f"pressing contact sites equal: {share(s.sites_agree)}",
+        f"closure LP verdict equal: {share(s.verdicts_agree)} (engine->analytic: "
+        + ", ".join(f"{k} {v}" for k, v in s.verdict_pairs.items()) + ")",
+        "analytic close endings (per finger): " + ", ".join(f"{k} {v}" for k, v in s.endings.items()),
+    ])
+
+
+__all__ = ["ANGLE_AGREE_DEG", "CloseComparison", "CloseSummary", "FingerClose", "compare_store", "compare_test",
+           "other_start", "summarise", "summary_text"]
