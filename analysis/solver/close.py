@@ -36,7 +36,7 @@ class FingerClose:
     ending: 'rest' (the closed state, an equilibrium), 'blocked' (no admissible motion and no rest: the close
         cannot go on) or 'endless' (no rest within the kernel's step limit).
     theta1, theta2: the closed deflections [rad] (the left finger's its own, mirrored).
-    contacts: the finger's contacts on the object at rest (every link within TOUCH_GAP), with their normal
+    contacts: the finger's contacts on the object at rest (every link within the touch band), with their normal
         forces [k2 / l]: of the forces that hold the finger (statically indeterminate with two contacts), the
         least in total; 0 on a touching link that this distribution does not load.
     range_force: the stops' torques at rest, (joint 1, joint 2) [k2 rad]: nonzero where a joint presses on a
@@ -73,13 +73,13 @@ def finger_params(design: FingerDesign, r: float, centre, mu: float, grip_torque
     return kc.close_params(p, grip_torque, A1_MAX, FOLD_MIN, max(float(centre[1]), r))
 
 
-def _contacts(out: np.ndarray, q: np.ndarray, finger: Finger, theta) -> tuple[ClosedContact, ...]:
+def _contacts(out: np.ndarray, q: np.ndarray, finger: Finger, theta, band: float) -> tuple[ClosedContact, ...]:
     found = []
     jac = np.zeros(6)
     cx, cy = q[P_XC], q[P_CY]
     for k, site in SITES.items():
         fn = float(out[kc.O_F + 2 * k])
-        if fn <= 0.0 and kc.constraint_gap(k, theta[0], theta[1], q) >= TOUCH_GAP:
+        if fn <= 0.0 and kc.constraint_gap(k, theta[0], theta[1], q) >= band:
             continue
         kc.constraint_rows(k, theta[0], theta[1], q, jac)
         px, py = float(jac[4]), float(jac[5])
@@ -99,9 +99,13 @@ def _tip(q, theta):
 
 
 def close_finger(design: FingerDesign, r: float, centre, mu: float, grip_torque: float, theta,
-                 finger: Finger = Finger.RIGHT, trace_rows: int = 0):
+                 finger: Finger = Finger.RIGHT, trace_rows: int = 0, touch_band: float = TOUCH_GAP):
     """One finger's analytic close from deflections theta (th1, th2) [rad] with the object's centre fixed at
-    centre (x, y) [l]. Returns (FingerClose, trace (steps, 3): th1, th2, constraint followed, -1 free)."""
+    centre (x, y) [l]. Returns (FingerClose, trace (steps, 3): th1, th2, constraint followed, -1 free).
+
+    touch_band: a link this close to the object at rest is listed as a contact (force 0 where the statics load
+    it not) [l]; the engine lists the links inside its touch_margin the same way.
+    """
     q = finger_params(design, r, centre, mu, grip_torque, finger)
     out = np.zeros(kc.NO)
     trace = np.zeros((trace_rows, 3))
@@ -109,7 +113,7 @@ def close_finger(design: FingerDesign, r: float, centre, mu: float, grip_torque:
     th = (float(out[kc.O_TH1]), float(out[kc.O_TH2]))
     rng = (float(out[kc.O_F + 2 * kc.C_FACE] - out[kc.O_F + 2 * kc.C_UPRIGHT]),
            float(out[kc.O_F + 2 * kc.C_BACK] - out[kc.O_F + 2 * kc.C_FOLD]))
-    result = FingerClose(finger, CODES[int(code)], th[0], th[1], _contacts(out, q, finger, th), rng,
+    result = FingerClose(finger, CODES[int(code)], th[0], th[1], _contacts(out, q, finger, th, touch_band), rng,
                          int(out[kc.O_STEPS]), int(out[kc.O_TOUCHES]), int(out[kc.O_LIFTS]),
                          int(out[kc.O_AMBIGUOUS]))
     return result, trace[:min(trace_rows, result.steps)]
@@ -123,17 +127,17 @@ def joint_at_range(design: FingerDesign, theta) -> bool:
 
 
 def close_grasp(design: FingerDesign, r: float, centre, mu: float, grip_torque: float, theta_right, theta_left,
-                push_ending: Ending = Ending.TWO_POINT, travel: float = 0.0):
+                push_ending: Ending = Ending.TWO_POINT, travel: float = 0.0, touch_band: float = TOUCH_GAP):
     """Both fingers' analytic close from their pushed deflections; returns (ClosedGrasp, (right, left) FingerClose).
 
     The closed grasp's contacts are both fingers' contacts at rest and the robot face where the object's lowest
-    point lies within FACE_TOUCH of it (the object is fixed there: its force is not part of the fingers'
+    point lies within FACE_TOUCH (or touch_band) of it (the object is fixed there: its force is not part of the fingers'
     statics and is recorded as 0).
     """
-    closes = tuple(close_finger(design, r, centre, mu, grip_torque, th, f)[0]
+    closes = tuple(close_finger(design, r, centre, mu, grip_torque, th, f, touch_band=touch_band)[0]
                    for f, th in ((Finger.RIGHT, theta_right), (Finger.LEFT, theta_left)))
     contacts = [c for fc in closes for c in fc.contacts]
-    if centre[1] - r < FACE_TOUCH:
+    if centre[1] - r < max(FACE_TOUCH, touch_band):
         contacts.append(ClosedContact(None, "face", (float(centre[0]), float(centre[1] - r)), (0.0, 1.0), 0.0))
     fingers = tuple(ClosedFinger(fc.finger, fc.theta1, fc.theta2, bool(fc.contacts),
                                  joint_at_range(design, (fc.theta1, fc.theta2))) for fc in closes)

@@ -27,14 +27,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from compliant_grasp.models import Finger, GraspResult, Status
+from compliant_grasp.models import EngineOptions, Finger, GraspResult, Status
 from compliant_grasp.models.grasp_theory import rigid_verdict
 
-from compliant_grasp.analysis.solver.close import FingerClose, close_grasp
+from compliant_grasp.analysis.solver.close import TOUCH_GAP, FingerClose, close_grasp
 from compliant_grasp.analysis.store import ResultStore
 from compliant_grasp.analysis.store.grasp_table import GraspRow, GraspTable
 
 ANGLE_AGREE_DEG = 1.0  # two closed joint angles agree within this [deg]
+# the analytic close lists the links within the engine's touch band as contacts, as the engine's close does
+TOUCH_BAND = EngineOptions().touch_margin
 
 
 @dataclass(frozen=True)
@@ -43,8 +45,10 @@ class CloseComparison:
 
     label: design, object, finger under test and its push ending.
     engine_deg, analytic_deg: (right th1, th2, left th1, th2) [deg].
-    engine_sites, analytic_sites: the pressing contacts as 'finger:site' (force > 0), sorted.
-    engine_verdict, analytic_verdict: the closure LP's rigid verdict on each contact set.
+    engine_sites, analytic_sites: the fingers' contacts as 'finger:site', sorted: the links within the engine's
+        touch band (TOUCH_BAND) of the object, in both.
+    engine_verdict, analytic_verdict: the closure LP's rigid verdict on each contact set (the face included);
+        touching_verdict: on the analytic contacts that touch (TOUCH_GAP), without the touch band.
     endings: the analytic close's ending per finger (right, left); start_beyond: see the module.
     """
 
@@ -55,6 +59,7 @@ class CloseComparison:
     analytic_sites: tuple[str, ...]
     engine_verdict: str
     analytic_verdict: str
+    touching_verdict: str
     endings: tuple[str, str]
     start_beyond: bool
 
@@ -71,6 +76,10 @@ class CloseComparison:
     def verdicts_agree(self) -> bool:
         return self.engine_verdict == self.analytic_verdict
 
+    @property
+    def touching_agree(self) -> bool:
+        return self.engine_verdict == self.touching_verdict
+
 
 def _verdict(contacts, centre, r: float, mu: float) -> str:
     if not contacts:
@@ -81,7 +90,14 @@ def _verdict(contacts, centre, r: float, mu: float) -> str:
 
 
 def _sites(contacts) -> tuple[str, ...]:
+    """The (finger, site) pairs of the fingers' contacts, sorted."""
     return tuple(sorted(f"{c.finger.value}:{c.site}" for c in contacts if c.finger is not None))
+
+
+def touching(contacts, centre, r: float) -> tuple:
+    """The contacts that touch the object (within the rigid TOUCH_GAP), the face included."""
+    return tuple(c for c in contacts if c.finger is None
+                 or math.hypot(c.point[0] - centre[0], c.point[1] - centre[1]) - r < TOUCH_GAP)
 
 
 def other_start(push: dict, stored, finger: Finger, centre_y: float) -> tuple[tuple[float, float], bool]:
@@ -100,24 +116,37 @@ def other_start(push: dict, stored, finger: Finger, centre_y: float) -> tuple[tu
     return (float(np.interp(travel, path.y, path.th1)), float(np.interp(travel, path.y, path.th2))), False
 
 
-def compare_test(row: GraspRow, test: GraspResult, stored) -> CloseComparison:
-    """The analytic close of one engine grasp test from the engine's start, compared with the engine's close."""
-    cl = test.closed
+def engine_start(row: GraspRow, test: GraspResult, stored) -> tuple[dict, bool]:
+    """Both fingers' deflections where the engine's close of test started ({Finger: (th1, th2)} [rad]) and whether
+    the other finger was pushed beyond its own end (see the module)."""
     push = row.record["push"]
     other = Finger.LEFT if test.finger is Finger.RIGHT else Finger.RIGHT
     mine = push[test.finger.value]
     starts = {test.finger: (mine["th1"], mine["th2"])}
-    starts[other], beyond = other_start(push[other.value], stored, other, cl.centre[1])
-    mu, grip = row.scenario.mu, test.options.grip_torque
-    closed, closes = close_grasp(row.design, cl.r, cl.centre, mu, grip, starts[Finger.RIGHT], starts[Finger.LEFT],
-                                 cl.push_ending, cl.travel)
+    starts[other], beyond = other_start(push[other.value], stored, other, test.closed.centre[1])
+    return starts, beyond
+
+
+def compare_closed(test: GraspResult, starts: dict, beyond: bool = False) -> CloseComparison:
+    """The analytic close from starts ({Finger: (th1, th2)} [rad]) against the engine's closed state of test."""
+    cl = test.closed
+    mu, grip = test.scenario.mu, test.options.grip_torque
+    closed, closes = close_grasp(test.design, cl.r, cl.centre, mu, grip, starts[Finger.RIGHT], starts[Finger.LEFT],
+                                 cl.push_ending, cl.travel, TOUCH_BAND)
     deg = lambda fingers: tuple(math.degrees(v) for f in fingers for v in (f.theta1, f.theta2))  # noqa: E731
-    d = row.design
-    label = (f"{d.phi1_deg:g}/{d.phi2_deg:g} k1/k2 {d.k_ratio:g} r {row.obj.r:g} xc {row.obj.xc:g} "
+    d = test.design
+    label = (f"{d.phi1_deg:g}/{d.phi2_deg:g} k1/k2 {d.k_ratio:g} r {test.obj.r:g} xc {test.obj.xc:g} "
              f"{test.finger.value} {test.push_ending.value}")
+    rigid = touching(closed.contacts, cl.centre, cl.r)
     return CloseComparison(label, deg(cl.fingers), deg(closed.fingers), _sites(cl.contacts), _sites(closed.contacts),
                            _verdict(cl.contacts, cl.centre, cl.r, mu), _verdict(closed.contacts, cl.centre, cl.r, mu),
-                           tuple(c.ending for c in closes), beyond)
+                           _verdict(rigid, cl.centre, cl.r, mu), tuple(c.ending for c in closes), beyond)
+
+
+def compare_test(row: GraspRow, test: GraspResult, stored) -> CloseComparison:
+    """The analytic close of one engine grasp test from the engine's start, compared with the engine's close."""
+    starts, beyond = engine_start(row, test, stored)
+    return compare_closed(test, starts, beyond)
 
 
 def compare_store(store: ResultStore, stop_rule: str = "push_end", progress=None) -> list[CloseComparison]:
@@ -144,6 +173,7 @@ class CloseSummary:
     max_diff_deg: float
     sites_agree: int
     verdicts_agree: int
+    touching_agree: int
     verdict_pairs: dict
     endings: dict
     start_beyond: int
@@ -161,6 +191,7 @@ def summarise(found: Sequence[CloseComparison]) -> CloseSummary:
     return CloseSummary(len(found), sum(d <= ANGLE_AGREE_DEG for d in diffs),
                         float(np.median(diffs)) if diffs else math.nan, max(diffs, default=math.nan),
                         sum(c.sites_agree for c in found), sum(c.verdicts_agree for c in found),
+                        sum(c.touching_agree for c in found),
                         dict(sorted(pairs.items())), dict(sorted(endings.items())), sum(c.start_beyond for c in found))
 
 
@@ -170,12 +201,13 @@ def summary_text(s: CloseSummary) -> str:
         f"grasp tests compared: {s.tests} (other finger pushed beyond its own end: {s.start_beyond})",
         f"closed angles within {ANGLE_AGREE_DEG:g} deg on all four joints: {share(s.angles_within)}; largest"
         f" difference per test: median {s.median_diff_deg:.3g} deg, max {s.max_diff_deg:.3g} deg",
-        f"pressing contact sites equal: {share(s.sites_agree)}",
+        f"contact sites (finger, link or tip; within the touch band {TOUCH_BAND:g} l) equal: {share(s.sites_agree)}",
         f"closure LP verdict equal: {share(s.verdicts_agree)} (engine->analytic: "
         + ", ".join(f"{k} {v}" for k, v in s.verdict_pairs.items()) + ")",
+        f"closure LP verdict equal on the analytic contacts that touch (no band): {share(s.touching_agree)}",
         "analytic close endings (per finger): " + ", ".join(f"{k} {v}" for k, v in s.endings.items()),
     ])
 
 
-__all__ = ["ANGLE_AGREE_DEG", "CloseComparison", "CloseSummary", "FingerClose", "compare_store", "compare_test",
-           "other_start", "summarise", "summary_text"]
+__all__ = ["ANGLE_AGREE_DEG", "TOUCH_BAND", "CloseComparison", "CloseSummary", "FingerClose", "compare_closed",
+           "compare_store", "compare_test", "engine_start", "other_start", "summarise", "summary_text", "touching"]

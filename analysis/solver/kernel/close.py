@@ -130,17 +130,65 @@ def step(th1, th2, u1, u2, k, active, p, jac, forces):
 
 
 @njit(cache=True)
+def touch_both(th1, th2, p, jac):
+    """The configuration nearest (th1, th2) where both links touch the object (Newton on both gaps), or
+    (th1, th2) where that fails to converge."""
+    t1 = th1
+    t2 = th2
+    for _ in range(30):
+        g1 = constraint_gap(C_LINK1, t1, t2, p)
+        g2 = constraint_gap(C_LINK2, t1, t2, p)
+        if abs(g1) <= ENTER_GAP * 0.01 and abs(g2) <= ENTER_GAP * 0.01:
+            return t1, t2
+        constraint_rows(C_LINK1, t1, t2, p, jac)
+        a11 = jac[0]
+        a12 = jac[1]
+        constraint_rows(C_LINK2, t1, t2, p, jac)
+        det = a11 * jac[1] - a12 * jac[0]
+        if abs(det) < 1e-14:
+            break
+        d1 = (g1 * jac[1] - a12 * g2) / det
+        d2 = (a11 * g2 - jac[0] * g1) / det
+        if math.hypot(d1, d2) > MAX_CORRECTION:
+            break
+        t1 -= d1
+        t2 -= d2
+    return th1, th2
+
+
+@njit(cache=True)
 def start(th1, th2, p, jac):
     """The start of the close: a finger that the push left inside the object (an engine's soft contact) is
-    moved out along each entered contact's gradient."""
+    moved out, onto both links' touch where both entered, else along each entered contact's gradient, and
+    into the joints' ranges."""
+    if constraint_gap(C_LINK1, th1, th2, p) < 0.0 and constraint_gap(C_LINK2, th1, th2, p) < 0.0:
+        th1, th2 = touch_both(th1, th2, p, jac)
     for _ in range(10):
         for k in (C_LINK1, C_LINK2):
             if constraint_gap(k, th1, th2, p) < 0.0:
                 th1, th2 = project(k, th1, th2, p, jac)
-    # and inside the joints' ranges
-    th1 = min(max(th1, -p[P_PHI1]), p[P_A1_MAX] - p[P_PHI1])
+    # and inside the joints' ranges: where joint 1 was moved past one, link 2 alone moves out of the object
+    low = -p[P_PHI1]
+    high = p[P_A1_MAX] - p[P_PHI1]
+    if th1 < low or th1 > high:
+        th1 = min(max(th1, low), high)
+        th2 = knee_out(th1, th2, p, jac)
     th2 = min(max(th2, -math.pi + p[P_FOLD] - p[P_PHI2]), math.pi - p[P_FOLD] - p[P_PHI2])
     return th1, th2
+
+
+@njit(cache=True)
+def knee_out(th1, th2, p, jac):
+    """th2 where link 2 no longer enters the object, joint 1 held at th1 (Newton on link 2's gap in th2)."""
+    for _ in range(20):
+        g = constraint_gap(C_LINK2, th1, th2, p)
+        if g >= -ENTER_GAP * 0.01:
+            break
+        constraint_rows(C_LINK2, th1, th2, p, jac)
+        if abs(jac[1]) < 1e-12:
+            break
+        th2 -= max(-MAX_CORRECTION, min(MAX_CORRECTION, g / jac[1]))
+    return th2
 
 
 @njit(cache=True)
