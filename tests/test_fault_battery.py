@@ -71,6 +71,10 @@ CASES = [
     ("sweep damaged", [*SWEEP, "--store", "{damaged}"], 2, ["damaged", "quick_check"]),
     ("report damaged", ["report", "--store", "{damaged}", "-o", "{tmp}/rep"], 2, ["damaged"]),
     ("export damaged", ["export", "--store", "{damaged}", "-o", "{tmp}/t.csv"], 2, ["damaged"]),
+    ("close with mu", ["study", "close", "--mu", "0.5", "--store", "{good}"], 2, ["--mu is not used"]),
+    ("close without grasps", ["study", "close", "--store", "{good}"], 2, ["holds no engine grasp test"]),
+    ("close damaged", ["study", "close", "--store", "{damaged}"], 2, ["damaged"]),
+    ("close no store", ["study", "close", "--store", "{tmp}/none.sqlite"], 2, ["no result store there"]),
 ]
 
 

@@ -341,10 +341,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", default="results/sensitivity.json", help="JSON output (the report reads it)")
 
     p = sub.add_parser("study", help="the friction study or the width-normalised workspace (analytic, via the store); "
-                                     "engines: MJWarp against the C engine and the analytic solver (stored sweeps)")
-    p.add_argument("which", choices=("friction", "width", "engines"),
+                                     "engines: MJWarp against the C engine and the analytic solver (stored sweeps); "
+                                     "close: the analytic close against the engine's (stored grasp tests)")
+    p.add_argument("which", choices=("friction", "width", "engines", "close"),
                    help="friction: (xc)max against mu | width: (xc)max per unit rest width of the grasper | engines: "
-                        "MJWarp against C and the analytic solver")
+                        "MJWarp against C and the analytic solver | close: the analytic close from each stored engine "
+                        "grasp test's start, against the engine's closed state (--store: the grasp study's)")
     p.add_argument("--xc-step", type=xc_step, default=0.01, help="engines: the sweeps' xc step [l] (default 0.01)")
     p.add_argument("--k-ratio", type=k_ratios, default=(0.1, 1.0, 10.0), help="engines: k1/k2 values (default 0.1,1,10)")
     p.add_argument("--r", type=radii, default=(0.1, 0.5, 0.9), help="engines: object radii [l] (default 0.1,0.5,0.9)")

@@ -30,7 +30,9 @@ _RAY = ("ray_address", "ray_cpus", "ray_task_trials", "ray_task_cpus")
 
 # command -> [(options, when they go unused (args -> bool), why)]
 UNUSED = {
-    "study": [(("mu",), lambda a: a.which == "width", "the width study runs at the reference mu = 2")],
+    "study": [(("mu",), lambda a: a.which == "width", "the width study runs at the reference mu = 2"),
+              (("xc_step", "k_ratio", "r", "phi_step", "mu", "closure", "fingers"), lambda a: a.which == "close",
+               "the close study reads every grasp test the store holds, at its own parameters")],
     "convergence": [
         (("speeds", "timesteps", "store_dir"), lambda a: a.grid_step is None, "it applies with --grid-step only"),
         (("levels", "output"), lambda a: a.grid_step is not None, "it applies without --grid-step only"),

@@ -8,6 +8,7 @@ from pathlib import Path
 from compliant_grasp.analysis.report.figures import convergence_figure
 from compliant_grasp.analysis.solver.bench import bench as analytic_bench
 from compliant_grasp.analysis.store import ResultStore, write_text_atomic
+from compliant_grasp.analysis.studies.close_compare import close_study
 from compliant_grasp.analysis.studies.engine_settings import settings as sensitivity_settings
 from compliant_grasp.analysis.studies.implementations import compare_implementations
 from compliant_grasp.analysis.studies import (
@@ -28,6 +29,16 @@ def _study_engines(args):
     out = Path(args.output or "results/engines.json")
     out.parent.mkdir(parents=True, exist_ok=True)
     write_text_atomic(out, json.dumps(study, indent=1))
+    print(out)
+
+
+def _study_close(args):
+    with ResultStore(args.store, readonly=True) as store:
+        data, text = close_study(store)
+    out = Path(args.output or "results/close.json")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(out, json.dumps(data, indent=1))
+    print(text)
     print(out)
 
 
@@ -156,6 +167,8 @@ def cmd_study(args):
     grid = SweepGrid(phi_step_deg=args.phi_step)
     if args.which == "engines":
         return _study_engines(args)
+    if args.which == "close":
+        return _study_close(args)
     with ResultStore(args.store) as store:
         if args.which == "friction":
             study = friction_study(store, grid, args.mu, args.closure, args.fingers)

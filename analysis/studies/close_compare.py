@@ -23,11 +23,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from compliant_grasp.models import EngineOptions, Finger, GraspResult, Status
+from compliant_grasp.models import EngineOptions, Finger, GraspResult, ParameterError, Status
 from compliant_grasp.models.grasp_theory import rigid_verdict
 
 from compliant_grasp.analysis.solver.close import TOUCH_GAP, FingerClose, close_grasp
@@ -209,5 +209,21 @@ def summary_text(s: CloseSummary) -> str:
     ])
 
 
+def close_study(store: ResultStore, progress=None) -> tuple[dict, str]:
+    """compare_store on every grasp test of the store: (JSON-ready data, the summary's text).
+
+    Raises ParameterError where the store holds no engine grasp test (a store the grasp study has not filled).
+    """
+    found = compare_store(store, progress=progress)
+    if not found:
+        raise ParameterError(f"--store {store.path}: holds no engine grasp test; valid: a store the grasp study "
+                             "(compliant-grasp grasp) has written")
+    s = summarise(found)
+    data = {"summary": asdict(s), "angle_agree_deg": ANGLE_AGREE_DEG, "touch_band": TOUCH_BAND,
+            "tests": [dict(asdict(c), angle_diff_deg=c.angle_diff_deg, sites_agree=c.sites_agree,
+                           verdicts_agree=c.verdicts_agree) for c in found]}
+    return data, summary_text(s)
+
+
 __all__ = ["ANGLE_AGREE_DEG", "TOUCH_BAND", "CloseComparison", "CloseSummary", "FingerClose", "compare_closed",
-           "compare_store", "compare_test", "engine_start", "other_start", "summarise", "summary_text", "touching"]
+           "close_study", "compare_store", "compare_test", "engine_start", "other_start", "summarise", "summary_text", "touching"]
