@@ -46,7 +46,7 @@ def _rest(phi1, phi2, r, centre, start=(0.0, 0.0), mu=MU):
     return d, q, out, code
 
 
-def _residual(d, r, centre, out):
+def _residual(d, r, centre, out, mu=MU):
     """G + contact moments + stop torques at joints 1 and 2, from the test's own geometry."""
     th1, th2 = out[kc.O_TH1], out[kc.O_TH2]
     a1, a2 = d.phi1 + th1, d.phi1 + d.phi2 + th1 + th2
@@ -64,7 +64,7 @@ def _residual(d, r, centre, out):
         assert np.linalg.norm(p - c) - r == pytest.approx(0.0, abs=1e-8)  # a loaded contact touches
         n = (p - c) / np.linalg.norm(p - c)
         force = fn * n + ft * np.array([-n[1], n[0]])
-        assert fn >= 0.0 and abs(ft) <= MU * fn * (1 + 1e-9)  # inside the friction cone
+        assert fn >= 0.0 and abs(ft) <= mu * fn * (1 + 1e-9)  # inside the friction cone
         res[0] += cross(p - o, force)
         if k == kc.C_LINK2:
             res[1] += cross(p - j, force)
@@ -85,6 +85,21 @@ def test_the_closed_state_balances_the_grip_torque_inside_the_friction_cones(phi
     loaded = [out[kc.O_F + 2 * k] for k in (kc.C_LINK1, kc.C_LINK2)]
     assert max(loaded) > 0.0  # the finger grips the object
     assert np.abs(_residual(d, r, centre, out)).max() < 1e-9
+
+
+def test_random_closes_all_come_to_rest_in_balance():
+    """60 seeded random designs, objects and frictions (mu 0, 0.5, 2), each finger closed from its rest pose:
+    every close ends at rest, balanced within 1e-9 with its forces inside their cones."""
+    rng = np.random.default_rng(20261221)
+    for _ in range(60):
+        phi1 = rng.uniform(0, 90)
+        phi2 = rng.uniform(0, 90 - phi1)
+        r = float(rng.choice([0.1, 0.5, 0.9]))
+        centre = (rng.uniform(-1.5, 2.5), r + rng.uniform(0.0, 2.0))
+        mu = float(rng.choice([0.0, 0.5, 2.0]))
+        d, q, out, code = _rest(phi1, phi2, r, centre, mu=mu)
+        assert code == kc.CLOSE_REST, (phi1, phi2, r, centre, mu)
+        assert np.abs(_residual(d, r, centre, out, mu)).max() < 1e-9, (phi1, phi2, r, centre, mu)
 
 
 def test_friction_decides_whether_the_tip_holds_or_slides_off_and_the_finger_closes_on():

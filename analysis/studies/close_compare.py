@@ -50,6 +50,7 @@ class CloseComparison:
     engine_verdict, analytic_verdict: the closure LP's rigid verdict on each contact set (the face included);
         touching_verdict: on the analytic contacts that touch (TOUCH_GAP), without the touch band.
     endings: the analytic close's ending per finger (right, left); start_beyond: see the module.
+    ambiguous: the analytic closes' steps (both fingers) at which more than one motion was admissible.
     """
 
     label: str
@@ -62,6 +63,7 @@ class CloseComparison:
     touching_verdict: str
     endings: tuple[str, str]
     start_beyond: bool
+    ambiguous: int = 0
 
     @property
     def angle_diff_deg(self) -> float:
@@ -140,7 +142,8 @@ def compare_closed(test: GraspResult, starts: dict, beyond: bool = False) -> Clo
     rigid = touching(closed.contacts, cl.centre, cl.r)
     return CloseComparison(label, deg(cl.fingers), deg(closed.fingers), _sites(cl.contacts), _sites(closed.contacts),
                            _verdict(cl.contacts, cl.centre, cl.r, mu), _verdict(closed.contacts, cl.centre, cl.r, mu),
-                           _verdict(rigid, cl.centre, cl.r, mu), tuple(c.ending for c in closes), beyond)
+                           _verdict(rigid, cl.centre, cl.r, mu), tuple(c.ending for c in closes), beyond,
+                           sum(c.ambiguous for c in closes))
 
 
 def compare_test(row: GraspRow, test: GraspResult, stored) -> CloseComparison:
@@ -177,6 +180,7 @@ class CloseSummary:
     verdict_pairs: dict
     endings: dict
     start_beyond: int
+    ambiguous: int
 
 
 def summarise(found: Sequence[CloseComparison]) -> CloseSummary:
@@ -192,7 +196,8 @@ def summarise(found: Sequence[CloseComparison]) -> CloseSummary:
                         float(np.median(diffs)) if diffs else math.nan, max(diffs, default=math.nan),
                         sum(c.sites_agree for c in found), sum(c.verdicts_agree for c in found),
                         sum(c.touching_agree for c in found),
-                        dict(sorted(pairs.items())), dict(sorted(endings.items())), sum(c.start_beyond for c in found))
+                        dict(sorted(pairs.items())), dict(sorted(endings.items())), sum(c.start_beyond for c in found),
+                        sum(c.ambiguous > 0 for c in found))
 
 
 def summary_text(s: CloseSummary) -> str:
@@ -205,7 +210,8 @@ def summary_text(s: CloseSummary) -> str:
         f"closure LP verdict equal: {share(s.verdicts_agree)} (engine->analytic: "
         + ", ".join(f"{k} {v}" for k, v in s.verdict_pairs.items()) + ")",
         f"closure LP verdict equal on the analytic contacts that touch (no band): {share(s.touching_agree)}",
-        "analytic close endings (per finger): " + ", ".join(f"{k} {v}" for k, v in s.endings.items()),
+        "analytic close endings (per finger): " + ", ".join(f"{k} {v}" for k, v in s.endings.items())
+        + f"; tests with a step where more than one motion was admissible: {s.ambiguous}",
     ])
 
 

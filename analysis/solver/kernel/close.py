@@ -130,6 +130,35 @@ def step(th1, th2, u1, u2, k, active, p, jac, forces):
 
 
 @njit(cache=True)
+def turn_point(th1, th2, u1, u2, k, active, p, jac):
+    """Where a slide along constraint k from (th1, th2) in the unit direction (u1, u2) comes to a stop within one
+    step: the motion there reverses (without friction the rest on a contact is a single point of the manifold,
+    which no step meets). Returns (found, th1, th2): the point where the motion's component along (u1, u2)
+    changes sign, located by bisection."""
+    choice = np.zeros(2, dtype=np.int64)
+    probe = active.copy()
+    t1, t2 = advance(th1, th2, u1, u2, STEP, k, p, jac)
+    set_active(probe, t1, t2, p)
+    ok, v1, v2 = motion(probe, t1, t2, p, jac, choice)
+    if not ok or v1 * u1 + v2 * u2 > 0.0:
+        return False, th1, th2
+    lo = 0.0
+    hi = STEP
+    for _ in range(BISECT):
+        mid = 0.5 * (lo + hi)
+        t1, t2 = advance(th1, th2, u1, u2, mid, k, p, jac)
+        probe[:] = active
+        set_active(probe, t1, t2, p)
+        ok, v1, v2 = motion(probe, t1, t2, p, jac, choice)
+        if ok and v1 * u1 + v2 * u2 > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    t1, t2 = advance(th1, th2, u1, u2, lo, k, p, jac)
+    return True, t1, t2
+
+
+@njit(cache=True)
 def touch_both(th1, th2, p, jac):
     """The configuration nearest (th1, th2) where both links touch the object (Newton on both gaps), or
     (th1, th2) where that fails to converge."""
@@ -216,7 +245,13 @@ def close_finger(th1, th2, p, out, trace):
             out[O_AMBIGUOUS] += 1
         speed = math.hypot(v1, v2)
         before = active.copy()
-        th1, th2, _ = step(th1, th2, v1 / speed, v2 / speed, choice[0], active, p, jac, forces)
+        k = choice[0]
+        th1, th2, cut = step(th1, th2, v1 / speed, v2 / speed, k, active, p, jac, forces)
+        if not cut and k >= 0:
+            # a slide that would turn back within the next step stops where it turns
+            found, t1, t2 = turn_point(th1, th2, v1 / speed, v2 / speed, k, active, p, jac)
+            if found:
+                th1, th2 = t1, t2
         out[O_TOUCHES] += set_active(active, th1, th2, p)
         for k in range(C_LINK2 + 1):
             if before[k] and not active[k]:
@@ -224,7 +259,7 @@ def close_finger(th1, th2, p, out, trace):
         if n < trace.shape[0]:
             trace[n, 0] = th1
             trace[n, 1] = th2
-            trace[n, 2] = choice[0]
+            trace[n, 2] = k
         n += 1
     out[O_CODE] = code
     out[O_TH1] = th1

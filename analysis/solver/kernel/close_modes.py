@@ -29,6 +29,9 @@ from .geometry import gap
 from .tables import NP, P_CY, P_MU, P_PHI1, P_PHI2
 
 # --- The close's parameter array: the push's p (NP,) and three slots more ---
+# a joint speed below STILL x G is no motion, and a generator within STILL (its cross product with -tau as a share
+# of both lengths) of -tau's direction holds it alone: the two agree, so a slide that stops is at rest there
+STILL = 1e-10
 P_GRIP, P_A1_MAX, P_FOLD = NP, NP + 1, NP + 2
 NPC = NP + 3
 # --- Constraints ---
@@ -125,7 +128,7 @@ def rest_force(active, th1, th2, p, jac, forces):
     bj = -1
     wi = 0.0
     wj = 0.0
-    scale = 1e-12 * p[P_GRIP]
+    scale = STILL * math.hypot(b1, b2)
     for i in range(m):
         # one generator alone: parallel to -tau
         cross = gen[i, 0] * b2 - gen[i, 1] * b1
@@ -183,7 +186,7 @@ def sliding(k, s, th1, th2, p, jac):
     v1 = g + fn * g1
     v2 = g + fn * g2
     slip = jac[2] * v1 + jac[3] * v2
-    moving = math.hypot(v1, v2) > 1e-10 * g
+    moving = math.hypot(v1, v2) > STILL * g
     ok = fn >= 0.0 and moving and (k > C_LINK2 or slip * s > 0.0)
     return ok, v1, v2, fn
 
@@ -204,44 +207,44 @@ def link1_holds(th1, th2, p, jac):
 
 
 @njit(cache=True)
+def _take(choice, k, ok, v1, v2, b):
+    """Record an admissible mode k with velocity (v1, v2): the first is taken (into b), a later one with another
+    velocity counts as a second motion (choice[1])."""
+    if not ok:
+        return
+    if choice[0] == -2:
+        choice[0] = k
+        choice[1] = 1
+        b[0] = v1
+        b[1] = v2
+    elif math.hypot(v1 - b[0], v2 - b[1]) > 1e-9 * math.hypot(b[0], b[1]):
+        choice[1] += 1
+
+
+@njit(cache=True)
 def motion(active, th1, th2, p, jac, choice):
     """The close's velocity where the finger is not at rest: ok, v1, v2 and the constraint it moves along
-    (choice[0], -1 free; choice[1]: how many modes were admissible).
+    (choice[0], -1 free; choice[1]: how many different motions were admissible).
 
     Free where no active constraint is entered; else one active constraint
-    followed (sliding either way, or along a range end) with the others not
-    entered. Of several admissible modes the first in this order is taken (the
-    count is reported).
+    followed (sliding either way, along a range end, or link 1 sticking) with
+    the others not entered. Of several admissible modes the first in this
+    order is taken (the count of different velocities is reported).
     """
     g = p[P_GRIP]
     choice[0] = -2
     choice[1] = 0
-    b1 = 0.0
-    b2 = 0.0
-    if admissible(active, th1, th2, p, jac, g, g, -1):
-        choice[0] = -1
-        choice[1] = 1
-        b1 = g
-        b2 = g
+    b = np.zeros(2)
+    _take(choice, -1, admissible(active, th1, th2, p, jac, g, g, -1), g, g, b)
     for k in range(NC):
         if not active[k]:
             continue
         if k == C_LINK1:
             ok, v1, v2 = link1_holds(th1, th2, p, jac)
-            if ok and admissible(active, th1, th2, p, jac, v1, v2, k):
-                choice[1] += 1
-                if choice[0] == -2:
-                    choice[0] = k
-                    b1 = v1
-                    b2 = v2
+            _take(choice, k, ok and admissible(active, th1, th2, p, jac, v1, v2, k), v1, v2, b)
         for s in (1.0, -1.0):
             if k > C_LINK2 and s < 0.0:
                 continue
             ok, v1, v2, _ = sliding(k, s if k <= C_LINK2 else 0.0, th1, th2, p, jac)
-            if ok and admissible(active, th1, th2, p, jac, v1, v2, k):
-                choice[1] += 1
-                if choice[0] == -2:
-                    choice[0] = k
-                    b1 = v1
-                    b2 = v2
-    return choice[0] != -2, b1, b2
+            _take(choice, k, ok and admissible(active, th1, th2, p, jac, v1, v2, k), v1, v2, b)
+    return choice[0] != -2, b[0], b[1]
