@@ -42,7 +42,8 @@ class FingerClose:
     range_force: the stops' torques at rest, (joint 1, joint 2) [k2 rad]: nonzero where a joint presses on a
         range end.
     steps, touches, lifts: the close's steps, the constraints met (contacts and range ends) and the contacts lost
-        on the way; ambiguous: steps at which more than one motion was admissible (the first was taken).
+        on the way; ambiguous: steps at which more than one motion was admissible (the first was taken);
+        rest_or_move: at rest, a motion was admissible too (rest was taken: problem.md section 8.7).
     """
 
     finger: Finger
@@ -55,6 +56,7 @@ class FingerClose:
     touches: int
     lifts: int
     ambiguous: int
+    rest_or_move: bool = False
 
     @property
     def presses_range(self) -> bool:
@@ -115,7 +117,7 @@ def close_finger(design: FingerDesign, r: float, centre, mu: float, grip_torque:
            float(out[kc.O_F + 2 * kc.C_BACK] - out[kc.O_F + 2 * kc.C_FOLD]))
     result = FingerClose(finger, CODES[int(code)], th[0], th[1], _contacts(out, q, finger, th, touch_band), rng,
                          int(out[kc.O_STEPS]), int(out[kc.O_TOUCHES]), int(out[kc.O_LIFTS]),
-                         int(out[kc.O_AMBIGUOUS]))
+                         int(out[kc.O_AMBIGUOUS]), bool(out[kc.O_REST_OR_MOVE]))
     return result, trace[:min(trace_rows, result.steps)]
 
 

@@ -27,9 +27,10 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from compliant_grasp.models import EngineOptions, Finger, GraspResult, ParameterError, Status
+from compliant_grasp.models import GRASPED_ENDINGS, EngineOptions, Ending, Finger, GraspResult, ParameterError, Status
 from compliant_grasp.models.grasp_theory import rigid_verdict
 
+from compliant_grasp.analysis.solver import run_trial
 from compliant_grasp.analysis.solver.close import TOUCH_GAP, FingerClose, close_grasp
 from compliant_grasp.analysis.store import ResultStore
 from compliant_grasp.analysis.store.grasp_table import GraspRow, GraspTable
@@ -50,7 +51,8 @@ class CloseComparison:
     engine_verdict, analytic_verdict: the closure LP's rigid verdict on each contact set (the face included);
         touching_verdict: on the analytic contacts that touch (TOUCH_GAP), without the touch band.
     endings: the analytic close's ending per finger (right, left); start_beyond: see the module.
-    ambiguous: the analytic closes' steps (both fingers) at which more than one motion was admissible.
+    ambiguous: the analytic closes' steps (both fingers) at which more than one motion was admissible;
+    rest_or_move: the fingers whose analytic close came to rest where a motion was admissible too.
     """
 
     label: str
@@ -64,6 +66,7 @@ class CloseComparison:
     endings: tuple[str, str]
     start_beyond: bool
     ambiguous: int = 0
+    rest_or_move: int = 0
 
     @property
     def angle_diff_deg(self) -> float:
@@ -129,21 +132,25 @@ def engine_start(row: GraspRow, test: GraspResult, stored) -> tuple[dict, bool]:
     return starts, beyond
 
 
-def compare_closed(test: GraspResult, starts: dict, beyond: bool = False) -> CloseComparison:
-    """The analytic close from starts ({Finger: (th1, th2)} [rad]) against the engine's closed state of test."""
+def compare_closed(test: GraspResult, starts: dict, beyond: bool = False, centre=None) -> CloseComparison:
+    """The analytic close from starts ({Finger: (th1, th2)} [rad]) against the engine's closed state of test.
+
+    centre: the object's centre for the analytic close (default: where the engine's close held it).
+    """
     cl = test.closed
     mu, grip = test.scenario.mu, test.options.grip_torque
-    closed, closes = close_grasp(test.design, cl.r, cl.centre, mu, grip, starts[Finger.RIGHT], starts[Finger.LEFT],
+    at = cl.centre if centre is None else centre
+    closed, closes = close_grasp(test.design, cl.r, at, mu, grip, starts[Finger.RIGHT], starts[Finger.LEFT],
                                  cl.push_ending, cl.travel, TOUCH_BAND)
     deg = lambda fingers: tuple(math.degrees(v) for f in fingers for v in (f.theta1, f.theta2))  # noqa: E731
     d = test.design
     label = (f"{d.phi1_deg:g}/{d.phi2_deg:g} k1/k2 {d.k_ratio:g} r {test.obj.r:g} xc {test.obj.xc:g} "
              f"{test.finger.value} {test.push_ending.value}")
-    rigid = touching(closed.contacts, cl.centre, cl.r)
+    rigid = touching(closed.contacts, at, cl.r)
     return CloseComparison(label, deg(cl.fingers), deg(closed.fingers), _sites(cl.contacts), _sites(closed.contacts),
-                           _verdict(cl.contacts, cl.centre, cl.r, mu), _verdict(closed.contacts, cl.centre, cl.r, mu),
-                           _verdict(rigid, cl.centre, cl.r, mu), tuple(c.ending for c in closes), beyond,
-                           sum(c.ambiguous for c in closes))
+                           _verdict(cl.contacts, cl.centre, cl.r, mu), _verdict(closed.contacts, at, cl.r, mu),
+                           _verdict(rigid, at, cl.r, mu), tuple(c.ending for c in closes), beyond,
+                           sum(c.ambiguous for c in closes), sum(c.rest_or_move for c in closes))
 
 
 def compare_test(row: GraspRow, test: GraspResult, stored) -> CloseComparison:
@@ -152,15 +159,44 @@ def compare_test(row: GraspRow, test: GraspResult, stored) -> CloseComparison:
     return compare_closed(test, starts, beyond)
 
 
-def compare_store(store: ResultStore, stop_rule: str = "push_end", progress=None) -> list[CloseComparison]:
-    """compare_test on every engine grasp test of the store's grasps table with a closed state."""
+def _path_start(f, centre_y: float) -> tuple[tuple[float, float], bool]:
+    """An analytic finger's deflections where the centre is at centre_y, and whether its push ended before."""
+    if f.ending is Ending.NO_CONTACT or not math.isfinite(f.first_contact_yc):
+        return (0.0, 0.0), False
+    travel = f.first_contact_yc - centre_y
+    if travel <= 0.0:
+        return (0.0, 0.0), False
+    if travel >= f.travel or len(f.path) == 0:
+        return (f.theta1, f.theta2), travel > f.travel + 1e-6
+    return (float(np.interp(travel, f.path.y, f.path.th1)), float(np.interp(travel, f.path.y, f.path.th2))), False
+
+
+def compare_pipeline(test: GraspResult) -> CloseComparison | None:
+    """The analytic push and close of the test's trial against the engine's whole grasp: the analytic push of the
+    finger under test sets the stop (its own end) and both starts; None where that push ends in no grasp."""
+    trial = run_trial(test.design, test.obj, test.scenario)
+    mine, other = (trial.right, trial.left) if test.finger is Finger.RIGHT else (trial.left, trial.right)
+    if mine.status is not Status.OK or mine.ending not in GRASPED_ENDINGS:
+        return None
+    stop = mine.end_yc
+    starts = {test.finger: (mine.theta1, mine.theta2)}
+    starts[other.finger], beyond = _path_start(other, stop)
+    return compare_closed(test, starts, beyond, (test.obj.xc, stop))
+
+
+def compare_store(store: ResultStore, stop_rule: str = "push_end", progress=None,
+                  pipeline: bool = False) -> list[CloseComparison]:
+    """compare_test on every engine grasp test of the store's grasps table with a closed state (pipeline: instead
+    compare_pipeline, the analytic push and close, on those whose analytic push ends in a grasp)."""
     out = []
     rows = [r for r in GraspTable(store).rows(stop_rule) if r.ok and r.tested]
     for i, row in enumerate(rows):
-        stored = store.get(row.trial_key)
+        stored = None if pipeline else store.get(row.trial_key)
         for test in row.tests():
             if test.status is Status.OK and test.closed is not None:
-                out.append(compare_test(row, test, stored))
+                found = compare_pipeline(test) if pipeline else compare_test(row, test, stored)
+                if found is not None:
+                    out.append(found)
         if progress is not None:
             progress(i + 1, len(rows))
     return out
@@ -181,6 +217,8 @@ class CloseSummary:
     endings: dict
     start_beyond: int
     ambiguous: int
+    rest_or_move: int
+    rest_or_move_agree: int
 
 
 def summarise(found: Sequence[CloseComparison]) -> CloseSummary:
@@ -197,7 +235,8 @@ def summarise(found: Sequence[CloseComparison]) -> CloseSummary:
                         sum(c.sites_agree for c in found), sum(c.verdicts_agree for c in found),
                         sum(c.touching_agree for c in found),
                         dict(sorted(pairs.items())), dict(sorted(endings.items())), sum(c.start_beyond for c in found),
-                        sum(c.ambiguous > 0 for c in found))
+                        sum(c.ambiguous > 0 for c in found), sum(c.rest_or_move > 0 for c in found),
+                        sum(c.rest_or_move > 0 and c.angle_diff_deg <= ANGLE_AGREE_DEG for c in found))
 
 
 def summary_text(s: CloseSummary) -> str:
@@ -211,25 +250,32 @@ def summary_text(s: CloseSummary) -> str:
         + ", ".join(f"{k} {v}" for k, v in s.verdict_pairs.items()) + ")",
         f"closure LP verdict equal on the analytic contacts that touch (no band): {share(s.touching_agree)}",
         "analytic close endings (per finger): " + ", ".join(f"{k} {v}" for k, v in s.endings.items())
-        + f"; tests with a step where more than one motion was admissible: {s.ambiguous}",
+        + f"; tests with a step where more than one motion was admissible: {s.ambiguous}; tests with a finger at"
+        f" rest where a motion was admissible too: {s.rest_or_move} ({s.rest_or_move_agree} of them within"
+        f" {ANGLE_AGREE_DEG:g} deg of the engine)",
     ])
 
 
 def close_study(store: ResultStore, progress=None) -> tuple[dict, str]:
-    """compare_store on every grasp test of the store: (JSON-ready data, the summary's text).
+    """Both comparisons on every grasp test of the store: from the engine's start (compare_test) and the whole
+    analytic grasp (compare_pipeline). Returns (JSON-ready data, the summaries' text).
 
     Raises ParameterError where the store holds no engine grasp test (a store the grasp study has not filled).
     """
-    found = compare_store(store, progress=progress)
-    if not found:
-        raise ParameterError(f"--store {store.path}: holds no engine grasp test; valid: a store the grasp study "
-                             "(compliant-grasp grasp) has written")
-    s = summarise(found)
-    data = {"summary": asdict(s), "angle_agree_deg": ANGLE_AGREE_DEG, "touch_band": TOUCH_BAND,
-            "tests": [dict(asdict(c), angle_diff_deg=c.angle_diff_deg, sites_agree=c.sites_agree,
-                           verdicts_agree=c.verdicts_agree) for c in found]}
-    return data, summary_text(s)
+    data, texts = {"angle_agree_deg": ANGLE_AGREE_DEG, "touch_band": TOUCH_BAND}, []
+    for key, pipeline, title in (("engine_start", False, "the analytic close from the engine's pushed state"),
+                                 ("analytic_push", True, "the analytic push and close (the analytic stop and starts)")):
+        found = compare_store(store, progress=progress, pipeline=pipeline)
+        if not found and not pipeline:
+            raise ParameterError(f"--store {store.path}: holds no engine grasp test; valid: a store the grasp "
+                                 "study (compliant-grasp grasp) has written")
+        s = summarise(found)
+        data[key] = {"summary": asdict(s), "tests": [dict(asdict(c), angle_diff_deg=c.angle_diff_deg,
+                                                          sites_agree=c.sites_agree, verdicts_agree=c.verdicts_agree)
+                                                     for c in found]}
+        texts.append(f"{title}, against the engine's close:\n{summary_text(s)}")
+    return data, "\n".join(texts)
 
 
 __all__ = ["ANGLE_AGREE_DEG", "TOUCH_BAND", "CloseComparison", "CloseSummary", "FingerClose", "compare_closed",
-           "close_study", "compare_store", "compare_test", "engine_start", "other_start", "summarise", "summary_text", "touching"]
+           "close_study", "compare_pipeline", "compare_store", "compare_test", "engine_start", "other_start", "summarise", "summary_text", "touching"]

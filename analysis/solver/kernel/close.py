@@ -42,10 +42,11 @@ from .tables import P_PHI1, P_PHI2
 
 # --- How the close ends (out[O_CODE]) ---
 CLOSE_REST, CLOSE_BLOCKED, CLOSE_ENDLESS = range(3)
-# --- The close's end out (NO,): code, th1, th2, steps, touches, lift-offs, ambiguous modes; then per
+# --- The close's end out (NO,): code, th1, th2, steps, touches, lift-offs, steps with two different motions,
+# whether a motion was admissible too where the close came to rest (1/0); then per
 # constraint k the slots O_F + 2 k (f_n) and O_F + 2 k + 1 (f_t) of the force that holds the finger at rest ---
-O_CODE, O_TH1, O_TH2, O_STEPS, O_TOUCHES, O_LIFTS, O_AMBIGUOUS = range(7)
-O_F = 7
+O_CODE, O_TH1, O_TH2, O_STEPS, O_TOUCHES, O_LIFTS, O_AMBIGUOUS, O_REST_OR_MOVE = range(8)
+O_F = 8
 NO = O_F + 2 * NC
 
 ACTIVE_GAP = 1e-9  # a constraint whose gap is below this is active [l or rad]
@@ -236,6 +237,9 @@ def close_finger(th1, th2, p, out, trace):
     while n < MAX_STEPS:
         if rest_force(active, th1, th2, p, jac, forces):
             code = CLOSE_REST
+            # the contact problem may also admit a motion there (friction can wedge): rest is taken, and said
+            ok, _, _ = motion(active, th1, th2, p, jac, choice)
+            out[O_REST_OR_MOVE] = 1.0 if ok else 0.0
             break
         ok, v1, v2 = motion(active, th1, th2, p, jac, choice)
         if not ok:
