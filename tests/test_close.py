@@ -160,3 +160,21 @@ def test_the_analytic_close_agrees_with_the_engines_on_stored_grasps(entry):
     assert c.angle_diff_deg < ANGLE_AGREE_DEG, (c.engine_deg, c.analytic_deg)
     assert c.sites_agree, (c.engine_sites, c.analytic_sites)
     assert c.verdicts_agree, (c.engine_verdict, c.analytic_verdict)
+
+
+def test_a_tip_at_the_deflection_limit_may_rest_on_the_stop_or_slide_off():
+    """25/45 at xc 2.0 (r 0.9, k1/k2 0.1, mu 2): the analytic push ends with joint 1 on its stop and the tip on the
+    object. There rest (the stop holding link 1 down) and a slide are both admissible: the close rests and says so;
+    started 1e-3 rad off the stop the finger slides off and closes to its range ends, as the engine's does."""
+    from compliant_grasp.analysis.solver import run_trial
+
+    d = FingerDesign(25, 45, 0.1)
+    right = run_trial(d, GraspObject(0.9, 2.0), Scenario()).right
+    assert right.ending.value == "deflection_limit" and abs(d.phi1 + right.theta1) < 1e-9
+    centre = (2.0, right.end_yc)
+    on_stop, _ = close_finger(d, 0.9, centre, MU, GRIP, (right.theta1, right.theta2))
+    assert on_stop.ending == "rest" and [c.site for c in on_stop.contacts] == ["tip"] and on_stop.rest_or_move
+    off_stop, _ = close_finger(d, 0.9, centre, MU, GRIP, (right.theta1 + 1e-3, right.theta2))
+    assert off_stop.ending == "rest" and off_stop.contacts == ()
+    assert d.phi1 + off_stop.theta1 == pytest.approx(A1_MAX, abs=1e-9)
+    assert d.phi2 + off_stop.theta2 == pytest.approx(math.pi - FOLD_MIN, abs=1e-9)
