@@ -13,10 +13,11 @@ computed with c = 1):
   ``thdot = tau + f_n g`` with ``g = Jn - mu sign(slip) Jt`` for a contact
   (friction opposing the slip of the finger's material point over the object)
   and ``g = Jn`` for a joint range, ``f_n >= 0`` fixed by ``Jn . thdot = 0``;
+- link 1 sticking while joint 2 turns (link 1's contact loads joint 1 alone);
 - at rest: ``-tau`` lies in the cone of the active constraints' generalized
   forces (a contact's two friction-cone edges ``Jn +- mu Jt``, a range end's
-  ``Jn``). The object is fixed, so a sticking contact cannot move: rest is the
-  only way a contact sticks, and the close ends there.
+  ``Jn``). The object is fixed, so a sticking tip or link-2 contact cannot
+  move: it sticks only where the whole finger rests, and the close ends there.
 
 The constraints (contacts and range ends) and the modes are
 :mod:`.close_modes`; this module marches: a step along the mode's velocity,
@@ -25,7 +26,6 @@ rest. Units and frame as in :mod:`.geometry`: angles [rad], lengths [l],
 torques and forces per unit k2 (the close has no spring, so k1/k2 plays no
 part); the object's centre is ``(xc, cy)``, cy = ``p[P_CY]``.
 """
-
 
 from __future__ import annotations
 
