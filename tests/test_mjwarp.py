@@ -171,7 +171,7 @@ def _study_store(tmp_path, mjwarp_shift):
 
 
 def test_study_of_identical_implementations_finds_no_difference(tmp_path):
-    study = compare_implementations(_study_store(tmp_path, 0.0), STUDY_GRID)
+    study = compare_implementations(_study_store(tmp_path, 0.0), STUDY_GRID, run_c=None)
     first = study["pairs"][0]
     assert (first["first"], first["second"]) == (mjwarp.BACKEND, "engine")
     assert study["mjwarp_vs_c_outcome_differences"] == [] and first["xc_max_differences"] == []
@@ -183,7 +183,7 @@ def test_study_lists_every_outcome_difference_with_its_stratum(tmp_path):
     """MJWarp's stand-in moves the success edge 0.05 l out: every trial between the two edges differs, and is
     listed; their count is the per-stratum disagreement."""
     store = _study_store(tmp_path, 0.05)
-    study = compare_implementations(store, STUDY_GRID)
+    study = compare_implementations(store, STUDY_GRID, run_c=None)  # the float32 experiment: test_implementations
     flips = study["mjwarp_vs_c_outcome_differences"]
     strata = study["pairs"][0]["strata"]
     assert len(flips) == sum(s["matched_trials"] - s["agreeing"] for s in strata) > 0

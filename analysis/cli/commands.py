@@ -158,7 +158,8 @@ def cmd_report(args):
     output_folder(args.output)
     videos = report_videos(args.store, args.output, grid, sys.stderr) if args.videos else None
     with ResultStore(args.store, readonly=True) as store:
-        print(build_report(store, grid, args.output, summaries=(), videos=videos, engine_scan=_engine_scan(args)))
+        print(build_report(store, grid, args.output, summaries=(), videos=videos, engine_scan=_engine_scan(args),
+                           engine_impl=args.engine_impl))
 
 
 def cmd_validate(args):
@@ -167,7 +168,7 @@ def cmd_validate(args):
     output_folder(args.output)
     with _executor(args) as executor:
         print(validate(args.store, args.output, quick=args.quick, engine_scan=_engine_scan(args), executor=executor,
-                       grasp=True if args.grasp else None))
+                       grasp=True if args.grasp else None, engine_impl=args.engine_impl))
         sys.stderr.write(executor.line() + "\n")
 
 

@@ -58,7 +58,7 @@ def _run(args, given: set[str]) -> int:
         if None not in (getattr(args, "phi1", None), getattr(args, "phi2", None)):
             commands._params(args)  # validate the design before any work, for every command
         preflight.check(args, given)
-        if getattr(args, "engine_impl", "c") == "mjwarp":
+        if getattr(args, "engine_impl", "c") == "mjwarp" and args.command != "report":  # report reads rows only
             mjwarp.require()  # one line naming the install command, before any work
         rc = COMMANDS[args.command](args)
         sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's exit

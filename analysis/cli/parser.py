@@ -264,6 +264,8 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--backend", choices=BACKENDS + ("both",), default="both", help=BACKEND_HELP + " | both")
             _add_engine_impl(p)
             _add_sweep_grid(p)
+        if name != "sweep":
+            _add_engine_impl(p)
         if name != "report":
             _add_executor(p)
         p.add_argument("--store", default="results/results.sqlite", help="SQLite result store")

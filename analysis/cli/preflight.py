@@ -47,6 +47,12 @@ UNUSED = {
         (_RAY, lambda a: a.executor != "ray", "it applies with --executor ray only"),
     ],
 }
+_ANALYTIC_ONLY = (("engine_impl",), lambda a: a.backend == "analytic", "the analytic backend runs no engine")
+for _command in ("trial", "xcmax", "sweep"):
+    UNUSED.setdefault(_command, []).append(_ANALYTIC_ONLY)
+UNUSED["bench"].append((("engine_impl",), lambda a: a.what != "engine", "it applies to --what engine only"))
+UNUSED.setdefault("validate", []).append(
+    (("grasp",), lambda a: a.engine_impl != "c", "the grasp study runs on the C engine only (--engine-impl c)"))
 for _command in ("sweep", "validate", "report"):
     UNUSED.setdefault(_command, []).append(
         (("fast_speed",), lambda a: a.engine_scan != "multi", "it applies with --engine-scan multi only"))

@@ -111,7 +111,7 @@ def trial_stratum(cell, snapped: bool) -> str:
     return "snap" if snapped else "quasi_static"
 
 
-def _edge_snapped(scans: Scans, ws: Workspace, cell, reading, fingers) -> bool:
+def edge_snapped(scans: Scans, ws: Workspace, cell, reading, fingers) -> bool:
     """Whether the deciding finger snapped in a trial that sets this backend's (xc)max of the cell."""
     w = ws.cells.get(cell)
     if w is None:
@@ -145,7 +145,7 @@ def strata(a: Scans, b: Scans, wa: Workspace, wb: Workspace, reading: ClosureRea
         cb = wb.cells.get(cell)
         if cb is None or not (ca.complete and cb.complete):
             continue
-        snapped = (_edge_snapped(a, wa, cell, reading, fingers) or _edge_snapped(b, wb, cell, reading, fingers))
+        snapped = (edge_snapped(a, wa, cell, reading, fingers) or edge_snapped(b, wb, cell, reading, fingers))
         s = trial_stratum(cell, snapped)
         diff = abs(ca.value - cb.value)
         designs[s] += 1

@@ -96,16 +96,18 @@ def run_sweeps(grid: SweepGrid, backends: Sequence[str], policies: Sequence[str]
 
 def write_report(store_path, out_dir, quick: bool = False, summaries: Sequence[SweepSummary] = (),
                  videos: dict | None = None, grid: SweepGrid | None = None,
-                 engine_scan: EngineScan = EngineScan()) -> Path:
+                 engine_scan: EngineScan = EngineScan(), engine_impl: str = "c") -> Path:
     """Write report/index.html, summary.json and the figures from the store; returns the index path.
 
     grid: the grid the report covers (default: the paper's, or the quick one); a
         sub-grid that both backends ran in full gives a complete side-by-side
         comparison, and is labelled as a sub-grid everywhere.
+    engine_impl: the engine implementation the report's engine side shows (see :func:`report.build_report`).
     """
     grid = grid or (QUICK_GRID if quick else PAPER_GRID)
     with ResultStore(store_path) as store:
-        return build_report(store, grid, out_dir, summaries=summaries, videos=videos, engine_scan=engine_scan)
+        return build_report(store, grid, out_dir, summaries=summaries, videos=videos, engine_scan=engine_scan,
+                            engine_impl=engine_impl)
 
 
 def report_videos(store_path, out_dir, grid: SweepGrid, stream) -> dict:
@@ -170,7 +172,7 @@ def convergence(store_path, stream) -> dict | None:
 
 def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool = True,
              engine_scan: EngineScan = EngineScan(), executor=None, grid: SweepGrid | None = None,
-             grasp: bool | None = None) -> Path:
+             grasp: bool | None = None, engine_impl: str = "c") -> Path:
     """Sweep what is missing for both backends and both link-1 policies, then report and videos.
 
     executor: an entered executor of :mod:`..runs.executors` that every sweep's solving goes through (None:
@@ -179,6 +181,10 @@ def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool
     grasp: run the grasp study (problem.md section 8) on the report's grasp grid; None: only for the quick grid,
         whose grasp grid is one scan. On the paper's grid it is the 15-deg grid, hours of engine time on two
         cores, so it runs only when asked (``validate --grasp``, or ``compliant-grasp grasp``).
+    engine_impl: the engine's implementation (``c``, or ``mjwarp``: its pushes run on MuJoCo Warp and are stored
+        and reported as backend ``mjwarp``). The grasp study, the convergence study and the videos run on the C
+        engine only: under ``mjwarp`` the grasp study is left out (a line says so; ``--grasp`` is refused), and
+        the report says that its convergence study and videos are the C engine's.
     """
     stream = stream if stream is not None else sys.stderr
     grid = grid or (QUICK_GRID if quick else PAPER_GRID)
@@ -191,9 +197,12 @@ def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool
                                                         executor=executor, **kw)
     summaries = sweeps("analytic", ("push", "actuate"))
     summaries += sweeps("analytic", ("push",), jam_rule=JamRule.STOP)
-    summaries += sweeps("engine", ("push", "actuate"), engine_scan=engine_scan)
+    summaries += sweeps("engine", ("push", "actuate"), engine_scan=engine_scan, engine_impl=engine_impl)
     stream.write(f"sweeps done in {time.monotonic() - t0:.1f} s\n")
     run_grasp = grid == QUICK_GRID if grasp is None else grasp
+    if run_grasp and engine_impl != "c":
+        stream.write("grasp study left out: it runs on the C engine only (--engine-impl c)\n")
+        run_grasp = False
     if run_grasp:
         t1 = time.monotonic()
         grasp_grid = grasp_grid_for(grid)
@@ -206,6 +215,7 @@ def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool
         convergence(store_path, stream)
         clips = report_videos(store_path, out_dir, grid, stream) if videos else {"status": "skipped",
                                                                           "message": "videos not requested"}
-    index = write_report(store_path, out_dir, quick, summaries, clips, grid, engine_scan=engine_scan)
+    index = write_report(store_path, out_dir, quick, summaries, clips, grid, engine_scan=engine_scan,
+                         engine_impl=engine_impl)
     stream.write(f"validate done in {time.monotonic() - t0:.1f} s\n")
     return index

@@ -22,17 +22,19 @@ from . import figures
 from .beyond import beyond_sections
 from .citations import link_citations, write_problem_page
 from .figure4_pair import difference_steps, figure4_pair
-from .collect import OPTIMUM, ReportData, collect, nearest_cell
+from .collect import OPTIMUM, ReportData, collect, engine_backend, engine_label, nearest_cell
 from .grasp import grasp_grid_for, grasp_section
 from .grasp_theory import theory_section
 from .html_page import render_page
+from .implementations import implementations_section
 from .snaps import snap_figures
 
 
 def draw_figures(d: ReportData, out: Path) -> list:
     """Figures 4, 5, the difference map, the path overlays and Figure 6 (FigureFile list, None left out)."""
     figs = []
-    d = replace(d, label=f"{d.label}; jam_rule=snap (the engine swept once, under the default rule)")
+    impl = f"; {engine_label(d.engine_impl)}" if d.engine_impl != "c" else ""
+    d = replace(d, label=f"{d.label}{impl}; jam_rule=snap (the engine swept once, under the default rule)")
     if len(d.default) == 2:
         pair = (d.default["analytic"], d.default["engine"])
         figs.append(figure4_pair(*pair, out, "figure4", d.label))
@@ -61,11 +63,12 @@ def draw_figures(d: ReportData, out: Path) -> list:
 
 
 def summary_json(d: ReportData, store: ResultStore, figs: list, summaries, videos, beyond_summary: dict,
-                 generated: str) -> dict:
+                 generated: str, implementations: dict | None = None) -> dict:
     """``summary.json``: the verdict and every figure of the report, machine-readable."""
     return {
         "generated": generated,
         "version": store.version, "grid": d.label, "quick": d.quick,
+        "engine_impl": {"impl": d.engine_impl, "backend": engine_backend(d.engine_impl), "label": engine_label(d.engine_impl)},
         "store": {"path": store.path, "size_bytes": store.size_bytes(),
                   "trials": {b: len(r) for b, r in d.rows.items()},
                   "scan_trials": {b: s.n_trials for b, s in d.push.items()}},
@@ -92,19 +95,23 @@ def summary_json(d: ReportData, store: ResultStore, figs: list, summaries, video
         "videos": videos,
         "figures": [f.to_json() for f in figs],
         "beyond_the_paper": beyond_summary,
+        "implementations": implementations,
     }
 
 
 def build_report(store: ResultStore, grid: SweepGrid, out_dir, summaries=(), videos=None,
-                 rerun_overlays: bool = True, engine_scan: EngineScan = EngineScan()) -> Path:
+                 rerun_overlays: bool = True, engine_scan: EngineScan = EngineScan(), engine_impl: str = "c") -> Path:
     """Write index.html, summary.json and the figures into out_dir; returns index.html's path.
+
+    engine_impl: the engine implementation the report's engine side shows (``c`` or ``mjwarp``), named in its
+        labels; the implementation comparison appears whenever the store holds both.
 
     rerun_overlays: rerun the overlay trials on the analytic solver for full-resolution paths
         (otherwise, and always for the engine, the stored decimated paths are drawn).
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    d = collect(store, grid, rerun_overlays, engine_scan)
+    d = collect(store, grid, rerun_overlays, engine_scan, engine_impl)
     figs = draw_figures(d, out)
     snap_figs = snap_figures(d, out)
     threshold_fig = figures.threshold_figure(d.curves, out, "threshold_curves", f"{d.label}; jam_rule=snap")
@@ -118,9 +125,12 @@ def build_report(store: ResultStore, grid: SweepGrid, out_dir, summaries=(), vid
     grasp_html, grasp_summary, grasp_figs = grasp_section(store, grasp_grid_for(grid), out, extra=theory_section)
     beyond_html, beyond_summary, beyond_figs = (beyond_html + grasp_html, beyond_summary | {"grasp": grasp_summary},
                                                 beyond_figs + grasp_figs)
+    # MuJoCo Warp against the C engine, when the store holds both implementations' rows
+    impl_html, impl_summary = implementations_section(store, grid)
+    beyond_html = impl_html + beyond_html
     generated = datetime.now(timezone.utc).isoformat(timespec="seconds")
     all_figs = figs + snap_figs + ([threshold_fig] if threshold_fig else []) + beyond_figs
-    summary = summary_json(d, store, all_figs, summaries, videos, beyond_summary, generated)
+    summary = summary_json(d, store, all_figs, summaries, videos, beyond_summary, generated, impl_summary)
     write_text_atomic(out / "summary.json", json.dumps(summary, indent=1, default=str))
     page = render_page(d, figs, threshold_fig, conv_fig, beyond_html, summaries, videos, store.version, store.path,
                        store.size_bytes(), generated, snap_figs)

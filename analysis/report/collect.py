@@ -26,6 +26,8 @@ from compliant_grasp.models import (
     Link1Policy, Outcome, Scenario, SweepGrid,
 )
 
+from compliant_grasp.sim import mjwarp
+
 from .held_grid import held_label
 
 BACKENDS = ("analytic", "engine")
@@ -68,6 +70,7 @@ class ReportData:
     snaps: SnapReport | None = None
     engine_scan: EngineScan = field(default_factory=EngineScan)
     engine_speeds: dict = field(default_factory=dict)
+    engine_impl: str = "c"  # the engine implementation whose rows are the engine side (engine_label names it)
 
 
 def engine_speeds(rows: list[StoredTrial], scans: Scans | None) -> dict:
@@ -218,9 +221,20 @@ def _convergence(store: ResultStore) -> dict | None:
     return conv
 
 
+def engine_backend(engine_impl: str = "c") -> str:
+    """The backend name the engine's rows of an implementation (``c``, ``mjwarp``) are stored under."""
+    return mjwarp.BACKEND if engine_impl == "mjwarp" else "engine"
+
+
+def engine_label(engine_impl: str = "c") -> str:
+    """How the report names the engine implementation it shows."""
+    return ("engine implementation: MuJoCo Warp (backend mjwarp, float32)" if engine_impl == "mjwarp"
+            else "engine implementation: MuJoCo's C engine")
+
+
 def report_scans(store: ResultStore, backend: str, grid: SweepGrid, policy: Link1Policy,
                  rows: list[StoredTrial] | None = None, jam_rule: JamRule = JamRule.SNAP,
-                 engine_scan: EngineScan = EngineScan()) -> Scans:
+                 engine_scan: EngineScan = EngineScan(), engine_impl: str = "c") -> Scans:
     """A backend's scans as the report counts them, at the scenario's push speed.
 
     A streamed scan holds its trials up to and including its first success under :data:`runs.STOP` (what
@@ -232,13 +246,16 @@ def report_scans(store: ResultStore, backend: str, grid: SweepGrid, policy: Link
     if backend not in STREAMED:
         return load_scans(store, backend, grid, policy, trials=rows, jam_rule=jam_rule, push_speed=speed)
     whole = named_cells(grid) if policy is Link1Policy.PUSH else ()
-    return load_scans(store, backend, grid, policy, trials=rows, cut=STOP, whole=whole, jam_rule=jam_rule,
-                      push_speed=speed, plan=engine_scan)
+    return load_scans(store, engine_backend(engine_impl), grid, policy, trials=rows, cut=STOP, whole=whole,
+                      jam_rule=jam_rule, push_speed=speed, plan=engine_scan)
 
 
 def collect(store: ResultStore, grid: SweepGrid, rerun_overlays: bool = True,
-            engine_scan: EngineScan = EngineScan()) -> ReportData:
+            engine_scan: EngineScan = EngineScan(), engine_impl: str = "c") -> ReportData:
     """Load and evaluate everything the report needs from the store.
+
+    engine_impl: which engine implementation's rows the report's engine side is (``c``: backend ``engine``,
+    ``mjwarp``: backend ``mjwarp``); the two are never mixed, and the label names the one shown.
 
     engine_scan: how the engine's sweep scanned (a multi-fidelity scan is read as its plan makes it up).
 
@@ -246,8 +263,8 @@ def collect(store: ResultStore, grid: SweepGrid, rerun_overlays: bool = True,
         (otherwise, and always for the engine, the stored decimated paths are drawn).
     """
     reading, fingers = ClosureReading(None), FingersOption.INDEPENDENT
-    rows = {b: store.trials(b) for b in BACKENDS}
-    scans = {(b, p): report_scans(store, b, grid, p, rows[b], engine_scan=engine_scan)
+    rows = {b: store.trials(engine_backend(engine_impl) if b == "engine" else b) for b in BACKENDS}
+    scans = {(b, p): report_scans(store, b, grid, p, rows[b], engine_scan=engine_scan, engine_impl=engine_impl)
              for b in BACKENDS if rows[b] for p in Link1Policy}
     by_rule = {(b, p, JamRule.SNAP): s for (b, p), s in scans.items()}
     if rows["analytic"]:  # the analytic push sweep under jam_rule=stop, set beside the default rule
@@ -285,4 +302,5 @@ def collect(store: ResultStore, grid: SweepGrid, rerun_overlays: bool = True,
         convergence=_convergence(store), overlays_rerun=rerun_overlays,
         strata=st, snaps=collect_snaps(store, by_rule, reading, fingers),
         engine_scan=engine_scan, engine_speeds=engine_speeds(rows["engine"], engine) if rows["engine"] else {},
+        engine_impl=engine_impl,
     )

@@ -5,7 +5,7 @@ from __future__ import annotations
 from compliant_grasp.analysis.evaluation import LABELS, NAMED_DESIGNS
 from compliant_grasp.models import PAPER_GRID, grid_label
 
-from .collect import BACKENDS, ReportData
+from .collect import BACKENDS, ReportData, engine_label
 from .engine_table import engine_options_html
 from .first_screen import verdict_html
 from .snaps import jams_html, snaps_html, strata_html
@@ -73,7 +73,7 @@ def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, 
         parts.append(f'<p class="quick">This report was made on a {esc(d.label)}. Its shares come from coarser '
                      "scans and can differ from the paper's grid's (<code>compliant-grasp validate</code>).</p>")
     parts.append(verdict_html(d))
-    parts.append(f"<p>Ran: {esc(d.label)}. Package version {esc(version)}; store <code>{esc(store_path)}</code> "
+    parts.append(f"<p>Ran: {esc(d.label)}; {esc(engine_label(d.engine_impl))}. Package version {esc(version)}; store <code>{esc(store_path)}</code> "
                  f"({size_bytes / 1e6:.1f} MB; " + ", ".join(f"{esc(b)} {len(r):,} trials" for b, r in d.rows.items())
                  + f"). Generated {esc(generated)}.</p>")
     if d.engine_speeds:
@@ -119,6 +119,9 @@ def render_page(d: ReportData, figs: list, threshold_fig, conv_fig: str | None, 
     parts.append(jams_html(d))
 
     parts.append("<h2 id='engine'>Engine options and convergence</h2>")
+    if d.engine_impl != "c":
+        parts.append(f"<p>The engine side of this report: {esc(engine_label(d.engine_impl))}. The convergence study "
+                     "and the sample videos run on MuJoCo's C engine.</p>")
     parts.append(engine_options_html(d.engine_options))
     parts.append(convergence_html(d.convergence, d.quick))
     if conv_fig:
