@@ -21,10 +21,10 @@ from compliant_grasp.analysis.report.implementations import implementations_sect
 from compliant_grasp.analysis.runs import run_sweep
 from compliant_grasp.analysis.store import ResultStore
 from compliant_grasp.analysis.studies.float32_flips import (
-    ENGINE_ERROR, FLOAT32, UNEXPLAINED, classify, float32_experiment, float32_step, nudged_specs,
+    ENGINE_ERROR, FLOAT32, NUDGES, UNEXPLAINED, classify, float32_experiment, float32_step, nudged_runs,
 )
 from compliant_grasp.analysis.studies.implementations import compare_implementations
-from compliant_grasp.models import FingerDesign, FingersOption, GraspObject, Scenario, SweepGrid, TWO_POINT
+from compliant_grasp.models import EngineOptions, FingerDesign, FingersOption, GraspObject, Scenario, SweepGrid, TWO_POINT
 from compliant_grasp.sim import mjwarp
 
 from conftest import TINY_GRID
@@ -48,22 +48,33 @@ def _nudge(xc: float) -> int:
     return round((xc - round(xc / GRID.xc_step) * GRID.xc_step) / float32_step(xc))
 
 
-def c_runner(inward_shift: float = 0.0, outward_shift: float = 0.0, keep: bool = False):
-    """A stand-in C engine: the C edge at the grid values, moved by the given shifts one float32 step in or out;
-    keep: the outcome at a nudged xc is that of the grid value (no boundary within a float32 step)."""
+def c_runner(shifts: dict | None = None, keep: bool = False):
+    """A stand-in C engine: the C edge at the grid values, moved by shifts[nudge] at a nudged run (nudge names of
+    NUDGES, read back from xc and the start gap); keep: a nudged xc gives the grid value's outcome."""
+    shifts = shifts or {}
+
     def run(specs, options):
-        shifts = {0: 0.0, -1: inward_shift, 1: outward_shift}
+        y0 = round((options.start_gap - EngineOptions().start_gap) / float32_step(1.0))
         at = (lambda o: GraspObject(o.r, round(o.xc / GRID.xc_step) * GRID.xc_step)) if keep else (lambda o: o)
-        return [fake_trial(d, at(o), s, "engine", shifts[_nudge(o.xc)]) for d, o, s in specs]
+        out = []
+        for d, o, s in specs:
+            n = _nudge(o.xc)
+            name = f"xc{n:+d}" if n else (f"y0{y0:+d}" if y0 else "control")
+            out.append(fake_trial(d, at(o), s, "engine", shifts.get(name, 0.0)))
+        return out
 
     return run
 
 
-def test_nudges_are_one_float32_step_either_side():
-    specs = nudged_specs(FingerDesign(60.0, 30.0, 0.1), GraspObject(0.9, 0.4), Scenario())
-    xcs = [o.xc for _, o, _ in specs]
-    assert xcs[0] == 0.4 and xcs[1] < 0.4 < xcs[2]
+def test_nudges_are_one_float32_step_of_xc_or_the_start_height():
+    options = EngineOptions()
+    runs = nudged_runs(FingerDesign(60.0, 30.0, 0.1), GraspObject(0.9, 0.4), Scenario(), options)
+    assert [n for n, _, _ in NUDGES] == ["control", "xc-1", "xc+1", "y0-1", "y0+1"] and len(runs) == len(NUDGES)
+    xcs = [spec[1].xc for spec, _ in runs]
+    gaps = [o.start_gap - options.start_gap for _, o in runs]
+    assert xcs[0] == xcs[3] == xcs[4] == 0.4 and gaps[:3] == [0.0, 0.0, 0.0]
     assert xcs[2] - 0.4 == pytest.approx(2.0 ** -23) and 0.4 - xcs[1] == pytest.approx(2.0 ** -23)
+    assert gaps[3] == pytest.approx(-(2.0 ** -23)) and gaps[4] == pytest.approx(2.0 ** -23)
     assert float32_step(3.0) == 2.0 ** -22  # at |xc| >= 2 l, the step of xc itself
 
 
@@ -86,12 +97,12 @@ def test_identical_implementations_differ_nowhere(tmp_path):
 
 def test_flips_the_c_engine_repeats_one_float32_step_out_are_float32_explained(tmp_path):
     """The stand-in C engine takes MJWarp's edge one step outward: every flip is float32, and so every design."""
-    study = compare_implementations(_store(tmp_path), GRID, run_c=c_runner(outward_shift=SHIFT))
+    study = compare_implementations(_store(tmp_path), GRID, run_c=c_runner({"xc+1": SHIFT}))
     flips = study["mjwarp_vs_c_outcome_differences"]
     strata = study["pairs"][0]["strata"]
     assert len(flips) == sum(s["matched_trials"] - s["agreeing"] for s in strata) > 0
     assert all(f["explanation"] == FLOAT32 and f["control_reproduced"] for f in flips)
-    assert all(f["c_nudged"]["+1"] == f[mjwarp.BACKEND] for f in flips)
+    assert all(f["c_nudged"]["xc+1"] == f[mjwarp.BACKEND] for f in flips)
     designs = study["mjwarp_vs_c_xc_max_differences"]
     assert designs and all(d["explanation"] == FLOAT32 and d["flips"] for d in designs)
     by = study["summary"]["flips_by_explanation"]
@@ -100,7 +111,16 @@ def test_flips_the_c_engine_repeats_one_float32_step_out_are_float32_explained(t
     assert len(study["mjwarp_vs_analytic"]["mjwarp_only"]) == len(flips)
 
 
-def test_flips_the_c_engine_keeps_either_side_are_unexplained(tmp_path):
+def test_a_start_height_nudge_alone_explains_a_flip(tmp_path):
+    """The stand-in C engine keeps its outcome at both xc nudges but takes MJWarp's edge with the object started
+    one float32 step lower: float32-explained through the start height."""
+    study = compare_implementations(_store(tmp_path), GRID, run_c=c_runner({"y0-1": SHIFT}, keep=True))
+    flips = study["mjwarp_vs_c_outcome_differences"]
+    assert flips and all(f["explanation"] == FLOAT32 for f in flips)
+    assert all(f["c_nudged"]["y0-1"] == f[mjwarp.BACKEND] != f["c_nudged"]["xc-1"] for f in flips)
+
+
+def test_flips_the_c_engine_keeps_at_every_nudge_are_unexplained(tmp_path):
     study = compare_implementations(_store(tmp_path), GRID, run_c=c_runner(keep=True))
     flips = study["mjwarp_vs_c_outcome_differences"]
     assert flips and all(f["explanation"] == UNEXPLAINED for f in flips)
@@ -111,7 +131,7 @@ def test_flips_the_c_engine_keeps_either_side_are_unexplained(tmp_path):
 
 def test_report_section_lists_every_flip_and_summary_holds_it(tmp_path):
     store = _store(tmp_path)
-    html, study = implementations_section(store, GRID, run_c=c_runner(outward_shift=SHIFT))
+    html, study = implementations_section(store, GRID, run_c=c_runner({"xc+1": SHIFT}))
     flips = study["mjwarp_vs_c_outcome_differences"]
     assert "id='implementations'" in html
     assert html.count("<td>float32</td>") == len(flips) + len(study["mjwarp_vs_c_xc_max_differences"])
@@ -178,5 +198,5 @@ def test_known_flip_is_float32_explained_in_the_c_engine():
             mjwarp.BACKEND: "success", "engine": "deflection_limit"}
     (out,) = float32_experiment([flip], TWO_POINT, FingersOption.INDEPENDENT)
     assert out["control_reproduced"] and out["c_rerun"] == "deflection_limit"
-    assert out["c_nudged"] == {"-1": "success", "+1": "deflection_limit"}
+    assert out["c_nudged"]["xc-1"] == "success" and out["c_nudged"]["xc+1"] == "deflection_limit"
     assert out["explanation"] == FLOAT32

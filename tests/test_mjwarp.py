@@ -191,3 +191,15 @@ def test_study_lists_every_outcome_difference_with_its_stratum(tmp_path):
     assert all(f["stratum"] in ("quasi_static", "snap", "degenerate") and f["at_scan_edge"] in (True, False)
                for f in flips)
     assert study["pairs"][0]["xc_max_differences"]
+
+
+def test_bench_prints_rates_batch_and_the_c_ratio_of_one_run():
+    _need_mjwarp()
+    from compliant_grasp.sim.mjwarp.bench import bench
+
+    out = bench(batch=8, control_steps=5)
+    assert out["batch_size"] == 8 and out["impl"] == "mjwarp"
+    assert out["steps_per_s"] > 0 and out["c_steps_per_s"] > 0 and out["raw_steps_per_s"] > 0
+    assert out["mjwarp_over_c"] == pytest.approx(out["steps_per_s"] / out["c_steps_per_s"])
+    assert 0 < out["running_share"] <= 1
+    assert out["gpu"].startswith("measured" if out["device"] != "cpu" else "not measured")

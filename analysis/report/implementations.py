@@ -21,9 +21,10 @@ from compliant_grasp.sim import mjwarp
 from .sections import esc, fmt, table
 
 NAMES = {"mjwarp": "MJWarp", "engine": "C engine", "analytic": "analytic"}
-CLASS_TEXT = {"float32": "float32 (the C engine flips the same way one float32 step away)",
+CLASS_TEXT = {"float32": "float32 (the C engine flips the same way with xc or the start height one float32 step "
+                         "away)",
               "engine_error": "engine error on one side, not reproduced one float32 step away",
-              "unexplained": "unexplained (the C engine keeps its outcome one float32 step either side)",
+              "unexplained": "unexplained (the C engine keeps its outcome, or ends differently, at every nudge)",
               "not_tested": "not tested"}
 
 
@@ -49,21 +50,22 @@ def _cell(c) -> str:
 def _flips_table(flips: list[dict]) -> str:
     if not flips:
         return "<p>No matched trial differs in outcome.</p>"
-    return table(["design", "xc", "stratum", "MJWarp", "C engine", "C at xc - 1 ulp", "C at xc + 1 ulp",
-                  "C's scan edge", "explanation"],
+    nudged = lambda f, a, b: esc(" / ".join(f.get("c_nudged", {}).get(k, "-") for k in (a, b)))
+    return table(["design", "xc", "stratum", "MJWarp", "C engine", "C, xc - / + 1 step",
+                  "C, start height - / + 1 step", "C's scan edge", "explanation"],
                  [[esc(_cell(f["cell"])), fmt(f["xc"]), esc(f["stratum"].replace("_", "-")), esc(f[mjwarp.BACKEND]),
-                   esc(f["engine"]), esc(f.get("c_nudged", {}).get("-1", "-")),
-                   esc(f.get("c_nudged", {}).get("+1", "-")), "yes" if f["at_scan_edge"] else "no",
-                   esc(f["explanation"])] for f in flips])
+                   esc(f["engine"]), nudged(f, "xc-1", "xc+1"), nudged(f, "y0-1", "y0+1"),
+                   "yes" if f["at_scan_edge"] else "no", esc(f["explanation"])] for f in flips])
 
 
 def _designs_table(designs: list[dict]) -> str:
     if not designs:
         return "<p>Every compared design has the same (xc)max in both implementations.</p>"
-    return table(["design", "(xc)max MJWarp", "(xc)max C engine", "flipped trials (xc)", "explanation"],
+    return table(["design", "(xc)max MJWarp", "(xc)max C engine", "flipped trials (xc)", "deciding flip (xc)",
+                  "explanation"],
                  [[esc(_cell([d["phi1_deg"], d["phi2_deg"], d["k_ratio"], d["r"]])), fmt(d["xc_max"][0]),
-                   fmt(d["xc_max"][1]), esc(", ".join(f"{x:g}" for x in d["flips"]) or "-"), esc(d["explanation"])]
-                  for d in designs])
+                   fmt(d["xc_max"][1]), esc(", ".join(f"{x:g}" for x in d["flips"]) or "-"),
+                   fmt(d["deciding_flip"]), esc(d["explanation"])] for d in designs])
 
 
 def _analytic_html(vs: dict) -> str:
@@ -100,11 +102,13 @@ def implementations_html(study: dict) -> str:
         f"trials in the scans: {loaded}). Strata as in the stratified verdict.</p>",
         _strata_table(study), _summary_html(study),
         "<h3>Every outcome difference between MJWarp and the C engine</h3>",
-        "<p>Each flipped trial is rerun in the C engine with the object's centre moved by one float32 step (2^-23 l "
-        "at the model's length scale) inward and outward. Explanation classes:</p><ul>" + classes + "</ul>",
+        "<p>Each flipped trial is rerun in the C engine at its own start state (the control) and with the object's "
+        "centre xc, then its start height, moved by one float32 step (2^-23 l, float32's resolution at the link "
+        "length) each way. Explanation classes:</p><ul>" + classes + "</ul>",
         _flips_table(study["mjwarp_vs_c_outcome_differences"]),
         "<h3>Every (xc)max difference between MJWarp and the C engine</h3>",
-        "<p>A design is float32-explained when every flipped trial of its scan is.</p>",
+        "<p>The trial at the larger of the two (xc)max succeeds in one implementation only: that flip decides the "
+        "difference, and its class is the design's.</p>",
         _designs_table(study["mjwarp_vs_c_xc_max_differences"]),
         _analytic_html(study["mjwarp_vs_analytic"]),
     ])

@@ -11,7 +11,7 @@ and the float32 experiment's verdict on it (:mod:`.float32_flips`: the C
 engine rerun with the object one float32 step away; ``float32`` when the C
 engine's own outcome then flips the same way). Every design whose MJWarp
 (xc)max differs from the C engine's is listed with the flips of its scan and
-the class they give it. MJWarp's differences from the analytic solver are
+the class of the one that decides it (at the larger (xc)max). MJWarp's differences from the analytic solver are
 split into those the C engine shares (the engine's, reported in the main
 comparison) and MJWarp's own.
 
@@ -97,7 +97,7 @@ def _explained_flips(warp, c, reading, fingers, run_c) -> list[dict]:
 
 
 def _cell_class(flips: list[dict]) -> str:
-    """A design's (xc)max difference class from its scan's flips: float32 when every flip is."""
+    """A design's (xc)max difference class from the flips that decide it: float32 when every one is."""
     kinds = {f["explanation"] for f in flips}
     if not kinds:
         return UNEXPLAINED
@@ -133,12 +133,20 @@ def _pair(scans, spaces, a, b, reading, fingers) -> dict:
 
 
 def _design_differences(pair: dict, flips: list[dict]) -> list[dict]:
-    """The MJWarp-vs-C (xc)max differences, each with the flips of its scan and their class."""
+    """The MJWarp-vs-C (xc)max differences, each with the flips of its scan and the class of the deciding one.
+
+    Where two scans' (xc)max differ, the trial at the larger of the two succeeds on one side only: that flip
+    decides the difference (the scans' other flips are between two failures, or lie beyond a cut), so its
+    class is the design's.
+    """
     out = []
     for d in pair["xc_max_differences"]:
         cell = [d["phi1_deg"], d["phi2_deg"], d["k_ratio"], d["r"]]
         mine = [f for f in flips if f["cell"] == cell]
-        out.append({**d, "flips": [f["xc"] for f in mine], "explanation": _cell_class(mine)})
+        edge = max(x for x in d["xc_max"] if x is not None)
+        deciding = [f for f in mine if abs(f["xc"] - edge) < 1e-9]
+        out.append({**d, "flips": [f["xc"] for f in mine], "deciding_flip": edge if deciding else None,
+                    "explanation": _cell_class(deciding)})
     return out
 
 

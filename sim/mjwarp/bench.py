@@ -6,7 +6,9 @@ when there are fewer), loaded as the driver loads them. (a) raw: every world
 stepped together for ``control_steps`` control steps; (b) sweep: the driver's
 control step (step, read-back, :func:`sim.detect.decide`), counting only the
 substeps of pushes still running, as a sweep does. Kernels are compiled (or
-loaded from warp's cache) before timing.
+loaded from warp's cache) before timing. (c) the same pushes and control
+steps on MuJoCo's C engine (``mujoco.batch``, every CPU thread), measured in
+the same run as (b), so ``mjwarp_over_c`` is a ratio of one run.
 """
 
 from __future__ import annotations
@@ -60,6 +62,7 @@ def bench(batch: int | None = None, control_steps: int = 100, engine: EngineOpti
     raw_s = time.perf_counter() - t
     raw_rate = size * control_steps * engine.check_every / raw_s
     sweep_rate = sweep_steps / sweep_s
+    c_rate = _c_rate(pushes, engine, control_steps)
     return {
         "impl": "mjwarp",
         "device": device,
@@ -67,6 +70,8 @@ def bench(batch: int | None = None, control_steps: int = 100, engine: EngineOpti
         "steps_per_s": sweep_rate,
         "raw_steps_per_s": raw_rate,
         "sweep_over_raw": sweep_rate / raw_rate,
+        "c_steps_per_s": c_rate,
+        "mjwarp_over_c": sweep_rate / c_rate,
         "ms_per_control_step": 1e3 * sweep_s / control_steps,
         "control_steps": control_steps,
         "running_share": sweep_steps / (size * control_steps * engine.check_every),
@@ -74,3 +79,16 @@ def bench(batch: int | None = None, control_steps: int = 100, engine: EngineOpti
         "warp": version("warp-lang"),
         "gpu": "measured" if device != "cpu" else "not measured (no GPU: warp's cpu device)",
     }
+
+
+def _c_rate(pushes, engine: EngineOptions, control_steps: int) -> float:
+    """Substeps per second of the same pushes in the driver's control step on MuJoCo's C batch (all threads)."""
+    size = len(pushes)
+    slots = _Slots(size, finger_model(pushes[0].design, pushes[0].r, pushes[0].scenario, engine), engine, 0)
+    slots.load(np.arange(size), pushes)
+    for _ in range(WARMUP_STEPS):
+        slots.step()
+    steps0, t = slots.steps, time.perf_counter()
+    for _ in range(control_steps):
+        slots.step()
+    return (slots.steps - steps0) / (time.perf_counter() - t)
