@@ -200,3 +200,27 @@ def test_known_flip_is_float32_explained_in_the_c_engine():
     assert out["control_reproduced"] and out["c_rerun"] == "deflection_limit"
     assert out["c_nudged"]["xc-1"] == "success" and out["c_nudged"]["xc+1"] == "deflection_limit"
     assert out["explanation"] == FLOAT32
+
+
+def test_validate_engine_impl_mjwarp_sweeps_and_reports_mjwarp_rows_only(tmp_path, monkeypatch):
+    """validate under mjwarp stores its engine sweeps as backend mjwarp, reports them as the engine side, labelled,
+    and leaves the C engine's rows alone."""
+    job = importlib.import_module("compliant_grasp.analysis.jobs.validate")  # the module (the package exports the function)
+
+    made = []
+
+    def runner(backend, engine_impl="c"):
+        made.append((backend, engine_impl))
+        name = backend if backend == "analytic" else (mjwarp.BACKEND if engine_impl == "mjwarp" else "engine")
+        return fake_runner(name, chunk=None if backend == "analytic" else 4)
+
+    monkeypatch.setattr(job, "_runner", runner)
+    with open(os.devnull, "w") as null:
+        index = job.validate(tmp_path / "s.sqlite", tmp_path / "r", quick=True, stream=null, grid=TINY_GRID,
+                             engine_impl="mjwarp")
+    with ResultStore(tmp_path / "s.sqlite", readonly=True) as store:
+        assert store.count(mjwarp.BACKEND) > 0 and store.count("engine") == 0
+    assert ("engine", "mjwarp") in made and ("engine", "c") not in made
+    summary = json.loads((tmp_path / "r" / "summary.json").read_text())
+    assert summary["engine_impl"]["backend"] == mjwarp.BACKEND and summary["implementations"] is None
+    assert "MuJoCo Warp" in index.read_text()
