@@ -171,7 +171,7 @@ def _study_store(tmp_path, mjwarp_shift):
 
 
 def test_study_of_identical_implementations_finds_no_difference(tmp_path):
-    study = compare_implementations(_study_store(tmp_path, 0.0), STUDY_GRID)
+    study = compare_implementations(_study_store(tmp_path, 0.0), STUDY_GRID, run_c=None)
     first = study["pairs"][0]
     assert (first["first"], first["second"]) == (mjwarp.BACKEND, "engine")
     assert study["mjwarp_vs_c_outcome_differences"] == [] and first["xc_max_differences"] == []
@@ -183,7 +183,7 @@ def test_study_lists_every_outcome_difference_with_its_stratum(tmp_path):
     """MJWarp's stand-in moves the success edge 0.05 l out: every trial between the two edges differs, and is
     listed; their count is the per-stratum disagreement."""
     store = _study_store(tmp_path, 0.05)
-    study = compare_implementations(store, STUDY_GRID)
+    study = compare_implementations(store, STUDY_GRID, run_c=None)  # the float32 experiment: test_implementations
     flips = study["mjwarp_vs_c_outcome_differences"]
     strata = study["pairs"][0]["strata"]
     assert len(flips) == sum(s["matched_trials"] - s["agreeing"] for s in strata) > 0
@@ -191,3 +191,15 @@ def test_study_lists_every_outcome_difference_with_its_stratum(tmp_path):
     assert all(f["stratum"] in ("quasi_static", "snap", "degenerate") and f["at_scan_edge"] in (True, False)
                for f in flips)
     assert study["pairs"][0]["xc_max_differences"]
+
+
+def test_bench_prints_rates_batch_and_the_c_ratio_of_one_run():
+    _need_mjwarp()
+    from compliant_grasp.sim.mjwarp.bench import bench
+
+    out = bench(batch=8, control_steps=5)
+    assert out["batch_size"] == 8 and out["impl"] == "mjwarp"
+    assert out["steps_per_s"] > 0 and out["c_steps_per_s"] > 0 and out["raw_steps_per_s"] > 0
+    assert out["mjwarp_over_c"] == pytest.approx(out["steps_per_s"] / out["c_steps_per_s"])
+    assert 0 < out["running_share"] <= 1
+    assert out["gpu"].startswith("measured" if out["device"] != "cpu" else "not measured")
