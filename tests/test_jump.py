@@ -120,7 +120,13 @@ def test_the_50_20_push_snaps_where_stop_jams_and_goes_on():
     assert (e.th1_before, e.th2_before) == pytest.approx((stop.theta1, stop.theta2), abs=1e-12)
     i = _before_step(f, e)
     assert f.path.y[i + 1] == e.travel and (f.path.th1[i + 1], f.path.th2[i + 1]) == (e.th1_after, e.th2_after)
-    assert f.path.state[i + 1] is e.landed
+    # the rest is solved in the tip's sticking state, on the cone's boundary; the push drives the force out
+    # of the cone, so the very next row, at the same travel, slides: that is the state the push goes on in
+    assert f.path.state[i + 1] is ContactState.TIP_STICK
+    assert abs(f.path.ft[i + 1]) / (2.0 * f.path.fn[i + 1]) == pytest.approx(1.0, abs=1e-6)
+    assert f.path.y[i + 2] == e.travel and f.path.state[i + 2] is ContactState.TIP_SLIDE
+    assert e.landed is ContactState.TIP_SLIDE
+    assert f.path.y[i + 3] > e.travel and f.path.state[i + 3] is ContactState.TIP_SLIDE
     # the jump releases spring energy, and the push then advances well past it to a real ending
     assert _energy(d, e.th1_after, e.th2_after) < _energy(d, e.th1_before, e.th2_before)
     assert f.ending.value != "jammed" and f.travel > e.travel + 0.1, (f.ending, f.message, f.travel)
@@ -147,6 +153,30 @@ def test_a_jump_never_enters_the_object_and_lands_where_the_path_goes_on(case):
         # where the flow came to rest is where the recorded path goes on
         if e.landed is not ContactState.FREE:
             assert (out[kernel.J_TH1], out[kernel.J_TH2]) == pytest.approx((e.th1_after, e.th2_after), abs=1e-6)
+
+
+@pytest.mark.parametrize("case", SNAPPING)
+def test_a_jump_lands_in_the_state_of_the_first_step_beyond_it(case):
+    """landed is the state the push goes on in: the state of the last path row at the jump's travel, the one
+    the first step beyond it is taken in; a rest in contact lies inside the friction cone (it sticks) or on its
+    boundary, within the kernel's 2e-6 of friction use."""
+    d, r, xc = FingerDesign(*case[:3]), case[3], case[4]
+    f = solver.push_right(d, r, xc, Scenario())
+    p = f.path
+    for k, e in enumerate(f.snaps):
+        if e.landed in (ContactState.FREE, ContactState.TWO_POINT):
+            continue
+        if k + 1 < len(f.snaps) and f.snaps[k + 1].travel == e.travel:
+            continue  # it jumps again at once
+        at = np.flatnonzero(p.y == e.travel)
+        last = int(at[-1])
+        assert p.state[last] is e.landed, (case, e)
+        assert last + 1 == len(p) or p.state[last + 1] is e.landed, (case, e)
+        landing = [i for i in at if (p.th1[i], p.th2[i]) == (e.th1_after, e.th2_after)]
+        use = abs(p.ft[landing[0]]) / (2.0 * p.fn[landing[0]])
+        assert use <= 1.0 + 2e-6, (case, e)
+        if use < 1.0 - 1e-6:  # at rest inside the cone: the contact sticks
+            assert e.landed in (ContactState.TIP_STICK, ContactState.LINK2_ROLL, ContactState.LINK1_SLIDE), (case, e)
 
 
 def _free_runs(trace):

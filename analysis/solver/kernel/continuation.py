@@ -28,7 +28,7 @@ from numba import njit
 
 from .actuate import actuate
 from .geometry import first_contact
-from .jump import CHATTER, CHATTER_TRAVEL, snap
+from .jump import CHATTER, CHATTER_TRAVEL, relabel, snap
 from .record import contact, record, two_point
 from .solve import reach, solve
 from .states import GEOM_TOL, enter, evaluate, exit_state, has_unknown, site_of_state, touch, violation
@@ -77,7 +77,7 @@ def push(p0, path, contacts, snaps, info):
         ev = _next_event(p, m, ref, x, path)
         if _ends_at(ev, p, m, x, path, contacts, info):
             break
-        lost = _next_state(ev, p, m, ref, x, path)
+        lost = _next_state(ev, p, m, ref, x, path, snaps)
         if lost != MSG_NONE and not _lost(lost, p, m, ref, x, path, contacts, snaps, info):
             break
     _finish(p, m, x, contacts, info)
@@ -261,8 +261,13 @@ def _ends_at(ev, p, m, x, path, contacts, info):
 
 
 @njit(cache=True)
-def _next_state(ev, p, m, ref, x, path):
-    """Switch to the state that continues the path after event ev; MSG_NONE, or why no state does."""
+def _next_state(ev, p, m, ref, x, path, snaps):
+    """Switch to the state that continues the path after event ev; MSG_NONE, or why no state does.
+
+    A switch at the very travel of the last jump, before any step, is the state the push goes on in from
+    that jump's landing (a rest on the cone boundary that the push drives out of the cone goes on sliding),
+    so it becomes the jump's recorded landed state (:func:`.jump.relabel`).
+    """
     if ev == EV_NO_SOLUTION:
         return MSG_NO_CONTINUATION
     sol = x[X_SOL]
@@ -294,6 +299,8 @@ def _next_state(ev, p, m, ref, x, path):
     sol[:] = trial
     m[M_N] = record(path, int(m[M_N]), y, new, sol)
     m[M_H] = H_START
+    if m[M_JUMPS] > 0.0 and y == m[M_LAST_JUMP]:
+        relabel(snaps, int(m[M_JUMPS]) - 1, new)
     return MSG_NONE
 
 

@@ -4,7 +4,10 @@ At the travel where no contact state continues the path, the finger jumps
 along the frozen-travel flow (:mod:`.flow`) and the push goes on from where it
 comes to rest: the sticking state of the contact it rests on, or, after
 springing back to the rest pose, the next touch of the approaching object.
-The path then holds two steps at that travel, before and after.
+The path then holds two steps at that travel, before and after. The jump's
+recorded ``landed`` is the state the push goes on in: where the rest lies on
+the friction cone's boundary and the continuation switches to sliding at the
+same travel, that slide (:func:`relabel`).
 """
 
 from __future__ import annotations
@@ -160,6 +163,18 @@ def _jump(kind, y, p, ref, x):
     if code == JUMP_REST_FREE:
         return _touch_again(y, p, ref, x[X_TRIAL])
     return _land(code, seg, seg == 2 and jout[J_T] >= 1.0 - 1e-12, kind, y, p, ref, x)
+
+
+@njit(cache=True)
+def relabel(snaps, k, state):
+    """Jump k's landed state becomes state, the one the push goes on in at the jump's travel.
+
+    A landing in contact is solved in the sticking state of its site; where that rest lies on the cone
+    boundary and the push drives the force out of the cone, the continuation's first act, at the same
+    travel, is the switch to sliding. A landing off the object (FREE) or in two-point contact keeps its label.
+    """
+    if snaps[k, S_LANDED] != FREE and snaps[k, S_LANDED] != TWO_POINT:
+        snaps[k, S_LANDED] = state
 
 
 @njit(cache=True)
