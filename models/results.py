@@ -119,6 +119,8 @@ class SnapEvent:
     th1_before, th2_before: deflections where equilibrium was lost [rad].
     th1_after, th2_after: deflections where the finger came to rest [rad].
     landed: the contact state the push goes on in (FREE: the finger came to rest off the object).
+    settled_travel: the travel where the finger was found at rest [l]: the engine's snap lasts while the
+        push goes on (problem.md section 7.6); None for the analytic jump, at rest at ``travel``.
     """
 
     travel: float
@@ -127,11 +129,18 @@ class SnapEvent:
     th1_after: float
     th2_after: float
     landed: ContactState
+    settled_travel: float | None = None
+
+    @property
+    def rest_travel(self) -> float:
+        """The travel of the configuration after the jump [l]."""
+        return self.travel if self.settled_travel is None else self.settled_travel
 
     def to_json(self) -> dict:
         return {"travel": self.travel, "th1_before_deg": math.degrees(self.th1_before),
                 "th2_before_deg": math.degrees(self.th2_before), "th1_after_deg": math.degrees(self.th1_after),
-                "th2_after_deg": math.degrees(self.th2_after), "landed": self.landed.value}
+                "th2_after_deg": math.degrees(self.th2_after), "landed": self.landed.value,
+                "settled_travel": self.rest_travel}
 
 
 @dataclass(frozen=True)

@@ -56,9 +56,11 @@ OUTER_COS = -0.5
 # mem: float memory. CY: the object's centre height (scratch); LEVER_REF: the link-1 contact's
 # distance from the base joint [l] at the last path point with link 1 alone touching (or at
 # first contact), NaN before; SNAP_Y, SNAP_TH1, SNAP_TH2: travel [l] and deflections [rad]
-# where the open snap started
+# where the open snap started; SETTLE_T: when its settling window began [s] (NaN: not settling),
+# SETTLE_N and SETTLE_FN1..FT2: the window's control steps and its summed link-1, link-2 forces
 Y_FIRST, LAST_TOUCH, T_ACT, CY, LEVER_REF, SNAP_Y, SNAP_TH1, SNAP_TH2 = range(8)
-MEM_SIZE = 8
+SETTLE_T, SETTLE_N, SETTLE_FN1, SETTLE_FN2, SETTLE_FT1, SETTLE_FT2 = range(8, 14)
+MEM_SIZE = 14
 # flags: integer memory. WHY: the ending's MSG_* code (-1 while running); SNAPPING: 1 while a snap is open
 PHASE, PRESSED1, PRESSED2, AGE, PATH_EVERY, SITE, OUTCOME, WHY, SNAPPING = range(9)
 FLAGS_SIZE = 9
@@ -67,22 +69,29 @@ ERROR_BASE = 10
 # final[:, k]: travel, th1, th2, touch1, p1x, p1y, beta1, touch2, tip, p2x, p2y, beta2, the object's
 # centre height [l], LEVER_REF at the end
 FINAL_SIZE = 14
-# snaps[:, m, k]: travel, th1_before, th2_before, th1_after, th2_after, landed (a state code)
-SNAP_SIZE = 6
-# A snap (problem.md section 7) starts when a finger joint turns faster than SNAP_RATE_FACTOR times the
-# push speed [rad/s per l/s, i.e. rad per l of travel] while the contact is released or slipping,
-# and ends when both joints are back below that rate. A quasi-static push turns a joint by about
-# travel / lever: a few rad per l for a contact levered a fraction of a link from its joint
-# (inner-tenth levers only where a contact runs into a joint, at the end of a push). The finger's
-# own relaxation (critically damped at 1/sqrt(joint_inertia) = 20 rad/s per rad at the defaults)
-# turns a joint that is a tenth of a radian off equilibrium at about 2 rad/s, 20 times the
-# 0.1 l/s push: the factor 20 separates the two.
+# snaps[:, m, k]: travel, th1_before, th2_before, th1_after, th2_after, landed (a state code), settled travel
+SNAP_SIZE = 7
+# A snap (problem.md section 7.6) opens when a finger joint turns faster than SNAP_RATE_FACTOR times the
+# push speed [rad/s per l/s, i.e. rad per l of travel] while the contact is released or slipping. A
+# quasi-static push turns a joint by about travel / lever, a few rad per l; the finger's own relaxation
+# (critically damped at 1/sqrt(joint_inertia) = 20 rad/s per rad at the defaults) turns a joint that is a
+# tenth of a radian off equilibrium at about 2 rad/s, 20 times the 0.1 l/s push: the factor separates them.
 SNAP_RATE_FACTOR = 20.0
-# a fast stretch counts as a snap only when a joint moved at least SNAP_MIN_JUMP [rad] (about 3 deg)
-# in it: the contact's sub-1e-3 l bounces (see EngineOptions.touch_margin) turn the joints by
-# milliradians, and the last stretch of a push into a joint (a lever running to 0) turns them fast
-# but by less than this before the push ends
+# It closes once the finger has settled: both joint rates at most SETTLE_RATE_FACTOR x the push speed (the
+# push's own scale, a contact levered half a link or more from its joint) at every control step for
+# SETTLE_TIME_CONSTANTS relaxation time constants sqrt(joint_inertia) (limits[5]); its landed state is read
+# from the forces averaged over that window: the capsule's contact bounces (pressed, then in the band unpressed).
+SETTLE_RATE_FACTOR = 2.0
+SETTLE_TIME_CONSTANTS = 2.0
+# a snap is recorded only where a joint moved SNAP_MIN_JUMP [rad] (3 deg) or more: the contact's sub-1e-3 l
+# bounces turn the joints by milliradians, a push's last stretch into a joint fast but by less than this
 SNAP_MIN_JUMP = 0.05
+
+
+def smallest_seen_jump(push_speed: float, joint_inertia: float) -> float:
+    """The smallest jump [rad] whose relaxation opens a snap: a critically damped joint released x0 off
+    equilibrium peaks at x0 / (e sqrt(joint_inertia)) rad/s, which must exceed SNAP_RATE_FACTOR x push_speed."""
+    return math.e * SNAP_RATE_FACTOR * push_speed * math.sqrt(joint_inertia)
 
 
 @numba.njit(cache=True)
@@ -142,7 +151,7 @@ def decide(ids, sd, q, qv, ctrl, time, warning, lay, limits, push, mem, flags, p
         the base stops on an actuate link-1 contact, the joint-2 motor ramps), time.
     warning: the batch's (nsim, mjNWARNING, 2) warning counters (a row with any count is an error).
     lay: int64 (link1, link2, face, j1_q, j2_q, base_q, drive_force, base_u, motor_u).
-    limits: (limit_tol, jam_force, penetration_tol, release_travel, max_joint_speed).
+    limits: (limit_tol, jam_force, penetration_tol, release_travel, max_joint_speed, settle_time).
     push, mem, flags: the per-slot rows named above (mem and flags are updated).
     path: (nsim, rows, 8) path points (travel, th1, th2, state, px, py, fn, ft); npath: their count.
     final: (nsim, FINAL_SIZE), written for the pushes that end.
@@ -152,6 +161,7 @@ def decide(ids, sd, q, qv, ctrl, time, warning, lay, limits, push, mem, flags, p
     link1, link2, face, j1, j2, base_q, drive, base_u, motor_u = (lay[0], lay[1], lay[2], lay[3], lay[4], lay[5],
                                                                   lay[6], lay[7], lay[8])
     limit_tol, jam_force, pen_tol, release_travel, max_speed = limits[0], limits[1], limits[2], limits[3], limits[4]
+    settle = limits[5]
     n = ids.size
     for j in range(n):
         i = ids[j]
@@ -239,8 +249,9 @@ def decide(ids, sd, q, qv, ctrl, time, warning, lay, limits, push, mem, flags, p
         state = _state_code(t1, t2, tip, fn1, fn2, ft1, ft2, push[MU, i], acting)
         snap_edge = False
         if error < 0:
-            snap_edge = _snap_step(i, pushing, ending >= 0, travel, q[i, j1], q[i, j2], qv[i, j1], qv[i, j2],
-                                   push[SPEED, i], state, mem, flags, snaps, nsnaps)
+            snap_edge = _snap_step(i, pushing, ending >= 0, travel, time[i], settle, q[i, j1], q[i, j2],
+                                   qv[i, j1], qv[i, j2], push[SPEED, i], push[MU, i], state, tip, cval[:, j],
+                                   mem, flags, snaps, nsnaps)
         lever_ref = mem[LEVER_REF, i]
         if error < 0 and started and (flags[AGE, i] % flags[PATH_EVERY, i] == 0 or ending >= 0 or snap_edge):
             m = npath[i]
@@ -271,29 +282,52 @@ def decide(ids, sd, q, qv, ctrl, time, warning, lay, limits, push, mem, flags, p
 
 
 @numba.njit(cache=True)
-def _snap_step(i, pushing, ends, travel, th1, th2, w1, w2, speed, state, mem, flags, snaps, nsnaps):
+def _snap_step(i, pushing, ends, travel, now, settle, th1, th2, w1, w2, speed, mu, state, tip, val, mem, flags, snaps,
+               nsnaps):
     """Open or close push i's snap at this control step; True where one opened or closed (a path point).
 
-    A snap opens while pushing when a joint rate |w| [rad/s] exceeds SNAP_RATE_FACTOR x speed
-    with the contact released or slipping (state FREE or a slide), and closes when both rates are
-    back below it, or when the push ends; it is recorded if a joint moved SNAP_MIN_JUMP or more:
-    (travel at the opening, th at the opening, th at the closing, the state at the closing).
+    Opens while pushing when a joint rate |w| [rad/s] exceeds SNAP_RATE_FACTOR x speed with the contact
+    released or slipping (FREE or a slide); closes unrecorded where the rates fall back below that before a
+    joint moved SNAP_MIN_JUMP (a bounce), else once the finger has settled (see SETTLE_RATE_FACTOR; settle:
+    the window [s]) or the push ends. Recorded if a joint moved SNAP_MIN_JUMP or more: (travel and
+    th at the opening, th at the closing, the state of the window's mean forces, the closing travel).
+    val: this step's (beta1, beta2, fn1, fn2, ft1, ft2, ...) as classify_rows gives them.
     """
-    fast = max(abs(w1), abs(w2)) > SNAP_RATE_FACTOR * speed
+    rate = max(abs(w1), abs(w2))
     if flags[SNAPPING, i] == 0:
         loose = state == _FREE or state == _TIP_SLIDE or state == _LINK2_SLIDE or state == _LINK1_SLIDE
-        if pushing and fast and loose and not ends:
+        if pushing and rate > SNAP_RATE_FACTOR * speed and loose and not ends:
             flags[SNAPPING, i] = 1
             mem[SNAP_Y, i], mem[SNAP_TH1, i], mem[SNAP_TH2, i] = travel, th1, th2
+            mem[SETTLE_T, i] = math.nan
             return True
         return False
-    if fast and not ends:
+    moved = max(abs(th1 - mem[SNAP_TH1, i]), abs(th2 - mem[SNAP_TH2, i]))
+    if rate <= SNAP_RATE_FACTOR * speed and moved < SNAP_MIN_JUMP and not ends:
+        flags[SNAPPING, i] = 0  # a bounce, over before the joints moved SNAP_MIN_JUMP: no snap
+        return True
+    if rate > SETTLE_RATE_FACTOR * speed:
+        mem[SETTLE_T, i] = math.nan
+    else:
+        if math.isnan(mem[SETTLE_T, i]):
+            mem[SETTLE_T, i] = now
+            mem[SETTLE_N:SETTLE_FT2 + 1, i] = 0.0
+        mem[SETTLE_N, i] += 1.0
+        for k in range(4):
+            mem[SETTLE_FN1 + k, i] += val[2 + k]
+        if now - mem[SETTLE_T, i] >= settle:
+            n = mem[SETTLE_N, i]
+            fn1, fn2 = mem[SETTLE_FN1, i] / n, mem[SETTLE_FN2, i] / n
+            ft1, ft2 = mem[SETTLE_FT1, i] / n, mem[SETTLE_FT2, i] / n
+            state = _state_code(fn1 > 0.0, fn2 > 0.0, tip, fn1, fn2, ft1, ft2, mu, False)
+            ends = True
+    if not ends:
         return False
     flags[SNAPPING, i] = 0
     m = nsnaps[i]
-    if max(abs(th1 - mem[SNAP_TH1, i]), abs(th2 - mem[SNAP_TH2, i])) >= SNAP_MIN_JUMP and m < snaps.shape[1]:
+    if moved >= SNAP_MIN_JUMP and m < snaps.shape[1]:
         snaps[i, m, 0], snaps[i, m, 1], snaps[i, m, 2] = mem[SNAP_Y, i], mem[SNAP_TH1, i], mem[SNAP_TH2, i]
-        snaps[i, m, 3], snaps[i, m, 4], snaps[i, m, 5] = th1, th2, state
+        snaps[i, m, 3], snaps[i, m, 4], snaps[i, m, 5], snaps[i, m, 6] = th1, th2, state, travel
         nsnaps[i] = m + 1
     return True
 

@@ -30,15 +30,18 @@ arrays (:mod:`sim.detect`), and ends it at once when its outcome is decided:
 Every ending carries a message saying why it ended, from one table indexed by
 :class:`.endings.EngineEnding` (``ENDING_MESSAGES``).
 
-Snaps (problem.md section 7): the engine's finger always behaves physically, so
+Snaps (problem.md section 7.6): the engine's finger always behaves physically, so
 where its equilibrium is lost it jumps by its own joint dynamics, whatever
 ``Scenario.jam_rule`` says (the option changes only the analytic solver; it is
 part of the scenario, so of the store key, all the same). The driver sees the
 jump: a joint turning faster than ``detect.SNAP_RATE_FACTOR`` times the push
-speed while the contact is released or slipping opens a snap, the joints
-slowing below that rate close it, and a jump of at least
-``detect.SNAP_MIN_JUMP`` is recorded as a :class:`models.SnapEvent`
-(``FingerResult.snaps``), with a path point where it opens and where it closes.
+speed while the contact is released or slipping opens a snap; it closes once
+the finger has settled (both joint rates within ``detect.SETTLE_RATE_FACTOR``
+times the push speed for ``detect.SETTLE_TIME_CONSTANTS`` relaxation time
+constants), landing in the state of the forces averaged over that window, and
+a jump of at least ``detect.SNAP_MIN_JUMP`` is recorded as a
+:class:`models.SnapEvent` (``FingerResult.snaps``), with a path point where it
+opens and where it closes.
 
 Engine health: a non-finite state, a MuJoCo warning, a penetration beyond
 ``penetration_tol``, a travel beyond the scenario's travel limit or a simulated
@@ -129,7 +132,7 @@ class _Slots:
         self.lay_codes = np.array([lay.link1, lay.link2, lay.face, lay.j1_q, lay.j2_q, lay.base_q, lay.drive_force,
                                    lay.base_u, lay.motor_u], dtype=np.int64)
         self.limits = np.array([engine.limit_tol, engine.jam_force, engine.penetration_tol, RELEASE_TRAVEL,
-                                engine.max_joint_speed])
+                                engine.max_joint_speed, detect.SETTLE_TIME_CONSTANTS * math.sqrt(engine.joint_inertia)])
         self.push = np.zeros((detect.PUSH_SIZE, nsim))
         self.mem = np.zeros((detect.MEM_SIZE, nsim))
         self.flags = np.zeros((detect.FLAGS_SIZE, nsim), dtype=np.int64)
@@ -243,9 +246,10 @@ class _Slots:
                             tuple(contacts), path, message=message, snaps=self._snaps(i))
 
     def _snaps(self, i: int) -> tuple[SnapEvent, ...]:
-        """Slot i's recorded snaps (travel since first contact, deflections before and after, landing state)."""
-        return tuple(SnapEvent(float(y), float(a1), float(a2), float(b1), float(b2), state_of(s))
-                     for y, a1, a2, b1, b2, s in self.snaps[i, :self.nsnaps[i]])
+        """Slot i's recorded snaps (travel since first contact, deflections before and after, landing state,
+        travel where the finger had settled)."""
+        return tuple(SnapEvent(float(y), float(a1), float(a2), float(b1), float(b2), state_of(s), float(ys))
+                     for y, a1, a2, b1, b2, s, ys in self.snaps[i, :self.nsnaps[i]])
 
 
 def _time_limit(p: _Push, e: EngineOptions, actuates: bool) -> float:

@@ -110,7 +110,10 @@ def test_summary_json_carries_strata_snaps_and_jams(report):
     assert by[("engine", "snap")]["snapped_pushes"] > 0
     assert snaps["decided_by_a_snap"]["decided_by_a_snap"] > 0
     m = snaps["matched_pushes"]
-    assert 0 < m["same_snap"] == m["snapped_both"]  # the stand-in engine snaps 0.002 l after the analytic one
+    # the stand-in engine snaps 0.002 l after the analytic one, landing in the same configuration and state
+    assert 0 < m["travel_rule"]["same_snap"] == m["settled_rule"]["same_snap"] == m["snapped_both"]
+    assert m["settled_rule"]["share"] == 1.0 and m["settled_rule"]["config_tolerance_deg"] > 0
+    assert m["unseen_by_the_engine"]["snap_events"] >= 0
     assert snaps["overlay"]
     jams = snaps["jammed_classes"]
     assert jams and all(j["backend"] == "analytic" and j["jam_rule"] == "stop" for j in jams)

@@ -20,15 +20,15 @@ def snapping_push():
 
 def test_tip_losing_its_cone_snaps_link2_back(snapping_push):
     """50/20, k1/k2 0.1, r/l 0.9, xc 0.55: the sticking tip reaches its cone near travel 0.33, and link 2
-    springs back from about 45 deg of deflection to a few deg, off the object or sliding on it."""
+    springs back from about 45 deg of deflection to within a few deg of straight, sliding on it once settled."""
     snaps = snapping_push.snaps
     assert len(snaps) == 1
     (s,) = snaps
     assert isinstance(s, SnapEvent)
     assert 0.32 < s.travel < 0.36
     assert 40 < math.degrees(s.th2_before) < 50
-    assert 0 <= math.degrees(s.th2_after) < 10
-    assert s.landed in (ContactState.FREE, ContactState.TIP_SLIDE, ContactState.LINK2_SLIDE)
+    assert abs(math.degrees(s.th2_after)) < 10
+    assert s.landed is ContactState.TIP_SLIDE
     # the jump is fast against the push: joint 2 moved by more than the minimum jump
     assert abs(s.th2_after - s.th2_before) > detect.SNAP_MIN_JUMP
     # the engine's finger snaps whatever the analytic option says: jam_rule does not change it
@@ -45,11 +45,16 @@ def test_snap_fields_match_the_recorded_path(snapping_push):
     k = int(start[0])
     assert (path.th1[k], path.th2[k]) == (s.th1_before, s.th2_before)
     after = [m for m in range(k + 1, len(path)) if (path.th1[m], path.th2[m]) == (s.th1_after, s.th2_after)]
-    assert len(after) == 1 and path.state[after[0]] is s.landed
-    # during the jump the joints turn much faster per unit of travel than the push drives them
+    assert len(after) == 1 and path.y[after[0]] == s.settled_travel > s.travel
+    # the jump itself is fast against the push: it springs most of the way within the first 0.02 l
     m = after[0]
-    rate = abs(path.th2[m] - path.th2[k]) / (path.y[m] - path.y[k])
-    assert rate > detect.SNAP_RATE_FACTOR
+    early = int(np.searchsorted(path.y, s.travel + 0.02))
+    assert abs(path.th2[early] - path.th2[k]) > 0.8 * abs(s.th2_after - s.th2_before)
+    # it closes once settled: over the last path step, inside the settling window, the joints turn at the push's scale
+    rates = np.abs([path.th1[m] - path.th1[m - 1], path.th2[m] - path.th2[m - 1]]) / (path.y[m] - path.y[m - 1])
+    assert rates.max() <= detect.SETTLE_RATE_FACTOR
+    window = detect.SETTLE_TIME_CONSTANTS * math.sqrt(ENGINE.joint_inertia) * Scenario().push_speed
+    assert s.settled_travel - s.travel > window
     # before it the tip held on quasi-statically: slower than the threshold between path points
     before = slice(max(0, k - 20), k)
     rates = np.abs(np.diff(path.th2[before])) / np.diff(path.y[before])

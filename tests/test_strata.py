@@ -117,6 +117,8 @@ def test_snap_counts_and_matches(store):
     assert near.both > 0 and near.matched == near.both
     assert far.both > 0 and far.matched == far.near == 0
     assert near.near == near.both and near.landed_pairs == {("tip_slide", "tip_slide"): near.both}
+    # the settled rule compares where the fingers came to rest, not when: the late stand-in lands alike
+    assert near.settled == near.both and far.settled == far.both
     cell, xc, finger = near.examples[0]
     assert cell[0] >= 45 and finger.value == "right"
     t = a.trial(cell, xc)

@@ -23,8 +23,8 @@ from .workspace import (
     CellWorkspace, Scans, Workspace, cut_at_first_success, dominant_options, load_scans, workspace,
 )
 from .snaps import (
-    SNAP_TRAVEL_TOL, JamClass, SnapCounts, SnapDecided, SnapMatches, SnapReport, collect_snaps, jam_classes,
-    snap_counts, snap_decided, snap_matches,
+    SNAP_CONFIG_TOL, SNAP_TRAVEL_TOL, JamClass, SnapCounts, SnapDecided, SnapMatches, SnapReport, collect_snaps, jam_classes,
+    rest_site, seen_by_the_engine, settled_gap, snap_counts, snap_decided, snap_matches,
 )
 from .grasp_agreement import CAUSES, VerdictAgreement, VerdictRow, near_links, theories, verdict_agreement
 from .grasp_friction import (
@@ -42,8 +42,8 @@ __all__ = [
     "READINGS", "Scans", "StudyRow", "ThresholdCurve", "Workspace", "XcMaxAgreement", "confusion",
     "cut_at_first_success", "dominant_options", "evaluate", "load_scans", "named_cells", "non_degenerate", "reading_study", "threshold_curves",
     "workspace", "xc_max_agreement",
-    "SNAP_TRAVEL_TOL", "JamClass", "SnapCounts", "SnapDecided", "SnapMatches", "SnapReport", "collect_snaps",
-    "jam_classes", "snap_counts", "snap_decided", "snap_matches", "STRATA", "Strata", "Stratum", "strata",
+    "SNAP_CONFIG_TOL", "SNAP_TRAVEL_TOL", "JamClass", "SnapCounts", "SnapDecided", "SnapMatches", "SnapReport", "collect_snaps",
+    "jam_classes", "rest_site", "seen_by_the_engine", "settled_gap", "snap_counts", "snap_decided", "snap_matches", "STRATA", "Strata", "Stratum", "strata",
     "strata_headline", "GOOD_OUTCOMES", "GOOD_XC", "reproduced",
     "CAUSES", "VerdictAgreement", "VerdictRow", "near_links", "theories", "verdict_agreement", "FrictionCase",
     "FrictionScore", "StrengthCorrelation", "critical_friction_cases", "score_critical_friction",

@@ -4,22 +4,35 @@
 how those pushes ended; :func:`snap_decided` finds the analytic trials whose
 outcome the jump rule decides (their outcome differs between
 ``jam_rule=snap`` and ``stop``); :func:`snap_matches` pairs the snaps of the two
-backends in matched pushes; :func:`jam_classes` groups the remaining
+backends in matched pushes, by the settled rule of problem.md section 7.6 (the
+contact site and the configuration once settled) and by the earlier rule
+(identical labels, loss travels within SNAP_TRAVEL_TOL), and counts the
+analytic snaps too small for the engine to see; :func:`jam_classes` groups the remaining
 ``jammed`` pushes by their message; :func:`collect_snaps` gathers all of it
 for the report.
 """
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from compliant_grasp.analysis.store import ResultStore
-from compliant_grasp.models import ClosureReading, Ending, Finger, FingersOption, JamRule, Link1Policy
+from compliant_grasp.models import (
+    ClosureReading, ContactState, EngineOptions, Ending, Finger, FingersOption, JamRule, Link1Policy, SnapEvent,
+)
+from compliant_grasp.sim.detect import smallest_seen_jump
 
 from .workspace import Cell, Scans
 
-SNAP_TRAVEL_TOL = 0.005  # two backends' snaps count as one where their travels differ by at most this [l]
+SNAP_TRAVEL_TOL = 0.005  # the earlier rule: two snaps are one where their loss travels differ by at most this [l]
+# the settled rule (problem.md section 7.6): two snaps are one where they land at one contact site with settled
+# configurations within this in both joint angles [rad]; measured: the backends' own disagreement on the same
+# pushes just before the loss (see SnapMatches.before_gap_deg)
+SNAP_CONFIG_TOL = math.radians(3.0)
 DEGENERATE_NOTE = " (degenerate design"  # the suffix both backends append to a degenerate design's message
 
 
@@ -107,13 +120,18 @@ def snap_decided(snap: Scans, stop: Scans, reading: ClosureReading = ClosureRead
 
 @dataclass(frozen=True)
 class SnapMatches:
-    """Snaps of two backends in matched pushes (same trial, same finger).
+    """Snaps of two backends in matched pushes (same trial, same finger); first: the analytic backend.
 
-    both: pushes in which both backends snap; matched: those with a snap of each within SNAP_TRAVEL_TOL of
-    travel of each other that land in the same contact state; near: those with such a pair whatever the
-    landing; landed_pairs: (first's, second's) landed state of each push's first snap -> pushes; examples: (cell, xc, finger) of matched
-    pushes, else of pushes where both snap, designs that are not degenerate first, then in grid order (the
-    overlay draws the first).
+    both: pushes in which both backends snap; settled: those with a snap of each landing at one contact site with
+    settled configurations within SNAP_CONFIG_TOL (problem.md section 7.6); matched: those with a snap of each
+    within SNAP_TRAVEL_TOL of travel landing in the same contact state (the earlier rule); near: those with such a
+    pair whatever the landing; landed_pairs: (first's, second's) landed state of each push's first snap -> pushes;
+    unseen_events: the first's snap events in matched pushes smaller than the engine's smallest seen jump;
+    unseen_pushes: pushes only the first snaps in, every snap of them unseen; before_gap_deg, after_gap_deg: per
+    push where both snap, the larger joint-angle difference [deg] between the first snaps' configurations where
+    equilibrium is lost, and between the settled configurations of the closest pair at one site (NaN: none);
+    examples: (cell, xc, finger) of pushes matched by the settled rule, else of pushes where both snap, designs that are not
+    degenerate first, then in grid order (the overlay draws the first).
     """
 
     first: str
@@ -126,12 +144,30 @@ class SnapMatches:
     near: int = 0
     landed_pairs: dict[tuple[str, str], int] = field(default_factory=dict)
     examples: tuple[tuple[Cell, float, Finger], ...] = field(default=())
+    settled: int = 0
+    unseen_events: int = 0
+    unseen_pushes: int = 0
+    before_gap_deg: tuple[float, ...] = field(default=())
+    after_gap_deg: tuple[float, ...] = field(default=())
+
+    def gap_percentiles(self, which: str = "before") -> dict[str, float]:
+        """Median and 90th percentile [deg] of before_gap_deg or after_gap_deg (NaN entries left out)."""
+        v = np.array([g for g in (self.before_gap_deg if which == "before" else self.after_gap_deg) if g == g])
+        return {"n": int(v.size), "median": float(np.median(v)) if v.size else math.nan,
+                "p90": float(np.percentile(v, 90)) if v.size else math.nan}
 
     def to_json(self) -> dict:
         return {"first": self.first, "second": self.second, "matched_pushes": self.pushes,
                 f"snapped_only_{self.first}": self.only_first, f"snapped_only_{self.second}": self.only_second,
-                "snapped_both": self.both, "same_snap": self.matched, "within_travel_tolerance": self.near,
-                "travel_tolerance": SNAP_TRAVEL_TOL,
+                "snapped_both": self.both,
+                "settled_rule": {"same_snap": self.settled, "share": self.settled / self.both if self.both else None,
+                                 "config_tolerance_deg": math.degrees(SNAP_CONFIG_TOL),
+                                 "loss_gap_deg": self.gap_percentiles("before"),
+                                 "settled_gap_deg": self.gap_percentiles("after")},
+                "travel_rule": {"same_snap": self.matched, "share": self.matched / self.both if self.both else None,
+                                "within_travel_tolerance": self.near, "travel_tolerance": SNAP_TRAVEL_TOL},
+                "unseen_by_the_engine": {"snap_events": self.unseen_events,
+                                         f"pushes_snapping_only_{self.first}": self.unseen_pushes},
                 "first_snap_landed": [{self.first: a, self.second: b, "pushes": n}
                                       for (a, b), n in sorted(self.landed_pairs.items(), key=lambda kv: -kv[1])]}
 
@@ -142,30 +178,62 @@ def _same_snap(fa, fb, landing: bool = True) -> bool:
                for ea in fa.snaps for eb in fb.snaps)
 
 
+def rest_site(state: ContactState) -> str:
+    """Where a snap lands, its sliding or sticking left aside: tip, link2, link1, none (free) or two_point."""
+    return "two_point" if state is ContactState.TWO_POINT else state.site.value
+
+
+def settled_gap(ea: SnapEvent, eb: SnapEvent) -> float:
+    """The larger joint-angle difference [rad] between two snaps' settled configurations (inf: other sites)."""
+    if rest_site(ea.landed) != rest_site(eb.landed):
+        return math.inf
+    return max(abs(ea.th1_after - eb.th1_after), abs(ea.th2_after - eb.th2_after))
+
+
+def _closest_settled(fa, fb) -> float:
+    return min((settled_gap(ea, eb) for ea in fa.snaps for eb in fb.snaps), default=math.inf)
+
+
+def seen_by_the_engine(e: SnapEvent, push_speed: float, engine: EngineOptions = EngineOptions()) -> bool:
+    """Whether a jump is large enough to open an engine snap (problem.md section 7.6)."""
+    jump = max(abs(e.th1_after - e.th1_before), abs(e.th2_after - e.th2_before))
+    return jump >= smallest_seen_jump(push_speed, engine.joint_inertia)
+
+
 def snap_matches(a: Scans, b: Scans, n_examples: int = 5) -> SnapMatches:
-    """Pair the snaps of two backends push by push over their matched trials."""
-    pushes = only_a = only_b = both = matched = near = 0
-    same, snapped_both, pairs = [], [], Counter()
+    """Pair the snaps of two backends push by push over their matched trials (a: the analytic backend)."""
+    pushes = only_a = only_b = both = matched = near = settled = unseen = unseen_pushes = 0
+    same, snapped_both, pairs, before, after = [], [], Counter(), [], []
     for cell, xc, ta, tb in a.matched(b, ordered=True):
+        speed = tb.scenario.push_speed
         for fa, fb in ((ta.right, tb.right), (ta.left, tb.left)):
             if Ending.NO_CONTACT in (fa.ending, fb.ending):
                 continue
             pushes += 1
+            hidden = [not seen_by_the_engine(e, speed) for e in fa.snaps]
+            unseen += sum(hidden)
             if fa.snaps and fb.snaps:
                 both += 1
                 snapped_both.append((cell, xc, fa.finger))
                 near += _same_snap(fa, fb, landing=False)
                 pairs[(fa.snaps[0].landed.value, fb.snaps[0].landed.value)] += 1
-                if _same_snap(fa, fb):
-                    matched += 1
+                ea, eb = fa.snaps[0], fb.snaps[0]
+                before.append(math.degrees(max(abs(ea.th1_before - eb.th1_before), abs(ea.th2_before - eb.th2_before))))
+                gap = _closest_settled(fa, fb)
+                after.append(math.degrees(gap) if gap < math.inf else math.nan)
+                if gap <= SNAP_CONFIG_TOL:
+                    settled += 1
                     same.append((cell, xc, fa.finger))
+                matched += _same_snap(fa, fb)
             elif fa.snaps:
                 only_a += 1
+                unseen_pushes += all(hidden)
             elif fb.snaps:
                 only_b += 1
     picks = sorted(same or snapped_both, key=lambda e: (e[0][0] == 0.0 or e[0][1] == 0.0, e[0], -e[1]))
     examples = tuple(picks[:n_examples])
-    return SnapMatches(a.backend, b.backend, pushes, only_a, only_b, both, matched, near, dict(pairs), examples)
+    return SnapMatches(a.backend, b.backend, pushes, only_a, only_b, both, matched, near, dict(pairs), examples,
+                       settled, unseen, unseen_pushes, tuple(before), tuple(after))
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from compliant_grasp.analysis.evaluation import SNAP_TRAVEL_TOL
+from compliant_grasp.analysis.evaluation import SNAP_CONFIG_TOL, SNAP_TRAVEL_TOL
 from compliant_grasp.models import SweepGrid
 
 from .collect import ReportData
@@ -186,18 +186,40 @@ def snaps_html(d: ReportData, figs) -> str:
                      "shown.</p>")
     m = sn.matches
     if m is not None:
-        share = m.matched / m.both if m.both else math.nan
-        parts.append(f"<p>Matched pushes (the same trial and finger on both backends, both touching): {m.pushes:,}. "
-                     f"Both snap in {m.both:,}, only {esc(m.first)} in {m.only_first:,}, only {esc(m.second)} in "
-                     f"{m.only_second:,}. Of the pushes where both snap, {m.matched:,} ({_pct(share)}) have a snap of "
-                     f"each within {fmt(SNAP_TRAVEL_TOL, 3)} l of travel of each other landing in the same contact "
-                     f"state; {m.near:,} have such a pair whatever the landing. The landed states of each "
-                     "push's first snap:</p>")
-        parts.append(table([f"{m.first} landed", f"{m.second} landed", "pushes"],
-                           [[esc(x), esc(y), n] for (x, y), n in sorted(m.landed_pairs.items(),
-                                                                        key=lambda kv: -kv[1])]))
+        parts.append(_matches_html(m))
     parts.append(_fig(figs, "snap_overlay"))
     return "\n".join(parts)
+
+
+def _matches_html(m) -> str:
+    """Pushes snapping in both backends, matched under the settled rule and the earlier travel rule."""
+    tol = math.degrees(SNAP_CONFIG_TOL)
+    loss, rest = m.gap_percentiles("before"), m.gap_percentiles("after")
+    rules = [["settled (problem.md section 7.6)",
+              f"a snap of each lands at one contact site (tip, link 2, link 1, free, two-point) with settled "
+              f"configurations within {fmt(tol, 1)} deg in both joints", m.settled,
+              _pct(m.settled / m.both if m.both else math.nan)],
+             ["travel and label (earlier)", f"a snap of each within {fmt(SNAP_TRAVEL_TOL, 3)} l of loss travel, "
+              "landing in the same contact state", m.matched, _pct(m.matched / m.both if m.both else math.nan)]]
+    return (f"<p>Matched pushes (the same trial and finger on both backends, both touching): {m.pushes:,}. Both "
+            f"snap in {m.both:,}, only {esc(m.first)} in {m.only_first:,}, only {esc(m.second)} in "
+            f"{m.only_second:,}. Of the pushes where both snap:</p>"
+            + table(["rule", "two snaps are one where", "pushes matched", "share"], rules)
+            + f"<p>The tolerance is the backends' own disagreement on the same pushes where each loses equilibrium "
+              f"(the larger joint-angle difference of the first snaps' configurations before the jump): median "
+              f"{fmt(loss['median'], 2)} deg, 90th percentile {fmt(loss['p90'], 2)} deg over {loss['n']:,} pushes. "
+              f"Once settled, the closest pair at one site differs by a median {fmt(rest['median'], 2)} deg (90th "
+              f"percentile {fmt(rest['p90'], 2)} deg, {rest['n']:,} pushes with a pair at one site). The earlier "
+              f"rule compares the engine's state while it still slides against the analytic rest, and loss "
+              f"travels that differ by more than its tolerance: {m.near:,} pushes have a pair within it whatever "
+              f"the landing.</p>"
+            + f"<p>Unseen by the engine: {m.unseen_events:,} analytic snap events in matched pushes jump by less "
+              f"than the engine's smallest visible jump (<code>sim.detect.smallest_seen_jump</code>, 0.27 rad at "
+              f"the default push); in {m.unseen_pushes:,} of the {m.only_first:,} pushes where only "
+              f"{esc(m.first)} snaps, every snap is of that kind. The landed states of each push's first "
+              f"snap:</p>"
+            + table([f"{m.first} landed", f"{m.second} landed", "pushes"],
+                    [[esc(x), esc(y), n] for (x, y), n in sorted(m.landed_pairs.items(), key=lambda kv: -kv[1])]))
 
 
 def jams_html(d: ReportData) -> str:

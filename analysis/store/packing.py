@@ -97,15 +97,16 @@ def parse_contacts(text: str) -> tuple[ContactPoint, ...]:
 
 
 def _snaps_text(snaps: Sequence[SnapEvent]) -> str | None:
-    """Snap events as stored: [[travel, th1, th2 before, th1, th2 after (radians), landed state], ...]; NULL if none."""
+    """Snap events as stored: [[travel, th1, th2 before, th1, th2 after (radians), landed state(, settled
+    travel)], ...], the settled travel only where the event has one; NULL if none."""
     if not snaps:
         return None
     return json.dumps([[e.travel, e.th1_before, e.th2_before, e.th1_after, e.th2_after, e.landed.value]
-                       for e in snaps])
+                       + ([] if e.settled_travel is None else [e.settled_travel]) for e in snaps])
 
 
 def parse_snaps(text: str | None) -> tuple[SnapEvent, ...]:
     """The inverse of :func:`_snaps_text`."""
     if not text:
         return ()
-    return tuple(SnapEvent(y, b1, b2, a1, a2, ContactState(s)) for y, b1, b2, a1, a2, s in json.loads(text))
+    return tuple(SnapEvent(*row[:5], ContactState(row[5]), *row[6:]) for row in json.loads(text))
