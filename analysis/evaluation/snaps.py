@@ -30,8 +30,8 @@ from .workspace import Cell, Scans
 
 SNAP_TRAVEL_TOL = 0.005  # the earlier rule: two snaps are one where their loss travels differ by at most this [l]
 # the settled rule (problem.md section 7.6): two snaps are one where they land at one contact site with settled
-# configurations within this in both joint angles [rad]; measured: the backends' own disagreement on the same
-# pushes just before the loss (see SnapMatches.before_gap_deg)
+# configurations within this in both joint angles [rad]: the backends' own disagreement on the same pushes where
+# each loses equilibrium (SnapMatches.before_gap_deg; quick grid: median 1.96 deg, upper quartile 2.62 deg)
 SNAP_CONFIG_TOL = math.radians(3.0)
 DEGENERATE_NOTE = " (degenerate design"  # the suffix both backends append to a degenerate design's message
 
