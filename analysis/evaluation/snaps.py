@@ -5,7 +5,7 @@ how those pushes ended; :func:`snap_decided` finds the analytic trials whose
 outcome the jump rule decides (their outcome differs between
 ``jam_rule=snap`` and ``stop``); :func:`snap_matches` pairs the snaps of the two
 backends in matched pushes, by the settled rule of problem.md section 7.6 (the
-contact site and the configuration once settled) and by the earlier rule
+contact site and the configuration once settled) and by the travel rule
 (identical labels, loss travels within SNAP_TRAVEL_TOL), and counts the
 analytic snaps too small for the engine to see; :func:`jam_classes` groups the remaining
 ``jammed`` pushes by their message; :func:`collect_snaps` gathers all of it
@@ -28,7 +28,7 @@ from compliant_grasp.sim.detect import smallest_seen_jump
 
 from .workspace import Cell, Scans
 
-SNAP_TRAVEL_TOL = 0.005  # the earlier rule: two snaps are one where their loss travels differ by at most this [l]
+SNAP_TRAVEL_TOL = 0.005  # the travel rule: two snaps are one where their loss travels differ by at most this [l]
 # the settled rule (problem.md section 7.6): two snaps are one where they land at one contact site with settled
 # configurations within this in both joint angles [rad]: the backends' own disagreement on the same pushes where
 # each loses equilibrium (SnapMatches.before_gap_deg; quick grid: median 1.96 deg, upper quartile 2.62 deg)
@@ -124,14 +124,14 @@ class SnapMatches:
 
     both: pushes in which both backends snap; settled: those with a snap of each landing at one contact site with
     settled configurations within SNAP_CONFIG_TOL (problem.md section 7.6); matched: those with a snap of each
-    within SNAP_TRAVEL_TOL of travel landing in the same contact state (the earlier rule); near: those with such a
+    within SNAP_TRAVEL_TOL of travel landing in the same contact state (the travel rule); near: those with such a
     pair whatever the landing; landed_pairs: (first's, second's) landed state of each push's first snap -> pushes;
     unseen_events: the first's snap events in matched pushes smaller than the engine's smallest seen jump;
     unseen_pushes: pushes only the first snaps in, every snap of them unseen; before_gap_deg, after_gap_deg: per
     push where both snap, the larger joint-angle difference [deg] between the first snaps' configurations where
     equilibrium is lost, and between the settled configurations of the closest pair at one site (NaN: none);
-    examples: (cell, xc, finger) of pushes matched by the settled rule, else of pushes where both snap, designs that are not
-    degenerate first, then in grid order (the overlay draws the first).
+    examples: (cell, xc, finger) of pushes matched by the settled rule, else of pushes where both snap, designs
+    that are not degenerate first, then in grid order (the overlay draws the first).
     """
 
     first: str
@@ -151,10 +151,11 @@ class SnapMatches:
     after_gap_deg: tuple[float, ...] = field(default=())
 
     def gap_percentiles(self, which: str = "before") -> dict[str, float]:
-        """Median and 90th percentile [deg] of before_gap_deg or after_gap_deg (NaN entries left out)."""
+        """Median, upper quartile and 90th percentile [deg] of before_gap_deg or after_gap_deg (NaN left out)."""
         v = np.array([g for g in (self.before_gap_deg if which == "before" else self.after_gap_deg) if g == g])
-        return {"n": int(v.size), "median": float(np.median(v)) if v.size else math.nan,
-                "p90": float(np.percentile(v, 90)) if v.size else math.nan}
+        at = {name: float(np.percentile(v, q)) if v.size else math.nan for name, q in (("median", 50), ("p75", 75),
+                                                                                         ("p90", 90))}
+        return {"n": int(v.size), **at}
 
     def to_json(self) -> dict:
         return {"first": self.first, "second": self.second, "matched_pushes": self.pushes,

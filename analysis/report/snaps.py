@@ -116,7 +116,7 @@ def snap_overlay(d: ReportData, folder, name: str = "snap_overlay") -> FigureFil
             for e in f.snaps:
                 ax.plot([e.travel], [math.degrees(getattr(e, f"{q}_before"))], "o", color=line.get_color(), ms=5,
                         mfc="none")
-                ax.plot([e.travel], [math.degrees(getattr(e, f"{q}_after"))], "x", color=line.get_color(), ms=5)
+                ax.plot([e.rest_travel], [math.degrees(getattr(e, f"{q}_after"))], "x", color=line.get_color(), ms=5)
         ax.set_xlabel("travel y since first contact [l]")
         ax.set_ylabel(f"{q} [deg]")
         ax.grid(alpha=0.3)
@@ -125,8 +125,8 @@ def snap_overlay(d: ReportData, folder, name: str = "snap_overlay") -> FigureFil
     fig.suptitle(f"A snap in both backends: {ov['title']}", fontsize=9)
     caption = (f"One snap in both backends ({ov['title']}): th1 (left) and th2 (right) against travel since first "
                "contact, analytic under jam_rule=snap solid, engine dashed, analytic under jam_rule=stop dotted; "
-               "circles where equilibrium was lost, crosses where the finger came to rest (paths as stored, "
-               f"decimated). Ran: {d.label}.")
+               "circles where equilibrium was lost, crosses where the finger came to rest (the engine's once "
+               f"settled; paths as stored, decimated). Ran: {d.label}.")
     return _save(fig, folder, name, caption)
 
 
@@ -163,8 +163,9 @@ def snaps_html(d: ReportData, figs) -> str:
     parts = ["<h2 id='snaps'>Snaps (problem.md section 2, item 4)</h2>",
              "<p>A push snaps where its equilibrium branch ends: under jam_rule=snap the analytic finger jumps to "
              "where it comes to rest; the engine's finger moves by its dynamics under either rule, and its snaps "
-             "are detected from its joint rates. A push is one finger of one trial that touched the object "
-             "(link1_policy=push). The engine scans stop at their first success.</p>"]
+             "are detected from its joint rates and closed once the finger has settled (problem.md section 7.6). "
+             "A push is one finger of one trial that touched the object (link1_policy=push). The engine scans "
+             "stop at their first success.</p>"]
     parts.append(table(
         ["backend", "jam_rule", "pushes", "snapped pushes", "snap events", "landed in (events)",
          "snapped pushes ended (outcome)"],
@@ -192,14 +193,14 @@ def snaps_html(d: ReportData, figs) -> str:
 
 
 def _matches_html(m) -> str:
-    """Pushes snapping in both backends, matched under the settled rule and the earlier travel rule."""
+    """Pushes snapping in both backends, matched under the settled rule and the travel rule."""
     tol = math.degrees(SNAP_CONFIG_TOL)
     loss, rest = m.gap_percentiles("before"), m.gap_percentiles("after")
     rules = [["settled (problem.md section 7.6)",
               f"a snap of each lands at one contact site (tip, link 2, link 1, free, two-point) with settled "
               f"configurations within {fmt(tol, 1)} deg in both joints", m.settled,
               _pct(m.settled / m.both if m.both else math.nan)],
-             ["travel and label (earlier)", f"a snap of each within {fmt(SNAP_TRAVEL_TOL, 3)} l of loss travel, "
+             ["travel and label", f"a snap of each within {fmt(SNAP_TRAVEL_TOL, 3)} l of loss travel, "
               "landing in the same contact state", m.matched, _pct(m.matched / m.both if m.both else math.nan)]]
     return (f"<p>Matched pushes (the same trial and finger on both backends, both touching): {m.pushes:,}. Both "
             f"snap in {m.both:,}, only {esc(m.first)} in {m.only_first:,}, only {esc(m.second)} in "
@@ -207,12 +208,13 @@ def _matches_html(m) -> str:
             + table(["rule", "two snaps are one where", "pushes matched", "share"], rules)
             + f"<p>The tolerance is the backends' own disagreement on the same pushes where each loses equilibrium "
               f"(the larger joint-angle difference of the first snaps' configurations before the jump): median "
-              f"{fmt(loss['median'], 2)} deg, 90th percentile {fmt(loss['p90'], 2)} deg over {loss['n']:,} pushes. "
+              f"{fmt(loss['median'], 2)} deg, upper quartile {fmt(loss['p75'], 2)} deg, 90th percentile "
+              f"{fmt(loss['p90'], 2)} deg over {loss['n']:,} pushes. "
               f"Once settled, the closest pair at one site differs by a median {fmt(rest['median'], 2)} deg (90th "
-              f"percentile {fmt(rest['p90'], 2)} deg, {rest['n']:,} pushes with a pair at one site). The earlier "
-              f"rule compares the engine's state while it still slides against the analytic rest, and loss "
-              f"travels that differ by more than its tolerance: {m.near:,} pushes have a pair within it whatever "
-              f"the landing.</p>"
+              f"percentile {fmt(rest['p90'], 2)} deg, {rest['n']:,} pushes with a pair at one site). The travel "
+              f"rule asks for identical labels (on the cone's boundary sliding and sticking are one rest) and loss "
+              f"travels within its tolerance, while the two losses lie a few hundredths of l apart: {m.near:,} "
+              f"pushes have a pair within it whatever the landing.</p>"
             + f"<p>Unseen by the engine: {m.unseen_events:,} analytic snap events in matched pushes jump by less "
               f"than the engine's smallest visible jump (<code>sim.detect.smallest_seen_jump</code>, 0.27 rad at "
               f"the default push); in {m.unseen_pushes:,} of the {m.only_first:,} pushes where only "
