@@ -76,3 +76,14 @@ def test_snap_matches_counts_settled_pairs_and_unseen_snaps():
     assert (m.only_first, m.unseen_events, m.unseen_pushes) == (1, 1, 1)
     m = snap_matches(_scans("analytic", _push(small, big)), _scans("engine", _push()))
     assert (m.only_first, m.unseen_events, m.unseen_pushes) == (1, 1, 0)
+
+
+def test_the_settled_travel_round_trips_through_the_store_and_older_rows_read_without_it():
+    from compliant_grasp.analysis.store.packing import _snaps_text, parse_snaps
+
+    engine = SnapEvent(0.34, -0.49, 0.76, -0.155, -0.003, S.TIP_SLIDE, 0.384)
+    analytic = SnapEvent(0.3326, -0.488, 0.78, -0.138, -0.004, S.TIP_SLIDE)
+    assert parse_snaps(_snaps_text([engine, analytic])) == (engine, analytic)
+    assert engine.rest_travel == 0.384 and analytic.rest_travel == analytic.travel
+    older = '[[0.3326, -0.488, 0.78, -0.138, -0.004, "tip_stick"]]'
+    assert parse_snaps(older) == (SnapEvent(0.3326, -0.488, 0.78, -0.138, -0.004, S.TIP_STICK),)
