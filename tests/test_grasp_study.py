@@ -181,8 +181,8 @@ def test_the_grasp_page_shows_held_maxima_claims_and_the_theory_comparison(tmp_p
     numbers = json.loads((tmp_path / "out" / "grasp.json").read_text())
     text = page.read_text()
     assert "Grasps that hold" in text and "paper&#x27;s claims holding" in text or "claims holding" in text
-    assert {h["stop_rule"] for h in numbers["held"]} == {"two_point", "push_end"}
-    assert len(numbers["held"]) == 2 * 5 and numbers["grasp_tested"] == summary.grasp_tested
+    assert {h["stop_rule"] for h in numbers["held"]} == {"two_point", "push_end", "deflection_limit"}
+    assert len(numbers["held"]) == 3 * 5 and numbers["grasp_tested"] == summary.grasp_tested
     theory = numbers["theory"]["two_point"]
     assert theory["verdict_agreement"]["judged"] > 0 and numbers["figures"]
     assert theory["readings"]["readings"][0] == "two_point" and "counts" in theory["mirror"]
@@ -255,8 +255,8 @@ def test_the_engine_runner_reuses_stored_pushes_runs_the_missing_ones_and_groups
     by_xc = {g.obj.xc: g for g in group}
     assert len(by_xc[0.05].tests()) == 2 and {t.obj.xc for t in by_xc[0.05].tests()} == {0.05}
     assert by_xc[1.5].tested is False and by_xc[1.5].push_outcome is not None
-    with pytest.raises(ParameterError, match="stop rule 'deflection_limit' is not simulated"):
-        list(runner.run([(specs[0], "deflection_limit")]))
+    with pytest.raises(ParameterError, match="stop rule 'sideways' is not simulated"):
+        list(runner.run([(specs[0], "sideways")]))
 
 
 def test_the_friction_reruns_hold_the_same_trial_at_each_cases_two_frictions(tmp_path, monkeypatch):

@@ -43,9 +43,14 @@ def truths(g: GraspResult, levels: Sequence[float] = STRENGTH_LEVELS) -> dict[st
     return dict(zip(truth_names(levels), answers))
 
 
-def predicts_success(g: GraspResult, reading: ClosureReading) -> bool:
-    """The reading's verdict on the push under test: two-point contact and the reading passes."""
-    if g.push_ending is not Ending.TWO_POINT or len(g.capture) < 2:
+def predicts_success(g: GraspResult, reading: ClosureReading, captured: bool | None = None) -> bool:
+    """The reading's verdict on the push under test: two-point contact and the reading passes.
+
+    captured: whether the push captured (default: it ended two-point; a capture pushed on under the push-on
+    rule ends elsewhere and keeps its capture contacts).
+    """
+    captured = g.push_ending is Ending.TWO_POINT if captured is None else captured
+    if not captured or len(g.capture) < 2:
         return False
     return closure_holds([c.beta_rad for c in g.capture], reading, g.scenario.mu)
 
@@ -110,14 +115,19 @@ class ReadingTable:
 
 
 def reading_predictions(results: Sequence[GraspResult], readings: Sequence[ClosureReading] = GRASP_READINGS,
-                        levels: Sequence[float] = STRENGTH_LEVELS) -> ReadingTable:
-    """Each reading's prediction on the capture contacts against the engine's answers, over the judged grasps."""
-    grasps = [results[i] for i in judged(results)]
+                        levels: Sequence[float] = STRENGTH_LEVELS, captured: Sequence[bool] | None = None) -> ReadingTable:
+    """Each reading's prediction on the capture contacts against the engine's answers, over the judged grasps.
+
+    captured: per result, whether its push captured (:func:`predicts_success`; default: it ended two-point).
+    """
+    index = judged(results)
+    grasps = [results[i] for i in index]
+    caps = [None] * len(grasps) if captured is None else [captured[i] for i in index]
     answers = [truths(g, levels) for g in grasps]
     names = truth_names(levels)
     scores = []
     for reading in readings:
-        predicted = [predicts_success(g, reading) for g in grasps]
+        predicted = [predicts_success(g, reading, c) for g, c in zip(grasps, caps)]
         for truth in names:
             actual = [a[truth] for a in answers]
             scores.append(ReadingScore(reading.name, truth, len(grasps), sum(p == a for p, a in zip(predicted, actual)),

@@ -27,12 +27,23 @@ from compliant_grasp.models import ContactSite, FingersOption, Link1Policy, Outc
 from .grasp_readings import STRENGTH_LEVELS  # the compliant strength levels [grip torque / l], shared with the readings
 from .workspace import CellWorkspace, Workspace
 
-# the stopping rules measured, as views of the engine's tests (the robot stops where the tested finger's push ends):
-# the paper's, which grasps only at a capture (two-point contact), and stopping wherever the push ends (capture,
-# deflection limit or jam), which for a push that never captures is pushing on to the deflection limit
-STOP_RULES = ("two_point", "push_end")
+# the stopping rules measured, each a view of one stored rule's engine tests (problem.md section 8.1):
+# - ``two_point``, the paper's: grasp only at a capture (the push_end tests whose push captured);
+# - ``push_end``: grasp wherever the push ends (capture, deflection limit or jam), which for a push that never
+#   captures is pushing on to the deflection limit;
+# - ``deflection_limit``: push on past a capture too, to the deflection limit, a jam or a release, and grasp there
+#   (its own stored tests; a push that never captured has the push_end test)
+STOP_RULES = ("two_point", "push_end", "deflection_limit")
 PAPER_STOP_RULE = STOP_RULES[0]
-STORED_RULE = "push_end"  # the stopping point of every stored engine test
+STORED_RULE = "push_end"  # the stopping point of the grasp tests the first two views read
+PUSH_ON_RULE = "deflection_limit"  # the push-on rule, stored as its own rows
+STORED_RULES = (STORED_RULE, PUSH_ON_RULE)  # the stop rules a grasp row is stored under
+SOURCE_RULE = {"two_point": STORED_RULE, "push_end": STORED_RULE, PUSH_ON_RULE: PUSH_ON_RULE}
+
+
+def views_of(stored_rule: str) -> tuple[str, ...]:
+    """The stopping rules (views) read from one stored rule's rows."""
+    return tuple(v for v in STOP_RULES if SOURCE_RULE[v] == stored_rule)
 
 
 @dataclass(frozen=True)
@@ -182,15 +193,16 @@ class HeldScans:
 
 
 def load_held_scans(rows: Iterable[GraspRow], grid: SweepGrid, stop_rule: str) -> HeldScans:
-    """Group the stored grasp tests (of the grid's mu) into the grid's xc scans, judged under one stopping rule's
-    view (:data:`STOP_RULES`).
+    """Group the stored grasp tests (of the grid's mu and the view's stored rule, :data:`SOURCE_RULE`) into the
+    grid's xc scans, judged under one stopping rule's view (:data:`STOP_RULES`).
 
     Each cell keeps its values along :func:`models.xc_scan` from the outside in, up to the first value with no
     stored test; values the scan does not visit (off the grid's xc step) are left out.
     """
     by_cell: dict[Cell, dict[float, GraspRow]] = {}
+    source = SOURCE_RULE[stop_rule]
     for g in rows:
-        if g.stop_rule == STORED_RULE and g.scenario.mu == grid.mu:
+        if g.stop_rule == source and g.scenario.mu == grid.mu:
             by_cell.setdefault(g.cell, {})[round(g.obj.xc, 9)] = g
     scans, full = {}, {}
     for design in grid.designs():

@@ -12,6 +12,7 @@ import sys
 import time
 from pathlib import Path
 
+from compliant_grasp.analysis.evaluation.held import STORED_RULES
 from compliant_grasp.analysis.report.grasp import grasp_section
 from compliant_grasp.analysis.report.grasp_theory import theory_section
 from compliant_grasp.analysis.report.html_page import CSS
@@ -36,7 +37,8 @@ def run_grasp(grid: SweepGrid, store_path, out_dir, stop_rules=None,
         summary = run_grasp_study(grid, store, runner, stop_rules, chunk=chunk, stream=stream, only=only)
         friction = (engine_friction_holds(store, engine_options, grasp_options, friction_cases) if friction_cases
                     else None)
-        page = write_grasp_page(store, grid, out_dir, summary, runner.version, friction)
+        versions = {rule: runner.version_of(rule) for rule in STORED_RULES}
+        page = write_grasp_page(store, grid, out_dir, summary, versions, friction)
     return page, summary
 
 
@@ -49,7 +51,7 @@ def grasp_page(grid: SweepGrid, store_path, out_dir, friction_cases: int = 0) ->
 
 
 def write_grasp_page(store: ResultStore, grid: SweepGrid, out_dir, summary: GraspStudySummary | None = None,
-                     version: str | None = None, friction=None) -> Path:
+                     version: str | dict | None = None, friction=None) -> Path:
     """grasp.html and grasp.json of one grid from the store, figures beside them."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -17,8 +17,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from compliant_grasp.analysis.evaluation import PAPER_XC_MAX, evaluate
-from compliant_grasp.analysis.evaluation.held import STOP_RULES, HeldScans, criteria, held_maxima, load_held_scans
-from compliant_grasp.analysis.runs.grasp_runner import grasp_version
+from compliant_grasp.analysis.evaluation.held import (
+    STOP_RULES, STORED_RULES, HeldScans, criteria, held_maxima, load_held_scans,
+)
+from compliant_grasp.analysis.runs.grasp_runner import rule_versions
 from compliant_grasp.analysis.store import ResultStore
 from compliant_grasp.analysis.store.grasp_table import GraspRow, GraspTable
 from compliant_grasp.models import QUICK_GRID, SweepGrid, grid_label
@@ -44,7 +46,8 @@ def grasp_cells_for(grid: SweepGrid):
 
 
 STOP_TEXT = {"two_point": "stop at two-point contact (the paper's: only captures are grasped)",
-             "push_end": "stop where the push ends (capture, deflection limit or jam)"}
+             "push_end": "stop where the push ends (capture, deflection limit or jam)",
+             "deflection_limit": "push on past a capture to the deflection limit (or a jam or release)"}
 
 
 @dataclass
@@ -64,12 +67,15 @@ class GraspData:
         return [g for g in self.rows if g.tested and g.ok]
 
 
-def collect_grasp(store: ResultStore, grid: SweepGrid, levels=None, version: str | None = None) -> GraspData:
-    """The grid's grasp tests (of one engine version, default the code's; the grasp options most rows share),
-    their held workspaces under every criterion and stopping rule, and the claims."""
+def collect_grasp(store: ResultStore, grid: SweepGrid, levels=None, version: str | dict | None = None) -> GraspData:
+    """The grid's grasp tests (each stored rule's rows of its version: a dict by rule, one version for every
+    rule, or by default the code's, :func:`runs.grasp_runner.rule_versions`; the grasp options most rows
+    share), their held workspaces under every criterion and stopping rule, and the claims."""
     table = GraspTable(store)
-    version = version or grasp_version()
-    rows = [g for g in table.rows(version=version) if g.scenario.mu == grid.mu]
+    versions = version if isinstance(version, dict) else (
+        {rule: version for rule in STORED_RULES} if version else rule_versions())
+    rows = [g for rule in STORED_RULES if rule in versions
+            for g in table.rows(stop_rule=rule, version=versions[rule]) if g.scenario.mu == grid.mu]
     dominant = Counter(g.grasp_options for g in rows).most_common(1)
     rows = [g for g in rows if g.grasp_options == dominant[0][0]] if dominant else rows
     d = GraspData(grid, rows, {rule: load_held_scans(rows, grid, rule) for rule in STOP_RULES})

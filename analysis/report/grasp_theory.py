@@ -23,25 +23,26 @@ from compliant_grasp.analysis.evaluation.grasp_friction import (
 from compliant_grasp.analysis.evaluation.grasp_readings import mirror_statistics, reading_predictions
 from compliant_grasp.models import Ending, GraspResult, Status
 
-STOP_TEXT = {"two_point": "stop at two-point contact (the paper's: only captures are grasped)",
-             "push_end": "stop where the push ends (capture, deflection limit or jam)"}
+from .grasp import STOP_TEXT
+
 
 
 def _pre(lines) -> str:
     return "<pre>" + html.escape("\n".join(lines)) + "</pre>"
 
 
-def compare(tests: list[GraspResult], friction_holds=None) -> tuple[str, dict]:
+def compare(tests: list[GraspResult], friction_holds=None, captured=None) -> tuple[str, dict]:
     """(HTML, numbers) of every comparison over one stopping rule's finger grasp tests.
 
     friction_holds: a function (tests, cases) -> (cases run, holds at mu_low, holds at mu_high), one hold per case
         run, or None (the cases are then counted, not scored).
+    captured: per test, whether its push captured (the readings' predictions; default: it ended two-point).
     """
     theory = theories(tests)
     agreement = verdict_agreement(tests, theory)
     cases = critical_friction_cases(tests, theory)
     rho = strength_correlation(tests, "ferrari_canny", theory)
-    readings = reading_predictions(tests)
+    readings = reading_predictions(tests, captured=captured)
     mirror = mirror_statistics(tests)
     parts = [_pre(agreement.lines())]
     numbers = {"verdict_agreement": agreement.to_json() | {"share": agreement.share},
@@ -70,11 +71,14 @@ def theory_section(d, friction_holds=None) -> tuple[str, dict]:
     """(HTML, numbers) of the comparisons for each stopping rule of a GraspData with finger grasp tests."""
     parts, numbers = [], {}
     for rule, scans in d.scans.items():
-        tests = [t for g in scans.tests if g.tested and g.ok for t in g.tests() if t.status is Status.OK
-                 and (rule == "push_end" or t.push_ending is Ending.TWO_POINT)]
-        if not tests:
+        pairs = [(t, t.finger.value in g.record.get("pushed_on", ())) for g in scans.tests if g.tested and g.ok
+                 for t in g.tests() if t.status is Status.OK and (rule != "two_point" or t.push_ending is Ending.TWO_POINT)]
+        if not pairs:
             continue
-        body, numbers[rule] = compare(tests, friction_holds)
+        tests = [t for t, _ in pairs]
+        # a capture pushed on is still the reading's capture: its prediction is judged by the grasp made after it
+        captured = [on or t.push_ending is Ending.TWO_POINT for t, on in pairs]
+        body, numbers[rule] = compare(tests, friction_holds, captured)
         parts.append(f"<h3>Physics against theory and the readings: {html.escape(STOP_TEXT[rule])} "
                      f"({len(tests):,} finger grasp tests)</h3>{body}")
     return "".join(parts), {"theory": numbers}

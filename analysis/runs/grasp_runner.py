@@ -2,7 +2,11 @@
 
 A :class:`GraspRunner` maps a list of ``(spec, stop_rule)`` pairs to groups of
 finished :class:`store.grasp_table.GraspRow` (each group committed at once).
-Its options and version are part of every row's key.
+Its options and each stop rule's version are part of every row's key. The
+engine's runner simulates two stop rules (:data:`SIMULATED_RULES`): ``push_end``
+(the robot stops where the tested finger's push ended) and ``deflection_limit``
+(a captured push goes on to the deflection limit, a jam or a release first;
+:mod:`.grasp_pushon_rows`).
 """
 
 from __future__ import annotations
@@ -18,9 +22,12 @@ from compliant_grasp.analysis.store.grasp_table import GraspRow
 from compliant_grasp.analysis.store.result_store import trial_key
 from compliant_grasp.analysis.store.versions import version_of
 from compliant_grasp.models import (
-    TWO_POINT, EngineOptions, Finger, FingerResult, FingersOption, GraspOptions, GraspResult, HoldVerdict,
+    TWO_POINT, Ending, EngineOptions, Finger, FingerResult, FingersOption, GraspOptions, GraspResult, HoldVerdict,
     ParameterError, Spec, Status, TrialResult,
 )
+
+from .grasp_pushon_rows import push_on_rows
+from .grasp_rows import finger_json, grasp_row  # noqa: F401  (grasp_row: the rows' maker, used by the fakes too)
 
 GraspSpec = tuple[Spec, str]  # ((design, object, scenario), stop rule)
 
@@ -32,6 +39,7 @@ class GraspRunner:
     name: the backend that pushed ('engine'); engine_options, grasp_options: part of every row's key.
     version: the version of the code that decides a grasp test (part of every key).
     run: maps a list of grasp specs to an iterator of lists of finished rows (keys not yet set).
+    versions: a stop rule's own version where it differs from ``version`` (the push-on rule's covers its code).
     """
 
     name: str
@@ -40,49 +48,15 @@ class GraspRunner:
     version: str
     run: Callable[[list[GraspSpec]], Iterator[list[GraspRow]]]
     stop_rules: tuple[str, ...] = ("push_end",)  # the stopping points it can simulate (stored with each row)
+    versions: dict | None = None
+
+    def version_of(self, stop_rule: str) -> str:
+        """The version keying a stop rule's rows."""
+        return (self.versions or {}).get(stop_rule, self.version)
 
     def trial_key(self, design, obj, scenario) -> str:
         """The key the trials table gives this push (the sweep's row of the same push, if it ran)."""
         return trial_key(self.name, design, obj, scenario, self.engine_options, version_of(self.name))
-
-
-_RANK = {HoldVerdict.FORM: 0, HoldVerdict.FORCE: 1, HoldVerdict.NONE: 2}
-
-
-def finger_json(f: FingerResult) -> dict:
-    """A push finger's reading-free record (ending, first contact, contacts with beta [rad]) as JSON data."""
-    return {"ending": f.ending.value, "first_contact": f.first_contact.value, "yc0": _finite_or_none(f.first_contact_yc),
-            "travel": _finite_or_none(f.travel), "th1": _finite_or_none(f.theta1), "th2": _finite_or_none(f.theta2),
-            "status": f.status.value, "contacts": [[c.site.value, c.x, c.y, c.beta_rad] for c in f.contacts]}
-
-
-def _finite_or_none(v: float) -> float | None:
-    return float(v) if v is not None and math.isfinite(v) else None
-
-
-def grasp_row(spec: Spec, stop_rule: str, push: TrialResult, tests: Sequence[GraspResult],
-              wall_s: float = 0.0) -> GraspRow:
-    """One trial's row: its push, and the grasp tests of the fingers whose push touched the object.
-
-    The trial's verdict is the best of its fingers' (form, then force, then none) and its strength the larger
-    (each finger's push stops the robot where it ends, so each finger's grasp is a grasp the robot can make).
-    An engine error in the push or in any test makes the row an error (no verdict).
-    """
-    design, obj, scenario = spec
-    outcome, finger = push.outcome_under(TWO_POINT, FingersOption.INDEPENDENT)
-    deciding = push.right if finger is Finger.RIGHT else push.left
-    errors = [t.message for t in tests if t.status is Status.ERROR]
-    status = Status.ERROR if push.status is Status.ERROR or errors else Status.OK
-    message = "; ".join(m for m in (push.message, *errors) if m)
-    good = [t for t in tests if t.status is Status.OK and t.hold is not None]
-    verdict, strength = None, math.nan
-    if good and status is Status.OK:
-        verdict = min((t.hold.verdict for t in good), key=_RANK.__getitem__).value
-        strength = max(t.hold.strength_min for t in good)
-    record = {"push": {"right": finger_json(push.right), "left": finger_json(push.left)},
-              "tests": [t.to_json() for t in tests]}
-    return GraspRow(design, obj, scenario, stop_rule, outcome, finger, deciding.first_contact, bool(tests), status,
-                    message, verdict, strength, wall_s, record)
 
 
 def grasp_version() -> str:
@@ -91,7 +65,14 @@ def grasp_version() -> str:
     return sim.grasp_code_version()
 
 
-SIMULATED_RULES = ("push_end",)  # the engine's grasp API stops the robot where the tested finger's push ended
+def rule_versions() -> dict[str, str]:
+    """Each simulated stop rule's version: ``push_end``'s is :func:`grasp_version`, the push-on rule's
+    (:func:`sim.push_on_code_version`) covers its own code too, so adding it left the push_end rows' keys alone."""
+    return {"push_end": grasp_version(), "deflection_limit": sim.push_on_code_version()}
+
+
+# the engine's stopping rules: where the tested finger's push ended, and pushed on past a capture
+SIMULATED_RULES = ("push_end", "deflection_limit")
 PUSH_GROUP = 64  # trials whose grasps are simulated and committed together
 
 
@@ -101,12 +82,14 @@ def engine_grasp_runner(store: ResultStore, engine_options: EngineOptions | None
     row of the same trial, engine options and version) is reused; a missing one is run (``sim.run_trials``) and
     stored in the trials table too. Each group of ``group`` trials is one commit.
 
-    The engine's grasp test stops the robot where the tested finger's push ended (``push_end``); another stored
-    rule is refused with a ParameterError naming the valid one.
+    ``push_end`` rows stop the robot where the tested finger's push ended; ``deflection_limit`` rows push a
+    captured finger on first (:func:`.grasp_pushon_rows.push_on_rows`: a trial without a capture reuses its
+    push_end row where stored). Another rule is refused with a ParameterError naming the valid ones.
     """
     engine = engine_options or sim.DEFAULT_OPTIONS
     grasp = grasp_options or GraspOptions()
     opts = engine.as_dict()
+    versions = rule_versions()
 
     def pushes(specs: list[Spec]) -> list[TrialResult]:
         found = {}
@@ -121,6 +104,16 @@ def engine_grasp_runner(store: ResultStore, engine_options: EngineOptions | None
             found.update({(t.design, t.obj, t.scenario): t for t in ran})
         return [replace(found[s], reading=TWO_POINT, fingers=FingersOption.INDEPENDENT) for s in specs]
 
+    def push_end_rows(part: list[tuple[Spec, TrialResult]]) -> dict[Spec, GraspRow]:
+        t0 = time.monotonic()
+        results = list(sim.grasp_trials([t for _, t in part], engine, grasp))
+        share = (time.monotonic() - t0) / max(len(results), 1)
+        by_trial: dict[tuple, list[GraspResult]] = {}
+        for g in results:
+            by_trial.setdefault((g.design, g.obj, g.scenario), []).append(g)
+        return {spec: grasp_row(spec, "push_end", t, by_trial.get(spec, []), share * len(by_trial.get(spec, [])))
+                for spec, t in part}
+
     def run(items: list[GraspSpec]) -> Iterator[list[GraspRow]]:
         bad = sorted({rule for _, rule in items} - set(SIMULATED_RULES))
         if bad:
@@ -128,18 +121,13 @@ def engine_grasp_runner(store: ResultStore, engine_options: EngineOptions | None
                                  f"{', '.join(SIMULATED_RULES)}")
         for start in range(0, len(items), group):
             part = items[start:start + group]
-            t0 = time.monotonic()
             trials = pushes([spec for spec, _ in part])
-            results = list(sim.grasp_trials(trials, engine, grasp))
-            wall = time.monotonic() - t0
-            by_trial: dict[tuple, list[GraspResult]] = {}
-            for g in results:
-                by_trial.setdefault((g.design, g.obj, g.scenario), []).append(g)
-            share = wall / max(len(results), 1)
-            yield [grasp_row(spec, rule, t, by_trial.get(spec, []), share * len(by_trial.get(spec, [])))
-                   for (spec, rule), t in zip(part, trials)]
+            done = push_end_rows([(s, t) for (s, rule), t in zip(part, trials) if rule == "push_end"])
+            on = push_on_rows(store, [(s, t) for (s, rule), t in zip(part, trials) if rule == "deflection_limit"],
+                              engine, grasp, versions["push_end"], done)
+            yield [(done if rule == "push_end" else on)[spec] for spec, rule in part]
 
-    return GraspRunner(sim.BACKEND, opts, grasp.as_dict(), grasp_version(), run, SIMULATED_RULES)
+    return GraspRunner(sim.BACKEND, opts, grasp.as_dict(), versions["push_end"], run, SIMULATED_RULES, versions)
 
 
 FRICTION_CASES = 12  # critical-friction cases rerun for a page: each is two more grasp tests
@@ -162,7 +150,13 @@ def engine_friction_holds(store: ResultStore, engine_options: EngineOptions | No
         if hit is None:
             return None
         trial = replace(hit.trial(), reading=TWO_POINT, fingers=FingersOption.INDEPENDENT)
-        for g in sim.grasp_trials([trial], engine, grasp.replace(hold_mu=float(mu))):
+        pushed = trial.right if test.finger is Finger.RIGHT else trial.left
+        at = grasp.replace(hold_mu=float(mu))
+        if pushed.status is Status.OK and pushed.ending is Ending.TWO_POINT and test.push_ending is not Ending.TWO_POINT:  # a capture pushed on (its rule's test)
+            tests = [g for pt in sim.push_on_grasp_trials([trial], engine, at, captured_only=True) for g in pt.tests]
+        else:
+            tests = sim.grasp_trials([trial], engine, at)
+        for g in tests:
             if g.finger is test.finger:
                 return g.hold if g.status is Status.OK else None
         return None

@@ -74,8 +74,11 @@ def grasp_key(design: FingerDesign, obj: GraspObject, scenario: Scenario, stop_r
 class GraspRow:
     """One grasp test as stored.
 
-    stop_rule: where the robot stopped before the close (``push_end``: where the tested finger's push ended, at
-        two-point contact, the deflection limit or a jam; the engine's grasp test, problem.md section 8.1).
+    stop_rule: where the robot stopped before the close (problem.md section 8.1): ``push_end``, where the tested
+        finger's push ended (two-point contact, the deflection limit or a jam); ``deflection_limit``, the push-on
+        rule: a captured push goes on to the deflection limit, a jam or a release (a push that never captured has
+        the push_end test; ``record['pushed_on']`` names the fingers pushed on, ``record['capture']`` their pushes
+        as captured, ``record['reused']`` the fingers whose test is the push_end row's).
     push_outcome: how the push ended under the default reading (None: an engine error in the push).
     finger: the finger the push's outcome is credited to; first_contact: that finger's first contact site.
     tested: whether the fingers were closed and held (the object touched a finger during the push).
@@ -115,10 +118,11 @@ class GraspRow:
         return self.status is Status.OK
 
     def judged(self, view: str) -> tuple[str | None, float]:
-        """(verdict, strength) over the tests a stopping rule's view counts: ``two_point`` (the paper's rule) only
-        the tests whose push was a capture, ``push_end`` every test (the row's own verdict and strength); the best
+        """(verdict, strength) over the tests a stopping rule's view counts: ``two_point`` (the paper's rule, read
+        from push_end rows) only the tests whose push was a capture; any other view (``push_end``, or
+        ``deflection_limit`` on its own rows) every test of the row (its own verdict and strength); the best
         verdict and the larger strength."""
-        if view == "push_end":
+        if view != "two_point":
             return self.verdict, self.strength
         tests = [t for t in self.record.get("tests", ()) if t.get("hold") and t["status"] == "ok"
                  and t["push_ending"] == "two_point"]
@@ -223,6 +227,13 @@ class GraspTable:
         sql = (f"SELECT {', '.join(_COLUMNS)} FROM grasps" + (f" WHERE {' AND '.join(where)}" if where else "")
                + " ORDER BY id")
         return [_row(dict(zip(_COLUMNS, r))) for r in self._db.execute(sql, args)]
+
+    def find(self, key: str) -> GraspRow | None:
+        """The stored grasp row with this key, or None."""
+        if not self._exists():
+            return None
+        hit = self._db.execute(f"SELECT {', '.join(_COLUMNS)} FROM grasps WHERE key = ?", (key,)).fetchone()
+        return _row(dict(zip(_COLUMNS, hit))) if hit else None
 
     def known_keys(self) -> set[str]:
         if not self._exists():

@@ -1,7 +1,8 @@
 """The grasp study (problem.md section 8): close and hold at the end of every touching push, and scan the held
 workspace from the outside in.
 
-For each cell of a grid (design, radius) and each stopping rule, the xc scan of
+For each cell of a grid (design, radius) and each stored stopping rule (``push_end``, read by the
+``two_point`` and ``push_end`` views, and the push-on rule ``deflection_limit``), the xc scan of
 :func:`models.xc_scan` is walked from the outside in, ``chunk`` values of every
 open scan at a time on one engine batch. Every value gets a grasp test where its
 push touches a finger (the runner decides: an untouched push is stored untested).
@@ -19,7 +20,7 @@ import sys
 import time
 from dataclasses import dataclass, field, replace
 
-from compliant_grasp.analysis.evaluation.held import STOP_RULES, STORED_RULE, HeldCriterion, criteria
+from compliant_grasp.analysis.evaluation.held import STORED_RULE, HeldCriterion, criteria, views_of
 from compliant_grasp.analysis.runs.grasp_runner import GraspRunner
 from compliant_grasp.analysis.runs.progress import Progress
 from compliant_grasp.analysis.store import ResultStore
@@ -107,16 +108,17 @@ def run_grasp_study(grid: SweepGrid, store: ResultStore, runner: GraspRunner, st
              for rule in stop_rules for r in grid.radii for d in grid.designs()
              if wanted is None or (d.phi1_deg, d.phi2_deg, d.k_ratio, r) in wanted]
     summary = GraspStudySummary(grid_label(grid), stop_rules, len(scans))
-    stored = {g.key: g for g in table.rows(engine_options=runner.engine_options, grasp_options=runner.grasp_options,
-                                            version=runner.version)}
+    stored = {g.key: g for rule in stop_rules for g in table.rows(
+        stop_rule=rule, engine_options=runner.engine_options, grasp_options=runner.grasp_options,
+        version=runner.version_of(rule))}
     progress = Progress("grasp study", sum(len(s.xcs) for s in scans), stream, every_s)
 
     def key(scan: _Scan, xc: float) -> str:
         return table.key(scan.design, GraspObject(scan.r, xc), scenario, scan.stop_rule, runner.engine_options,
-                         runner.grasp_options, runner.version)
+                         runner.grasp_options, runner.version_of(scan.stop_rule))
 
-    def note(scan: _Scan, g: GraspRow) -> None:  # a criterion is found once it holds under every view
-        scan.held |= {c.name for c in held if all(c.holds(g, view) for view in STOP_RULES)}
+    def note(scan: _Scan, g: GraspRow) -> None:  # a criterion is found once it holds under every view of the rule
+        scan.held |= {c.name for c in held if all(c.holds(g, view) for view in views_of(scan.stop_rule))}
 
     while True:
         batch: list[tuple[int, float]] = []
@@ -164,4 +166,4 @@ def run_grasp_study(grid: SweepGrid, store: ResultStore, runner: GraspRunner, st
 
 
 def _keyed(g: GraspRow, key: str, runner: GraspRunner) -> GraspRow:
-    return replace(g, key=key, version=runner.version, trial_key=runner.trial_key(g.design, g.obj, g.scenario))
+    return replace(g, key=key, version=runner.version_of(g.stop_rule), trial_key=runner.trial_key(g.design, g.obj, g.scenario))
