@@ -67,8 +67,17 @@ def _time_limit(design, scenario, engine: EngineOptions) -> float:
     return 2.0 * (engine.start_gap + scenario.travel_limit) / scenario.push_speed
 
 
+def _passed_outside(t1, t2, tip, beta1, beta2, a1, a2):
+    """:func:`.detect._passed_outside` on arrays (or scalars): the object has passed the finger on the outside."""
+    with np.errstate(invalid="ignore"):
+        side1 = t1 & (np.cos(beta1 - a1) < detect.OUTER_COS)
+        side2 = t2 & ~tip & (np.cos(beta2 - a2) < detect.OUTER_COS)
+        at_tip = t2 & tip & ((beta2 < -0.5 * math.pi) | (beta2 < a2 - math.pi))
+    return side1 | side2 | at_tip
+
+
 class _Run:
-    """The per-push state of a push on (the driver's per-slot memory, as numpy rows)."""
+    """The per-push memory of a push on (the driver's per-slot memory, as numpy rows) and its endings."""
 
     def __init__(self, n: int):
         self.y_first = np.full(n, np.nan)
@@ -97,88 +106,79 @@ def push_on(fingers: Sequence[tuple[TrialResult, Finger]], engine: EngineOptions
     n = bt.n
     design = [t.design for t, _, _, _ in pushes]
     scen = [t.scenario for t, _, _, _ in pushes]
-    phi1, phi2 = np.array([d.phi1 for d in design]), np.array([d.phi2 for d in design])
-    k2, r = np.array([d.k2 for d in design]), np.array([t.obj.r for t, _, _, _ in pushes])
-    x, y0 = np.array([p[2] for p in pushes]), np.array([p[3] for p in pushes])
+    c = dict(phi1=np.array([d.phi1 for d in design]), phi2=np.array([d.phi2 for d in design]),
+             k2=np.array([d.k2 for d in design]), r=np.array([t.obj.r for t, _, _, _ in pushes]),
+             x=np.array([p[2] for p in pushes]), y0=np.array([p[3] for p in pushes]),
+             travel_limit=np.array([s.travel_limit for s in scen]),
+             t_limit=np.array([_time_limit(d, s, engine) for d, s in zip(design, scen)]))
     speed = np.array([s.push_speed for s in scen])
-    travel_limit = np.array([s.travel_limit for s in scen])
-    t_limit = np.array([_time_limit(d, s, engine) for d, s in zip(design, scen)])
     path_every = np.maximum(1, np.round(PATH_TRAVEL / (speed * engine.timestep * engine.check_every))).astype(int)
-    bt.mocap[:, 0, :] = np.stack([x, y0, np.zeros(n)], axis=1)
+    bt.mocap[:, 0, :] = np.stack([c["x"], c["y0"], np.zeros(n)], axis=1)
     bt.qvel[:, lay.base_q] = speed
     bt.ctrl[:, lay.base_u] = speed
     bt.b.forward(bt.ids)
     run = _Run(n)
     active = np.ones(n, dtype=bool)
     age = 0
-    ids_all = np.arange(n, dtype=np.int64)
     cf, cv, cval = np.empty((5, n), dtype=np.bool_), np.empty((2, n, 2)), np.empty((9, n))
     while active.any():
         bt.step(active, engine.check_every)
         age += 1
-        cy = y0 - bt.qpos[:, lay.base_q]
-        detect.classify_rows(ids_all, bt.sensordata, bt.qpos, lay.link1, lay.link2, lay.j1_q, lay.j2_q, phi1, phi2,
-                             x, cy, r, k2, detect.TIP_TOL, cf, cv, cval)
-        for i in np.flatnonzero(active):
-            _decide(i, bt, lay, run, cf[:, i], cv[:, i], cval[:, i], cy[i], y0[i], r[i], age % path_every[i] == 0,
-                    engine, travel_limit[i], t_limit[i])
-            if run.why[i] >= 0 or bt.error[i]:
-                active[i] = False
+        ids = np.flatnonzero(active).astype(np.int64)
+        cy = c["y0"] - bt.qpos[:, lay.base_q]
+        detect.classify_rows(ids, bt.sensordata, bt.qpos, lay.link1, lay.link2, lay.j1_q, lay.j2_q, c["phi1"],
+                             c["phi2"], c["x"], cy, c["r"], c["k2"], detect.TIP_TOL, cf, cv, cval)
+        k = ids.size
+        _step(ids, bt, lay, run, cf[:, :k], cv[:, :k], cval[:, :k], cy[ids], c, age % path_every[ids] == 0, engine)
+        active &= (run.why < 0) & np.array([not e for e in bt.error])
     return [_result(i, trial, finger, run, bt, engine) for i, (trial, finger, _, _) in enumerate(pushes)]
 
 
-def _decide(i, bt, lay, run: _Run, flags, vec, val, cy, y0, r, path_point, engine: EngineOptions, travel_limit,
-            t_limit) -> None:
-    """One control step of push i: the driver's endings (detect.decide) without the two-point contact."""
-    t1, t2, tip, pr1, pr2 = (bool(v) for v in flags)
+def _step(ids, bt, lay, run: _Run, flags, vec, val, cy, c, path_point, engine: EngineOptions) -> None:
+    """One control step of the pushes ids: the driver's endings (detect.decide) without the two-point contact."""
+    t1, t2, tip, pr1, pr2 = flags
     beta1, beta2, pen, a1, a2 = val[0], val[1], val[6], val[7], val[8]
-    sd, q, qv = bt.sensordata[i], bt.qpos[i], bt.qvel[i]
-    y = q[lay.base_q]
-    on_face = sd[lay.face] > 0
-    if not run.started[i] and (pr1 or pr2):
-        run.y_first[i] = y
-        if pr1 and not t2:
-            run.lever_ref[i] = math.hypot(vec[0, 0], vec[0, 1])
-        run.started[i] = True
-    if t1 or t2:
-        run.last_touch[i] = y
-    run.pressed[0, i] |= pr1
-    run.pressed[1, i] |= pr2
-    started = run.started[i]
-    travel = y - run.y_first[i]
-    if started and t1 and t2 and run.pressed[:, i].all() and math.isnan(run.capture[i]):
-        run.capture[i] = travel  # the capture: the driver's push ended here; this one goes on
-    why = -1
-    if not started and (on_face or cy - r <= 0):
-        why = EngineEnding.FACE_FIRST
-    if started and not (t1 or t2) and y - run.last_touch[i] > RELEASE_TRAVEL:
-        why = EngineEnding.LOST
-    if started and abs(sd[lay.drive_force]) >= (1 - 1e-9) * engine.jam_force:
-        why = EngineEnding.DRIVE_JAM
-    if started and on_face:
-        why = EngineEnding.FACE
-    if started and a1 <= engine.limit_tol:
-        why = EngineEnding.A1_LIMIT
-    if started and detect._passed_outside(t1, t2, tip, beta1, beta2, a1, a2):
-        why = EngineEnding.PASSED
-    error = ""
-    if bt.time[i] > t_limit:
-        error = detect.ERRORS[detect.TIME_LIMIT]
-    if started and travel > travel_limit:
-        error = detect.ERRORS[detect.TRAVEL_LIMIT]
-    if abs(qv[lay.j1_q]) > engine.max_joint_speed or abs(qv[lay.j2_q]) > engine.max_joint_speed:
-        error = detect.ERRORS[detect.JOINT_SPEED].format(speed=engine.max_joint_speed)
-    if pen > engine.penetration_tol:
-        error = detect.ERRORS[detect.PENETRATION].format(pen=engine.penetration_tol)
-    lever_before = run.lever_ref[i]
-    if started and path_point and t1 and not t2:
-        run.lever_ref[i] = math.hypot(vec[0, 0], vec[0, 1])
-    if error:
-        bt.fail(i, error)
-    elif why >= 0:
-        run.why[i] = why
-        run.final[i] = (travel, q[lay.j1_q], q[lay.j2_q], t1, vec[0].copy(), beta1, t2, tip, vec[1].copy(), beta2,
-                        cy, lever_before)
+    sd, q, qv = bt.sensordata[ids], bt.qpos[ids], bt.qvel[ids]
+    y = q[:, lay.base_q]
+    on_face = sd[:, lay.face] > 0
+    touch = t1 | t2
+    lever = np.hypot(vec[0, :, 0], vec[0, :, 1])
+    first = ~run.started[ids] & (pr1 | pr2)
+    run.y_first[ids] = np.where(first, y, run.y_first[ids])
+    run.lever_ref[ids] = np.where(first & pr1 & ~t2, lever, run.lever_ref[ids])
+    run.started[ids] |= first
+    run.last_touch[ids] = np.where(touch, y, run.last_touch[ids])
+    run.pressed[0, ids] |= pr1
+    run.pressed[1, ids] |= pr2
+    started = run.started[ids]
+    travel = y - run.y_first[ids]
+    caught = started & t1 & t2 & run.pressed[:, ids].all(axis=0) & np.isnan(run.capture[ids])
+    run.capture[ids] = np.where(caught, travel, run.capture[ids])  # the driver's push ended here; this one goes on
+    why = np.full(ids.size, -1, dtype=np.int64)  # the later rule overrides the earlier, as in detect.decide
+    for hit, code in ((~started & (on_face | (cy - c["r"][ids] <= 0)), EngineEnding.FACE_FIRST),
+                      (started & ~touch & (y - run.last_touch[ids] > RELEASE_TRAVEL), EngineEnding.LOST),
+                      (started & (np.abs(sd[:, lay.drive_force]) >= (1 - 1e-9) * engine.jam_force),
+                       EngineEnding.DRIVE_JAM),
+                      (started & on_face, EngineEnding.FACE),
+                      (started & (a1 <= engine.limit_tol), EngineEnding.A1_LIMIT),
+                      (started & _passed_outside(t1, t2, tip, beta1, beta2, a1, a2), EngineEnding.PASSED)):
+        why[hit] = int(code)
+    fast = (np.abs(qv[:, lay.j1_q]) > engine.max_joint_speed) | (np.abs(qv[:, lay.j2_q]) > engine.max_joint_speed)
+    errors = ((bt.time[ids] > c["t_limit"][ids], detect.TIME_LIMIT),
+              (started & (travel > c["travel_limit"][ids]), detect.TRAVEL_LIMIT),
+              (fast, detect.JOINT_SPEED), (pen > engine.penetration_tol, detect.PENETRATION))
+    error = np.full(ids.size, -1, dtype=np.int64)
+    for hit, code in errors:
+        error[hit] = code
+    lever_before = run.lever_ref[ids].copy()
+    run.lever_ref[ids] = np.where(started & path_point & t1 & ~t2, lever, run.lever_ref[ids])
+    for j in np.flatnonzero(error >= 0):
+        bt.fail(int(ids[j]), detect.ERRORS[error[j]].format(pen=engine.penetration_tol, speed=engine.max_joint_speed))
+    for j in np.flatnonzero((error < 0) & (why >= 0)):
+        i = int(ids[j])
+        run.why[i] = why[j]
+        run.final[i] = (travel[j], q[j, lay.j1_q], q[j, lay.j2_q], bool(t1[j]), vec[0, j].copy(), beta1[j],
+                        bool(t2[j]), bool(tip[j]), vec[1, j].copy(), beta2[j], cy[j], lever_before[j])
 
 
 def _result(i, trial: TrialResult, finger: Finger, run: _Run, bt, engine: EngineOptions) -> PushedOn:

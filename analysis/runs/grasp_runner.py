@@ -97,7 +97,7 @@ def engine_grasp_runner(store: ResultStore, engine_options: EngineOptions | None
             hit = store.find(sim.BACKEND, *spec, opts)
             if hit is not None:
                 found[spec] = hit.trial()
-        missing = [s for s in specs if s not in found]
+        missing = list(dict.fromkeys(s for s in specs if s not in found))  # a trial both rules ask for runs once
         if missing:
             ran = [t for g in sim.run_trials(missing, engine) for t in g]
             store.put(ran, opts)
