@@ -133,18 +133,31 @@ def section_json(d: GraspData, figs: list) -> dict:
     }
 
 
+def own_tests(g: GraspRow) -> list[dict]:
+    """A row's finger grasp tests that were simulated for it (a push-on row reuses its push_end row's others)."""
+    reused = set(g.record.get("reused", ()))
+    return [t for t in g.record.get("tests", ()) if t["finger"] not in reused]
+
+
 def error_counts(rows: list[GraspRow]) -> dict[str, int]:
-    """Engine errors of the finger grasp tests by message (an error is never a verdict: it holds under no
-    criterion)."""
-    counts = Counter(t["message"] for g in rows for t in g.record.get("tests", ()) if t["status"] == "error")
+    """Engine errors of the finger grasp tests by message, each simulated test once (an error is never a verdict:
+    it holds under no criterion)."""
+    counts = Counter(t["message"] for g in rows for t in own_tests(g) if t["status"] == "error")
     return dict(counts.most_common())
 
 
 def cost_json(rows: list[GraspRow]) -> dict:
-    tested = [g for g in rows if g.tested]
+    """The simulated finger grasp tests (a reused one is counted where it was simulated), per stop rule too."""
+    tested = [g for g in rows if g.tested and own_tests(g)]
     wall = sum(g.wall_s for g in tested)
-    return {"grasp_tests": sum(len(g.record.get("tests", ())) for g in tested), "trials_tested": len(tested),
-            "engine_wall_s": wall, "s_per_tested_trial": wall / len(tested) if tested else None}
+    per_rule = {}
+    for rule in sorted({g.stop_rule for g in tested}):
+        mine = [g for g in tested if g.stop_rule == rule]
+        n, w = sum(len(own_tests(g)) for g in mine), sum(g.wall_s for g in mine)
+        per_rule[rule] = {"grasp_tests": n, "engine_wall_s": w, "s_per_test": w / n if n else None}
+    return {"grasp_tests": sum(len(own_tests(g)) for g in tested), "trials_tested": len(tested),
+            "engine_wall_s": wall, "s_per_tested_trial": wall / len(tested) if tested else None,
+            "per_rule": per_rule}
 
 
 def draw(d: GraspData, out: Path) -> list:
@@ -184,9 +197,12 @@ def grasp_html(d: GraspData, figs: list, extra_html: str = "") -> str:
     parts.append("<p>The claims of problem.md section 6 on each held workspace:</p>"
                  + _table(["stopping rule", "criterion", *claim_ids], rows))
     cost = cost_json(d.rows)
-    parts.append(f"<p>Cost: {cost['grasp_tests']:,} finger grasp tests in {cost['trials_tested']:,} trials, "
+    rules = "; ".join(f"{rule}: {c['grasp_tests']:,} tests, {_f(c['s_per_test'], 2)} s each"
+                      for rule, c in cost["per_rule"].items())
+    parts.append(f"<p>Cost: {cost['grasp_tests']:,} finger grasp tests simulated in {cost['trials_tested']:,} trials, "
                  f"{cost['engine_wall_s']:.0f} s of engine wall time attributed to them "
-                 f"({_f(cost['s_per_tested_trial'], 3)} s per tested trial).</p>")
+                 f"({_f(cost['s_per_tested_trial'], 3)} s per tested trial; {_e(rules)}; a push-on row without a "
+                 "capture reuses its push_end tests).</p>")
     errors = error_counts(d.rows)
     if errors:
         parts.append("<p>Engine errors of the finger grasp tests (an error holds under no criterion):</p>"
