@@ -158,3 +158,19 @@ def test_a_push_on_of_actuate_pushes_is_refused_with_one_line():
     with pytest.raises(Exception, match="link1_policy='actuate' is not valid") as e:
         list(grasp_pushon.push_on_grasp_trials([trial]))
     assert "\n" not in str(e.value)
+
+
+def test_a_capture_pushed_on_is_predicted_from_its_capture_contacts_and_judged_by_the_grasp_after_it():
+    from compliant_grasp.analysis.evaluation.grasp_readings import reading_predictions
+    from compliant_grasp.models import EQUATOR
+    from grasp_records import contact, record
+
+    wrap = [contact(Finger.RIGHT, b) for b in (0.0, 100.0)] + [contact(Finger.LEFT, b) for b in (0.0, 100.0)]
+    # the capture reached 120 deg (the equator reading passes), the push on ended at the deflection limit, form
+    pushed_on = record(wrap, verdict="form", capture_deg=(30.0, 120.0), ending=Ending.DEFLECTION_LIMIT)
+    never = record(wrap, verdict="form", capture_deg=(30.0,), ending=Ending.DEFLECTION_LIMIT)  # never captured
+    table = reading_predictions([pushed_on, never], readings=(EQUATOR,), captured=[True, False])
+    score = table.score("equator", "form")
+    assert (score.n, score.correct, score.false_failures) == (2, 1, 1)  # the capture predicted, the other not
+    plain = reading_predictions([pushed_on, never], readings=(EQUATOR,)).score("equator", "form")
+    assert plain.correct == 0  # without the capture flag a deflection-limit ending predicts failure
