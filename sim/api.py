@@ -28,10 +28,11 @@ def run_trial(design: FingerDesign, obj: GraspObject, scenario: Scenario, readin
 
 
 def run_trials(specs: Iterable[Spec], options: EngineOptions | None = None,
-               stats: dict | None = None) -> Iterator[list[TrialResult]]:
+               stats: dict | None = None, path_pack: driver.PathPack | None = None) -> Iterator[list[TrialResult]]:
     """Many trials on one batch on every CPU (see :func:`.driver.run_trials`), each group as it finishes;
-    ``stats['steps']`` accumulates the substeps simulated when stats is given."""
-    return driver.run_trials(specs, options, stats=stats)
+    ``stats['steps']`` accumulates the substeps simulated when stats is given; path_pack makes each push's
+    path as it ends (None: the full path)."""
+    return driver.run_trials(specs, options, stats=stats, path_pack=path_pack)
 
 
 def xc_max(design: FingerDesign, r: float, scenario: Scenario, reading: ClosureReading = TWO_POINT,

@@ -1,9 +1,10 @@
 """Engine throughput on one fixed trial set: raw Batch.step, the sweep with detection, a plain mj_step loop.
 
-The trial set is a sweep-like sample large enough to fill the batch: every
-cell of the 15-degree grid (all k ratios and radii), at BENCH_XC_PER_CELL xc
-values spread evenly over the cell's geometric scan. All three figures are
-measured on the same trials. (a) replays the simulation steps of (b) with no
+The trial set is a sweep-like sample: every cell of the 15-degree grid (all
+k ratios and radii), at BENCH_XC_PER_CELL xc values spread evenly over the
+cell's geometric scan (its outermost, middle and innermost value). (a) and (b)
+are measured on the whole set; (c), the slow plain loop, on a fixed sample of
+it (:func:`plain_sample`). (a) replays the simulation steps of (b) with no
 detection: the same pushes in the same slot pool, each stepped (by ids) for
 exactly the substeps it took in (b), so (a) and (b) simulate the same states
 and their ratio is the cost of detection and bookkeeping. A second raw figure
@@ -25,10 +26,21 @@ from .driver import MAX_SIMS, REFILL_SHARE, _pushes_of, _Slots, run_trials
 from .model import finger_model
 
 BENCH_GRID = SweepGrid(phi_step_deg=15.0)
-BENCH_XC_PER_CELL = 6
-# (c), the plain mj_step loop, runs on every PLAIN_SAMPLE-th trial of the set that pushes: a rate, and the
-# whole set's loop would take most of the bench's time for the same figure
-PLAIN_SAMPLE = 8
+BENCH_XC_PER_CELL = 3
+RAW_XC_PER_CELL = 6  # raw_full_batch_rate's trial set: 1572 pushes, the batch as full as the grid fills it
+# (c), the plain mj_step loop, runs on PLAIN_SAMPLE trials of the set that push, spread evenly over it: a rate,
+# and the whole set's loop would take most of the bench's time for the same figure
+PLAIN_SAMPLE = 12
+
+
+def plain_sample(specs: list, engine: EngineOptions, size: int = PLAIN_SAMPLE) -> list:
+    """The plain loop's trials: size trials of specs that push (geometry proves contact for at least one
+    finger), at evenly spaced positions of those trials in set order (the first and the last included); the
+    same trials on every run."""
+    pushing = [spec for t, spec in enumerate(specs) if _pushes_of(t, spec, engine)[0]]
+    if len(pushing) <= size:
+        return pushing
+    return [pushing[int(i)] for i in np.linspace(0, len(pushing) - 1, size).round()]
 
 
 def bench_specs(grid: SweepGrid = BENCH_GRID, per_cell: int = BENCH_XC_PER_CELL) -> list:
@@ -82,11 +94,19 @@ def full_batch_steps(pushes: list, per_sim: int, engine: EngineOptions, nthread:
     return calls * engine.check_every * size, time.perf_counter() - t
 
 
+def raw_full_batch_substeps(per_sim: int, engine: EngineOptions | None = None) -> int:
+    """The substeps :func:`raw_full_batch_rate` simulates for pushes of per_sim substeps (its cost)."""
+    engine = engine or EngineOptions()
+    specs = bench_specs(per_cell=RAW_XC_PER_CELL)
+    pushes = sum(len(_pushes_of(t, spec, engine)[0]) for t, spec in enumerate(specs))
+    return min(pushes, MAX_SIMS) * max(1, per_sim // engine.check_every) * engine.check_every
+
+
 def raw_full_batch_rate(per_sim: int, engine: EngineOptions | None = None, nthread: int = 0, specs=None) -> float:
     """Substeps per second of raw Batch.step on one full batch of the bench's pushes (:func:`full_batch_steps`,
     per_sim substeps each): the engine's own throughput, for a sweep's rate to be set against."""
     engine = engine or EngineOptions()
-    specs = specs or bench_specs()
+    specs = specs or bench_specs(per_cell=RAW_XC_PER_CELL)
     pushes = [p for t, spec in enumerate(specs) for p in _pushes_of(t, spec, engine)[0]]
     steps, seconds = full_batch_steps(pushes, max(per_sim, engine.check_every), engine, nthread)
     return steps / seconds
@@ -99,10 +119,11 @@ def bench(engine: EngineOptions | None = None, nthread: int = 0, specs=None, rep
     medians; the ratio (b)/(a) is the median of the repeats' own ratios, each
     pairing a (b) with the (a) measured right after it, so that a change of the
     machine's load between repeats cancels (on a shared machine one run can be
-    off by a fifth). The slow plain loop (c) runs once, on every PLAIN_SAMPLE-th trial.
+    off by a fifth). The slow plain loop (c) runs once, on :func:`plain_sample`'s trials.
     """
     if not (isinstance(repeats, int) and repeats >= 1):
         raise ParameterError(f"repeats={repeats!r} is out of range; valid: an integer >= 1")
+    t_bench = time.perf_counter()
     engine = engine or EngineOptions()
     specs = specs or bench_specs()
     run_trials(specs[:1], engine, nthread)  # compile the detection kernel before timing
@@ -123,7 +144,7 @@ def bench(engine: EngineOptions | None = None, nthread: int = 0, specs=None, rep
     full_steps, full_s = full_batch_steps(pushes, steps // len(pushes), engine, nthread)
 
     plain: dict = {}
-    sample = [specs[t] for t in sorted({p.trial for p in pushes})[::PLAIN_SAMPLE]]  # trials that push
+    sample = plain_sample(specs, engine)
     t = time.perf_counter()
     for _ in run_trials(sample, engine, plain=True, stats=plain):
         pass
@@ -147,6 +168,9 @@ def bench(engine: EngineOptions | None = None, nthread: int = 0, specs=None, rep
         "steps_per_push": steps / len(pushes),
         "trials": len(specs),
         "plain_loop_trials": len(sample),
+        "plain_loop_sample": f"{len(sample)} of the set's trials that push, evenly spaced in set order",
+        "plain_loop_steps": plain["steps"],
+        "bench_seconds": time.perf_counter() - t_bench,
         "pushes": len(pushes),
         "batch_slots": min(len(pushes), MAX_SIMS),
         "nthread": nthread or os.cpu_count(),  # Batch's 0: all CPUs

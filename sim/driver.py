@@ -54,6 +54,7 @@ from __future__ import annotations
 import collections
 import itertools
 import math
+import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 
@@ -83,6 +84,10 @@ REFILL_SHARE = 32  # refill when 1/REFILL_SHARE of the slots (or every waiting p
 # engine implementation gives an object with the same interface (set_models, reset, forward, bind, warning, step,
 # error), so that loading, detection and results stay this module's
 BatchFactory = Callable[[mujoco.MjModel, int, int], object]
+# makes a push's path from its recorded columns (y, th1, th2, state codes, px, py, fn, ft), in the batch loop as the
+# push ends: a sweep passes the store's packing, so that its main process never holds, decimates or compresses a
+# whole path; None makes the full FingerPath
+PathPack = Callable[..., FingerPath]
 
 
 @dataclass
@@ -113,8 +118,8 @@ class _Slots:
     """
 
     def __init__(self, nsim: int, template: mujoco.MjModel, engine: EngineOptions, nthread: int, plain: bool = False,
-                 batch: BatchFactory | None = None):
-        self.engine = engine
+                 batch: BatchFactory | None = None, path_pack: PathPack | None = None):
+        self.engine, self.path_pack = engine, path_pack
         lay = self.lay = layout(template)
         if batch is not None:
             self.batch = batch(template, nsim, nthread)
@@ -142,6 +147,7 @@ class _Slots:
         self.ended = np.zeros(nsim, dtype=np.int64)
         self.error = [""] * nsim
         self.steps = 0  # substeps simulated, all simulations together
+        self.step_s = 0.0  # wall time in the batch's step calls [s]
 
     def free(self) -> np.ndarray:
         return np.flatnonzero(self.flags[detect.PHASE] == detect.DONE)
@@ -184,6 +190,7 @@ class _Slots:
             return []
         self.steps += ids.size * e.check_every
         failed = []
+        t = time.perf_counter()
         try:
             self.batch.step(ids.astype(np.int32), nstep=e.check_every)
         except mjbatch.SimulationError as err:
@@ -191,6 +198,7 @@ class _Slots:
                 self._fail(int(i), f"MuJoCo error: {self.batch.error(int(i))}")
                 failed.append(int(i))
             ids = ids[self.flags[detect.PHASE, ids] != detect.DONE]
+        self.step_s += time.perf_counter() - t
         k = detect.decide(ids, self.sensordata, self.qpos, self.qvel, self.ctrl, self.time, self.batch.warning,
                           self.lay_codes, self.limits, self.push, self.mem, self.flags, self.path, self.npath,
                           self.final, self.ended, self.snaps, self.nsnaps)
@@ -215,9 +223,14 @@ class _Slots:
         """Slot i's finished push, copied out: the slot takes another push next."""
         p, d = self.pushes[i], detect
         sign = 1.0 if p.finger is Finger.RIGHT else -1.0
-        rows = self.path[i, :self.npath[i]].copy()
-        path = FingerPath(rows[:, 0], rows[:, 1], rows[:, 2], states_of(rows[:, 3]),
-                          sign * rows[:, 4], rows[:, 5], rows[:, 6], rows[:, 7])
+        rows = self.path[i, :self.npath[i]]
+        if self.path_pack is not None:
+            path = self.path_pack(rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3], sign * rows[:, 4], rows[:, 5],
+                                  rows[:, 6], rows[:, 7])
+        else:
+            rows = rows.copy()
+            path = FingerPath(rows[:, 0], rows[:, 1], rows[:, 2], states_of(rows[:, 3]),
+                              sign * rows[:, 4], rows[:, 5], rows[:, 6], rows[:, 7])
         site = int(self.flags[d.SITE, i])
         first = site_of(site) if site >= 0 else ContactSite.NONE
         fc_yc = self.push[d.Y0, i] - self.mem[d.Y_FIRST, i]
@@ -311,7 +324,8 @@ def _pushes_of(t: int, spec: Spec, engine: EngineOptions) -> tuple[list[_Push], 
 
 def run_trials(specs: Iterable[Spec] | TrialQueue, engine: EngineOptions | None = None, nthread: int = 0,
                max_sims: int = MAX_SIMS, plain: bool = False, stats: dict | None = None,
-               batch: BatchFactory | None = None, backend: str = BACKEND) -> Iterator[list[TrialResult]]:
+               batch: BatchFactory | None = None, backend: str = BACKEND,
+               path_pack: PathPack | None = None) -> Iterator[list[TrialResult]]:
     """Run trials on one batch of slots; yield each group of trials as soon as both their pushes have ended.
 
     specs: (design, object, scenario) triples, or a TrialQueue, read as slots
@@ -322,9 +336,12 @@ def run_trials(specs: Iterable[Spec] | TrialQueue, engine: EngineOptions | None 
     plain: run each push alone in a Python loop over mj_step instead (the reference).
     batch, backend: another engine implementation's batch (see BatchFactory) and the backend
         name its results carry (default: MuJoCo's C engine, ``BACKEND``).
+    path_pack: makes each push's path from its recorded columns as the push ends (see PathPack); None: the
+        full path.
     stats: if given, ``stats['steps']`` accumulates the substeps simulated,
         ``stats['capacity']`` the substeps a full batch would have simulated in
-        the same control steps, and, where the caller put a dict at
+        the same control steps, ``stats['step_s']`` the wall time in the batch's step calls, and, where the
+        caller put a dict at
         ``stats['push_steps']``, it gets each push's substeps by (trial, finger)
         (trial: the spec's index in the order read).
     The engine behaves physically under either ``Scenario.jam_rule``: the option
@@ -373,7 +390,8 @@ def run_trials(specs: Iterable[Spec] | TrialQueue, engine: EngineOptions | None 
             return
         if slots is None:
             p = waiting[0]
-            slots = _Slots(size, finger_model(p.design, p.r, p.scenario, engine), engine, nthread, plain=plain, batch=batch)
+            slots = _Slots(size, finger_model(p.design, p.r, p.scenario, engine), engine, nthread, plain=plain, batch=batch,
+                           path_pack=path_pack)
             free = slots.free()
         running = size - free.size
         # slots are refilled a few dozen at a time (each refill hands the batch every slot's model), or with
@@ -381,11 +399,12 @@ def run_trials(specs: Iterable[Spec] | TrialQueue, engine: EngineOptions | None 
         if free.size and waiting and (free.size >= min(size // REFILL_SHARE, running + 1) or not len(queue)):
             take = [waiting.popleft() for _ in range(min(free.size, len(waiting)))]
             slots.load(free[:len(take)], take)
-        steps = slots.steps
+        steps, step_s = slots.steps, slots.step_s
         ended = slots.step()
         if stats is not None and slots.steps > steps:
             stats["steps"] = stats.get("steps", 0) + slots.steps - steps
             stats["capacity"] = stats.get("capacity", 0) + size * engine.check_every
+            stats["step_s"] = stats.get("step_s", 0.0) + slots.step_s - step_s
         ready = []
         for s in ended:
             p = slots.pushes[s]

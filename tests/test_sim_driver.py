@@ -108,7 +108,7 @@ def test_bench_replay_steps_exactly_the_sweeps_substeps():
     from compliant_grasp.sim.bench import bench_specs, replay_steps
     from compliant_grasp.sim.driver import _pushes_of
 
-    specs = bench_specs()[::150]
+    specs = bench_specs()[::75]
     stats: dict = {"push_steps": {}}
     for _ in run_trials(specs, ENGINE, 1, max_sims=4, stats=stats):
         pass
@@ -122,7 +122,7 @@ def test_bench_replay_steps_exactly_the_sweeps_substeps():
 def test_bench_repeats_a_and_b_and_reports_their_medians():
     from compliant_grasp.sim.bench import bench, bench_specs
 
-    out = bench(ENGINE, nthread=1, specs=bench_specs()[::300], repeats=2)
+    out = bench(ENGINE, nthread=1, specs=bench_specs()[::150], repeats=2)
     assert out["repeats"] == 2 and out["replayed_steps_equal_sweep_steps"]
     for name in ("raw_batch_steps_per_s", "sweep_steps_per_s"):
         assert out[name] == pytest.approx(np.median(out[f"{name}_per_repeat"]))

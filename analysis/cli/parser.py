@@ -360,8 +360,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="print performance figures")
     p.add_argument("--what", choices=("analytic", "engine", "scan"), required=True,
-                   help="analytic: the solver's speed; engine: simulation steps per second; scan: the engine's "
-                        "single-speed and multi-fidelity scans over the grid given by the sweep's grid flags")
+                   help="analytic: the analytic sweep's trials per second against the kernel's own on the grid "
+                        "flags' trials; engine: simulation steps per second; scan: the engine's single-speed and "
+                        "multi-fidelity scans over the grid given by the grid flags")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     _add_engine_impl(p)
     p.add_argument("--batch", type=count(1, 65536), default=None,

@@ -38,7 +38,8 @@ UNUSED = {
     "render": [(("phi1", "phi2", "r", "xc", "k_ratio", "jam_rule"), lambda a: a.gallery,
                 "--gallery picks its own designs on the paper's grid")],
     "bench": [
-        (_GRID + ("fast_speed",), lambda a: a.what != "scan", "the grid flags apply to --what scan only"),
+        (_GRID, lambda a: a.what == "engine", "the grid flags apply to --what scan and analytic only"),
+        (("fast_speed",), lambda a: a.what != "scan", "it applies to --what scan only"),
         (("workers", "certify"), lambda a: a.what != "analytic", "it applies to --what analytic only"),
         (("repeats",), lambda a: a.what != "engine", "it applies to --what engine only"),
     ],

@@ -6,7 +6,8 @@ import json
 from pathlib import Path
 
 from compliant_grasp.analysis.report.figures import convergence_figure
-from compliant_grasp.analysis.solver.bench import bench as analytic_bench
+from compliant_grasp.analysis.solver.bench import certify as analytic_certify
+from compliant_grasp.analysis.studies.analytic_bench import bench_analytic
 from compliant_grasp.analysis.store import ResultStore, write_text_atomic
 from compliant_grasp.analysis.studies.engine_settings import settings as sensitivity_settings
 from compliant_grasp.analysis.studies.implementations import compare_implementations
@@ -39,8 +40,11 @@ def _bench_engine(args):
 
 
 def _bench_analytic(args):
-
-    _print(analytic_bench(workers=args.workers, certify=args.certify), args.json)
+    grid = SweepGrid(args.phi_step, args.k_ratio, args.r, args.mu, args.xc_step)
+    result = bench_analytic(grid, workers=args.workers)
+    if args.certify:
+        result["certificate"] = analytic_certify(grid, workers=args.workers)
+    _print(result, args.json)
 
 
 def _bench_scan(args):

@@ -7,7 +7,9 @@ analytic ``push`` sweep once more under ``jam_rule=stop`` (the push ends
 ``jammed`` where equilibrium is lost), so the report can set both jam rules
 side by side, then the engine's ``push`` and ``actuate`` sweeps; the engine is
 swept once, under the default rule (its finger moves physically under either
-rule). Then, under ``--quick`` or when asked (``--grasp``), the grasp study
+rule). Each engine pass's stepping rate is then set against raw ``Batch.step``
+on a full batch, measured once after the sweeps (:func:`engine_rates`), one
+line a pass. Then, under ``--quick`` or when asked (``--grasp``), the grasp study
 (problem.md section 8) on the report's grasp grid (:func:`report.grasp.grasp_grid_for`:
 one scan of the quick grid under ``--quick``, 45/45 at k1/k2 0.1 and r/l 0.9; else the
 15-deg grid, hours of engine time on two cores), reusing the engine's stored pushes;
@@ -36,7 +38,9 @@ from compliant_grasp.analysis.studies.grasp_study import run_grasp_study
 from compliant_grasp.models import (
     PAPER_GRID, QUICK_GRID, EngineScan, FingerDesign, GraspObject, JamRule, Scenario, SweepGrid, grid_label,
 )
+from compliant_grasp import sim
 from compliant_grasp.sim import convergence as engine_convergence
+from compliant_grasp.sim.bench import raw_full_batch_rate, raw_full_batch_substeps
 from compliant_grasp.videos import render_gallery
 
 BACKENDS = ("analytic", "engine")
@@ -92,6 +96,31 @@ def run_sweeps(grid: SweepGrid, backends: Sequence[str], policies: Sequence[str]
                         stream.write(f"  error: {m}\n")
                     out.append(s)
     return out
+
+
+def engine_rates(summaries: Sequence[SweepSummary], stream) -> float | None:
+    """Set each C-engine pass's substeps per second against raw ``Batch.step`` on one full batch of the engine
+    bench's pushes (:func:`sim.bench.raw_full_batch_rate`), measured now, once for every pass, each push as long
+    as the push pass's mean trial, as ``bench --what scan`` measures it; print one line a pass (and the raw
+    rate with the seconds it took) and keep the ratio in each summary. Returns the raw rate, or None where no
+    pass counted substeps (an executor's remote runs, MJWarp) or where the measurement would simulate more
+    substeps than the passes did (a small grid: it says so in one line)."""
+    passes = [s for s in summaries if s.backend == sim.BACKEND and s.substeps and s.wall_s > 0]
+    if not passes:
+        return None
+    per_sim = passes[0].substeps // max(passes[0].trials_run, 1)
+    cost, work = raw_full_batch_substeps(per_sim), sum(s.substeps for s in passes)
+    if cost > work:
+        stream.write(f"engine rates against raw Batch.step not measured: the measurement simulates {cost:.3g} "
+                     f"substeps, the engine passes simulated {work:.3g}\n")
+        return None
+    t0 = time.monotonic()
+    raw = raw_full_batch_rate(per_sim)
+    stream.write(f"raw Batch.step on a full batch: {raw:.4g} substeps/s (measured in {time.monotonic() - t0:.1f} s)\n")
+    for s in passes:
+        s.rate_vs_raw = s.substeps / s.wall_s / raw
+        stream.write(s.rate_line() + "\n")
+    return raw
 
 
 def write_report(store_path, out_dir, quick: bool = False, summaries: Sequence[SweepSummary] = (),
@@ -193,6 +222,7 @@ def validate(store_path, out_dir, quick: bool = False, stream=None, videos: bool
     summaries += sweeps("analytic", ("push",), jam_rule=JamRule.STOP)
     summaries += sweeps("engine", ("push", "actuate"), engine_scan=engine_scan)
     stream.write(f"sweeps done in {time.monotonic() - t0:.1f} s\n")
+    engine_rates(summaries, stream)
     run_grasp = grid == QUICK_GRID if grasp is None else grasp
     if run_grasp:
         t1 = time.monotonic()

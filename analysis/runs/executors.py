@@ -287,7 +287,7 @@ class RayExecutor:
                     ray.cancel(ref)
                 self.stats.wall_s += time.monotonic() - t0
 
-        return replace(runner, run=run)
+        return replace(runner, run=run, path_points=self.path_points)
 
     def line(self) -> str:
         s = self.stats

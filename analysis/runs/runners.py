@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from collections.abc import Callable, Iterator
@@ -11,6 +12,7 @@ from compliant_grasp import sim
 from compliant_grasp.sim import mjwarp
 from compliant_grasp.analysis import solver
 from compliant_grasp.analysis.store import DEFAULT_PATH_POINTS, slim_trial
+from compliant_grasp.analysis.store.packing import packed_columns
 from compliant_grasp.models import (
     TWO_POINT, ClosureReading, EngineOptions, FingersOption, ParameterError, Spec, TrialResult,
 )
@@ -47,8 +49,11 @@ class Runner:
     chunk: xc values per cell in flight (0: as many as keep about IN_FLIGHT trials in
         flight, see :func:`lookahead`), or None for whole scans at once.
     stop: with a chunk, the (reading, fingers) whose first success ends a scan.
-    stats: the backend's running counts, or None: the engine's ``steps`` (substeps simulated) and
-        ``capacity`` (substeps its batch could have simulated in the same control steps).
+    stats: the backend's running counts, or None: the engine's ``steps`` (substeps simulated),
+        ``capacity`` (substeps its batch could have simulated in the same control steps) and ``step_s``
+        (wall time in its batch's step calls).
+    path_points: the path points its results' paths are packed for, where they are computed (a store of
+        as many points inserts them as they are), or None: full paths.
     """
 
     name: str
@@ -57,6 +62,7 @@ class Runner:
     chunk: int | None = None
     stop: tuple[ClosureReading, FingersOption] = STOP
     stats: dict | None = None
+    path_points: int | None = None
 
     @property
     def streaming(self) -> bool:
@@ -103,7 +109,7 @@ def analytic_runner(workers: int | None = None, step: int = 128, timeout_s: floa
         chunks = [specs[i:i + step] for i in range(0, len(specs), step)]
         yield from guarded_map(_solve_chunk, chunks, n, timeout_s, timed_out, skip=lambda spec: _cell(spec) in hung)
 
-    return Runner(solver.BACKEND, solver.SOLVER_OPTIONS, run, None)
+    return Runner(solver.BACKEND, solver.SOLVER_OPTIONS, run, None, path_points=DEFAULT_PATH_POINTS)
 
 
 ENGINE_IMPLS = ("c", "mjwarp")  # the engine's implementations: MuJoCo's C engine, MuJoCo Warp
@@ -111,18 +117,21 @@ ENGINE_IMPLS = ("c", "mjwarp")  # the engine's implementations: MuJoCo's C engin
 
 def engine_runner(engine_options: EngineOptions | None = None, chunk: int | None = None,
                   stop: tuple[ClosureReading, FingersOption] = STOP, stats: dict | None = None,
-                  impl: str = "c") -> Runner:
+                  impl: str = "c", path_points: int = DEFAULT_PATH_POINTS) -> Runner:
     """The MuJoCo driver's streaming sweep: chunk xc values per cell in flight (None: enough to keep
     the batch full, see :func:`lookahead`), each scan ending at its first success under stop (the
     paper's scan, under the default reading). stats: where the runner's ``stats`` accumulate (a new dict
-    if None). impl: one of ENGINE_IMPLS; MJWarp's rows carry its own backend name and code version."""
+    if None). impl: one of ENGINE_IMPLS; MJWarp's rows carry its own backend name and code version.
+    path_points: the batch loop packs each push's path as it ends, for a store of as many path points."""
     opts = engine_options or sim.DEFAULT_OPTIONS
     stats = {} if stats is None else stats
     backend = mjwarp if impl == "mjwarp" else sim
     if backend is mjwarp:
         mjwarp.require()
 
-    def run(specs) -> Iterator[list[TrialResult]]:
-        yield from backend.run_trials(specs, opts, stats=stats)
+    pack = functools.partial(packed_columns, max_points=path_points)
 
-    return Runner(backend.BACKEND, opts.as_dict(), run, chunk or 0, stop, stats)
+    def run(specs) -> Iterator[list[TrialResult]]:
+        yield from backend.run_trials(specs, opts, stats=stats, path_pack=pack)
+
+    return Runner(backend.BACKEND, opts.as_dict(), run, chunk or 0, stop, stats, path_points)

@@ -38,7 +38,8 @@ from dataclasses import dataclass, field
 
 from compliant_grasp.analysis.store import ResultStore, StoredTrial
 from compliant_grasp.models import (
-    ClosureReading, EngineScan, FingerDesign, FingersOption, GraspObject, Link1Policy, Outcome, Scenario, Status,
+    ClosureReading, EngineScan, FingerDesign, FingersOption, GraspObject, Link1Policy, Outcome, ParameterError,
+    Scenario, Status,
     SweepGrid, TrialQueue, TrialResult, actuate_reusable, replay, xc_scan,
 )
 from compliant_grasp.models.queue import Ticket
@@ -76,6 +77,7 @@ class SweepSummary:
     wall_s: float = 0.0
     substeps: int = 0
     batch_full: float | None = None
+    rate_vs_raw: float | None = None  # substeps per second against raw Batch.step on a full batch, where measured
     error_messages: list[str] = field(default_factory=list)
     note: str = ""
 
@@ -97,7 +99,14 @@ class SweepSummary:
     def _engine_work(self) -> str:
         if not self.substeps:
             return ""
-        return f", {self.substeps:.3g} substeps, batch {self.batch_full:.0%} full"
+        rate = "" if self.rate_vs_raw is None else f", {self.rate_vs_raw:.2f} of raw Batch.step"
+        return f", {self.substeps:.3g} substeps, batch {self.batch_full:.0%} full{rate}"
+
+    def rate_line(self) -> str:
+        """The engine pass's stepping rate against raw Batch.step (once measured), on a line of its own."""
+        note = f", {self.note}" if self.note else ""
+        return (f"{self.backend} ({self.link1_policy}{note}): {self.substeps / self.wall_s:.4g} substeps/s, "
+                f"{self.rate_vs_raw:.2f} of raw Batch.step")
 
     def to_json(self) -> dict:
         return {k: v for k, v in self.__dict__.items() if k != "error_messages"} | {
@@ -300,6 +309,9 @@ def run_sweep(grid: SweepGrid, runner: Runner, store: ResultStore, scenario: Sce
     plan: for a streaming runner, the engine scan (:class:`models.EngineScan`); a multi-fidelity plan runs
         each scan first at its fast speed, then at the scenario's speed where :func:`models.replay` asks.
     """
+    if runner.path_points is not None and runner.path_points != store.path_points:
+        raise ParameterError(f"the {runner.name} runner packs paths for {runner.path_points} path points and the "
+                             f"store keeps {store.path_points}; valid: a store of {runner.path_points}")
     t0 = time.monotonic()
     sweep = _Sweep(grid, runner, store, (scenario or Scenario()).replace(mu=grid.mu), only, xcs, stream, every_s,
                    note, plan)

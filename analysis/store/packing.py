@@ -12,9 +12,9 @@ import struct
 import zlib
 from collections.abc import Sequence
 
-import numpy as np
+from dataclasses import dataclass, replace
 
-from dataclasses import replace
+import numpy as np
 
 from compliant_grasp.models import ContactPoint, ContactSite, ContactState, FingerPath, FingerResult, SnapEvent, TrialResult
 from compliant_grasp.models.codes import state_code, states_of
@@ -25,33 +25,77 @@ _PATH_FIELDS = ("y", "th1", "th2", "px", "py", "fn", "ft")
 _SITE = {s.value: s for s in ContactSite}
 
 
-def _decimate(path: FingerPath, max_points: int) -> np.ndarray:
+def _decimate(codes: np.ndarray, max_points: int) -> np.ndarray:
     """Indices of the steps kept: ends, every state change and its predecessor, then evenly spaced."""
-    n = len(path)
+    n = len(codes)
     if n <= max_points:
         return np.arange(n)
-    codes = np.array([_STATE_CODE[s] for s in path.state])
-    change = np.flatnonzero(codes[1:] != codes[:-1]) + 1
-    keep = set(change.tolist()) | set((change - 1).tolist()) | {0, n - 1}
-    room = max_points - len(keep)
+    keep = np.zeros(n, dtype=bool)
+    keep[[0, n - 1]] = True
+    change = codes[1:] != codes[:-1]  # change[j]: the state changes at step j + 1
+    keep[1:] |= change
+    keep[:-1] |= change
+    room = max_points - int(np.count_nonzero(keep))
     if room > 0:
-        keep |= set(np.linspace(0, n - 1, room + 2).round().astype(int).tolist())
-    return np.array(sorted(keep))
+        keep[np.linspace(0, n - 1, room + 2).round().astype(int)] = True
+    return np.flatnonzero(keep)
+
+
+def pack_columns(y, th1, th2, codes, px, py, fn, ft, max_points: int = DEFAULT_PATH_POINTS) -> bytes:
+    """A path given as its columns (``codes``: the state codes of :mod:`models.codes`) as the store keeps it:
+    zlib(n as uint32, y as n float64, th1 th2 px py as 4 x n float16, fn ft as 2 x n float32, n uint8 state
+    codes), decimated to at most max_points steps.
+
+    y stays float64 so that ``state_at`` compares travel exactly as on the full path. A backend's batch
+    loop or worker packs its path here, from the arrays it recorded, without making a
+    :class:`FingerPath` of every step.
+    """
+    codes = np.asarray(codes)
+    idx = _decimate(codes, max_points)
+    y = np.asarray(y)[idx].astype("<f8")
+    small = np.stack([np.asarray(c)[idx] for c in (th1, th2, px, py)]).astype("<f2")
+    forces = np.stack([np.asarray(c)[idx] for c in (fn, ft)]).astype("<f4")
+    return zlib.compress(struct.pack("<I", len(idx)) + y.tobytes() + small.tobytes() + forces.tobytes()
+                         + codes[idx].astype(np.uint8).tobytes(), 6)
+
+
+@dataclass(frozen=True)
+class PackedPath(FingerPath):
+    """A path as a store of ``points`` path points keeps it: the decimated steps (as :func:`unpack_path`
+    reads them back) and the packed ``blob`` itself, which :func:`pack_path` returns as it is.
+
+    A trial packed where it is computed (a worker process, the engine's batch loop) reaches the main
+    process with a few points per finger and its blob ready to insert: the store writes the same bytes as
+    from the full path, and the main process neither decimates nor compresses.
+    """
+
+    blob: bytes = b""
+    points: int = 0
+
+
+def packed(blob: bytes, points: int) -> PackedPath:
+    """The PackedPath of a blob packed for a store of points path points."""
+    path = unpack_path(blob)
+    return PackedPath(path.y, path.th1, path.th2, path.state, path.px, path.py, path.fn, path.ft, blob, points)
+
+
+def packed_columns(y, th1, th2, codes, px, py, fn, ft, max_points: int = DEFAULT_PATH_POINTS) -> PackedPath:
+    """:func:`pack_columns`, as a PackedPath."""
+    return packed(pack_columns(y, th1, th2, codes, px, py, fn, ft, max_points), max_points)
 
 
 def pack_path(path: FingerPath, max_points: int = DEFAULT_PATH_POINTS) -> bytes:
-    """A path as zlib(n as uint32, y as n float64, th1 th2 px py as 4 x n float16, fn ft as 2 x n float32,
-    n uint8 state codes).
+    """A path as the store keeps it (:func:`pack_columns`); a PackedPath's own blob, packed for max_points.
 
-    y stays float64 so that ``state_at`` compares travel exactly as on the full path.
+    A path packed for another number of points cannot be packed again as its full path would be: that is a
+    ValueError, never a silently different row.
     """
-    idx = _decimate(path, max_points)
-    y = np.asarray(path.y)[idx].astype("<f8")
-    small = np.stack([np.asarray(getattr(path, f))[idx] for f in _PATH_FIELDS[1:5]]).astype("<f2")
-    forces = np.stack([np.asarray(getattr(path, f))[idx] for f in _PATH_FIELDS[5:]]).astype("<f4")
-    codes = np.array([_STATE_CODE[path.state[i]] for i in idx], dtype=np.uint8)
-    return zlib.compress(struct.pack("<I", len(idx)) + y.tobytes() + small.tobytes() + forces.tobytes()
-                         + codes.tobytes(), 6)
+    if isinstance(path, PackedPath):
+        if path.points != max_points:
+            raise ValueError(f"a path packed for {path.points} path points cannot be stored with {max_points}")
+        return path.blob
+    codes = np.fromiter((_STATE_CODE[s] for s in path.state), dtype=np.uint8, count=len(path.state))
+    return pack_columns(path.y, path.th1, path.th2, codes, path.px, path.py, path.fn, path.ft, max_points)
 
 
 def unpack_path(blob: bytes | None) -> FingerPath:
@@ -69,16 +113,17 @@ def unpack_path(blob: bytes | None) -> FingerPath:
 
 
 def slim_trial(trial, path_points: int = DEFAULT_PATH_POINTS):
-    """The trial with its paths reduced to what a store of path_points keeps (pack, then unpack: the stored
-    blob is unchanged); anything that is not a :class:`TrialResult` is returned as it is.
+    """The trial with its paths packed for a store of path_points (:class:`PackedPath`); anything that is not
+    a :class:`TrialResult` is returned as it is.
 
-    Decimating a path already at most path_points long keeps every point, and float16 values survive a
-    second cast, so a store writes the same bytes as from the full path. A worker process that slims its
-    trials sends the main process a few hundred bytes per finger instead of the whole path.
+    A worker process that slims its trials sends the main process a few hundred bytes per finger instead
+    of the whole path, and the store inserts each blob as it is (the bytes it packs from the full path).
     """
 
     def slim(f: FingerResult) -> FingerResult:
-        return replace(f, path=unpack_path(pack_path(f.path, path_points))) if len(f.path) else f
+        if not len(f.path):
+            return f
+        return replace(f, path=packed(pack_path(f.path, path_points), path_points))
 
     if not isinstance(trial, TrialResult):
         return trial

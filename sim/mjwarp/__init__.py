@@ -65,13 +65,15 @@ def code_version() -> str:
 
 
 def run_trials(specs: Iterable[Spec], options: EngineOptions | None = None, stats: dict | None = None,
-               max_sims: int = MAX_SIMS, nthread: int = 0) -> Iterator[list[TrialResult]]:
+               max_sims: int = MAX_SIMS, nthread: int = 0,
+               path_pack: driver.PathPack | None = None) -> Iterator[list[TrialResult]]:
     """Many trials as the worlds of one batched MJWarp model, each group as it finishes (see
     :func:`sim.driver.run_trials`); results carry ``BACKEND``. nthread is unused (warp picks its device)."""
     require()
     options = options or EngineOptions()
     batch = functools.partial(_make_batch, engine=options)
-    return driver.run_trials(specs, options, max_sims=max_sims, stats=stats, batch=batch, backend=BACKEND)
+    return driver.run_trials(specs, options, max_sims=max_sims, stats=stats, batch=batch, backend=BACKEND,
+                             path_pack=path_pack)
 
 
 def run_trial(design, obj, scenario, reading=TWO_POINT, fingers=FingersOption.INDEPENDENT,

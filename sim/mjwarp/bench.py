@@ -19,7 +19,7 @@ import numpy as np
 
 from compliant_grasp.models import EngineOptions, ParameterError
 
-from ..bench import bench_specs
+from ..bench import RAW_XC_PER_CELL, bench_specs
 from ..driver import _pushes_of, _Slots
 from ..model import finger_model
 from . import batch as warp_batch
@@ -41,7 +41,7 @@ def bench(batch: int | None = None, control_steps: int = 100, engine: EngineOpti
     warp.init()
     device = _device()
     size = batch or (CPU_BATCH if device == "cpu" else GPU_BATCH)
-    pushes = [p for t, spec in enumerate(bench_specs()) for p in _pushes_of(t, spec, engine)[0]]
+    pushes = [p for t, spec in enumerate(bench_specs(per_cell=RAW_XC_PER_CELL)) for p in _pushes_of(t, spec, engine)[0]]
     pushes = [pushes[i % len(pushes)] for i in range(size)]
     make = functools.partial(warp_batch.WarpBatch, engine=engine)
     slots = _Slots(size, finger_model(pushes[0].design, pushes[0].r, pushes[0].scenario, engine), engine, 0,

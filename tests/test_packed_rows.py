@@ -1,0 +1,98 @@
+"""Paths packed where they are computed (a worker, the engine's batch loop) make the rows the main process makes."""
+
+import sqlite3
+
+import numpy as np
+import pytest
+
+from compliant_grasp import sim
+from compliant_grasp.analysis import solver
+from compliant_grasp.analysis.runs import STOP, analytic_runner, engine_runner, run_sweep
+from compliant_grasp.analysis.runs.runners import _solve_chunk
+from compliant_grasp.analysis.store import ResultStore, pack_path, slim_trial, unpack_path
+from compliant_grasp.analysis.store.packing import PackedPath, _decimate, packed_columns
+from compliant_grasp.models import (
+    ContactState, EngineOptions, FingerDesign, FingerPath, GraspObject, Link1Policy, ParameterError, Scenario,
+    SweepGrid,
+)
+from compliant_grasp.models.codes import state_code
+
+SPECS = [(FingerDesign(p1, p2, k), GraspObject(r, xc), Scenario(link1_policy=policy))
+         for p1, p2, k, r, xc in ((25, 45, 0.1, 0.9, 0.4), (10, 25, 1.0, 0.5, 0.2), (45, 45, 1.0, 0.1, 0.3),
+                                  (30, 30, 10.0, 0.5, 0.6), (45, 10, 0.1, 0.9, 1.1))
+         for policy in (Link1Policy.PUSH, Link1Policy.ACTUATE)]
+
+
+def _rows(path):
+    """Every row's content by key (ids and timestamps left out)."""
+    with sqlite3.connect(path) as db:
+        cur = db.execute("SELECT * FROM trials ORDER BY key")
+        names = [d[0] for d in cur.description]
+        return [tuple(v for n, v in zip(names, row) if n not in ("id", "created")) for row in cur]
+
+
+def _stored(tmp_path, name, trials):
+    with ResultStore(tmp_path / f"{name}.sqlite") as store:
+        assert store.put(trials) == len(trials)
+    return _rows(tmp_path / f"{name}.sqlite")
+
+
+def test_a_workers_packed_analytic_rows_equal_the_main_process_rows_bit_for_bit(tmp_path):
+    full = [t for group in solver.run_trials(SPECS) for t in group]
+    from_worker = _solve_chunk(SPECS)  # what the analytic runner's worker process sends back
+    assert any(len(t.right.path) > 12 for t in full)  # the worker's paths were decimated
+    assert all(isinstance(f.path, PackedPath) for t in from_worker for f in (t.right, t.left) if len(f.path))
+    assert _stored(tmp_path, "worker", from_worker) == _stored(tmp_path, "main", full)
+
+
+def test_the_engine_batch_loops_packed_rows_equal_the_main_process_rows_bit_for_bit(tmp_path):
+    engine = EngineOptions()
+    full = [t for group in sim.run_trials(SPECS, engine) for t in group]
+    packed = [t for group in sim.run_trials(SPECS, engine, path_pack=packed_columns) for t in group]
+    assert all(len(t.right.path) <= 12 and len(t.left.path) <= 12 for t in packed)
+    assert _stored(tmp_path, "batch_loop", packed) == _stored(tmp_path, "main", full)
+    # and the outcomes, read from the packed trials, are the full trials' own
+    assert [t.outcome_under(*STOP) for t in packed] == [t.outcome_under(*STOP) for t in full]
+
+
+def test_a_packed_path_reads_back_as_stored_and_refuses_another_point_count():
+    path = next(f.path for group in solver.run_trials(SPECS[:1]) for t in group for f in (t.right, t.left))
+    slim = slim_trial(next(t for group in solver.run_trials(SPECS[:1]) for t in group), 12).right.path
+    stored = unpack_path(pack_path(path, 12))
+    for name in ("y", "th1", "th2", "px", "py", "fn", "ft"):
+        assert np.array_equal(getattr(slim, name), getattr(stored, name), equal_nan=True)
+    assert slim.state == stored.state and pack_path(slim, 12) == pack_path(path, 12)
+    with pytest.raises(ValueError, match="packed for 12 path points"):
+        pack_path(slim, 30)
+
+
+def test_decimation_keeps_the_ends_and_every_state_change_with_its_predecessor():
+    rng = np.random.default_rng(3)
+    for n, max_points in ((40, 12), (300, 12), (300, 80), (7, 12)):
+        codes = np.repeat(rng.integers(0, 4, size=n // 5 + 1), 5)[:n]
+        kept = set(_decimate(codes, max_points).tolist())
+        changes = {j for j in range(1, n) if codes[j] != codes[j - 1]}
+        assert {0, n - 1} <= kept and changes | {j - 1 for j in changes} <= kept
+        assert len(kept) <= max(max_points, len(changes | {j - 1 for j in changes} | {0, n - 1}))
+        if n <= max_points:
+            assert kept == set(range(n))
+
+
+def test_a_decimated_path_answers_state_at_as_the_full_path():
+    states = [ContactState.FREE] * 30 + [ContactState.LINK2_ROLL] * 50 + [ContactState.TWO_POINT] * 20
+    n = len(states)
+    y = np.linspace(0.0, 1.0, n)
+    codes = np.array([state_code(s) for s in states])
+    full = FingerPath(y, y, y, tuple(states), y, y, y, y)
+    slim = packed_columns(y, y, y, codes, y, y, y, y, 12)
+    for travel in np.linspace(-0.1, 1.1, 97):
+        assert slim.state_at(travel) == full.state_at(travel)
+
+
+def test_a_sweep_refuses_a_store_of_another_path_point_count(tmp_path):
+    grid = SweepGrid(phi_step_deg=45.0, k_ratios=(1.0,), radii=(0.5,), xc_step=0.25)
+    with ResultStore(tmp_path / "s.sqlite", path_points=30) as store:
+        for runner in (analytic_runner(1), engine_runner()):
+            with pytest.raises(ParameterError, match="packs paths for 12 path points"):
+                run_sweep(grid, runner, store)
+        assert store.count() == 0
