@@ -30,7 +30,8 @@ def test_the_plain_loop_sample_is_the_same_trials_every_run_spread_over_the_push
 def test_the_analytic_bench_sets_the_sweep_against_the_kernel_on_the_same_trials():
     grid = SweepGrid(phi_step_deg=45.0, k_ratios=(1.0,), radii=(0.5,), xc_step=0.1)
     n = len(sweep_specs(grid, Scenario()))
-    assert kernel_pass(sweep_specs(grid, Scenario()), 1)[0] == n
+    solved, seconds, cpu = kernel_pass(sweep_specs(grid, Scenario()), 1)
+    assert solved == n and seconds > 0 and cpu > 0
     out = bench_analytic(grid, workers=1)
     assert out["trials"] == n == out["sweep_trials_run"] == out["sweep_rows_stored"] and out["sweep_errors"] == 0
     assert out["kernel_trials_per_s"] == pytest.approx(sum(out["kernel_trials_per_s_before_after"]) / 2)

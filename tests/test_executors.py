@@ -299,11 +299,12 @@ def _validate_child(store: str, out: str, temp_dir: str) -> None:
 
 def _validate_summary(out: Path) -> dict:
     """summary.json less what describes the run rather than its result: when it was generated, the store's
-    path, size and rows held, and each sweep's wall time and engine work (counted where the engine ran)."""
+    path, size and rows held, and each sweep's wall time and engine work (counted where the engine ran) and rate."""
     d = json.loads((out / "summary.json").read_text())
     d.pop("generated")
     d["store"] = d["store"]["scan_trials"]
-    d["sweeps"] = [{k: v for k, v in s.items() if k not in ("wall_s", "substeps", "batch_full")} for s in d["sweeps"]]
+    d["sweeps"] = [{k: v for k, v in s.items() if k not in ("wall_s", "substeps", "batch_full", "rate_vs_raw")}
+                   for s in d["sweeps"]]
     return d
 
 

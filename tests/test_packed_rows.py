@@ -96,3 +96,43 @@ def test_a_sweep_refuses_a_store_of_another_path_point_count(tmp_path):
             with pytest.raises(ParameterError, match="packs paths for 12 path points"):
                 run_sweep(grid, runner, store)
         assert store.count() == 0
+
+
+def test_a_trial_key_is_the_sha256_of_the_canonical_json_of_all_it_depends_on():
+    import hashlib
+    import json
+
+    from compliant_grasp.analysis.store import trial_key
+    from compliant_grasp.models import JamRule
+
+    def reference(backend, design, obj, scenario, options, version):
+        text = json.dumps({"backend": backend, "design": design.as_dict(), "object": obj.as_dict(),
+                           "scenario": scenario.as_dict(), "options": json.dumps(options, sort_keys=True,
+                                                                                  separators=(",", ":")) if options else "",
+                           "version": version, "schema": 4}, sort_keys=True, separators=(",", ":"), default=str)
+        return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        p1 = float(rng.choice([5.0, 25.0, 45.0]))
+        design = FingerDesign(p1, float(rng.choice([5.0, 45.0 - p1 + 5.0])), float(rng.choice([0.1, 1.0, 10.0])))
+        obj = GraspObject(float(rng.uniform(0.05, 2.0)), float(rng.uniform(0.0, 2.0)))
+        scenario = Scenario(mu=float(rng.choice([0.2, 2.0])), push_speed=float(rng.choice([0.1, 0.4])),
+                            link1_policy=list(Link1Policy)[rng.integers(2)], jam_rule=list(JamRule)[rng.integers(2)])
+        options = None if rng.random() < 0.3 else {"timestep": float(rng.choice([0.0025, 0.005])), "name": "é\"x"}
+        backend, version = str(rng.choice(["analytic", "engine"])), f"0.1.0+{rng.integers(1 << 40):x}"
+        assert trial_key(backend, design, obj, scenario, options, version) == reference(
+            backend, design, obj, scenario, options, version)
+
+
+def test_a_packed_path_travels_as_its_blob_and_unpacks_only_when_read(tmp_path):
+    import pickle
+
+    sent = _solve_chunk(SPECS[:4])
+    path = next(f.path for t in sent for f in (t.right, t.left) if len(f.path) > 2)
+    assert len(pickle.dumps(path)) < len(path.blob) + 200 and "y" not in vars(path)
+    received = pickle.loads(pickle.dumps(sent))
+    assert _stored(tmp_path, "received", received) == _stored(tmp_path, "sent", sent)
+    back = pickle.loads(pickle.dumps(path))
+    assert len(back) == len(path) and "y" not in vars(back)
+    assert np.array_equal(back.y, unpack_path(path.blob).y) and back.state == unpack_path(path.blob).state

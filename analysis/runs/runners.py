@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from compliant_grasp import sim
 from compliant_grasp.sim import mjwarp
 from compliant_grasp.analysis import solver
-from compliant_grasp.analysis.store import DEFAULT_PATH_POINTS, slim_trial
+from compliant_grasp.analysis.store import DEFAULT_PATH_POINTS
 from compliant_grasp.analysis.store.packing import packed_columns
 from compliant_grasp.models import (
     TWO_POINT, ClosureReading, EngineOptions, FingersOption, ParameterError, Spec, TrialResult,
@@ -77,9 +77,10 @@ def lookahead(runner: Runner, scans: int) -> int:
 
 
 def _solve_chunk(specs: list[Spec], path_points: int = DEFAULT_PATH_POINTS) -> list[TrialResult]:
-    """A worker's chunk: its trials solved, their paths reduced to what the store keeps (so the main process
-    unpickles and packs a few points per finger, never the whole path)."""
-    return [slim_trial(t, path_points) for group in solver.run_trials(specs) for t in group]
+    """A worker's chunk: its trials solved, each path packed for the store from the kernel's columns as it is
+    solved (so the main process unpickles a blob per finger, and never unpacks, decimates nor compresses)."""
+    pack = functools.partial(packed_columns, max_points=path_points)
+    return [t for group in solver.run_trials(specs, path_pack=pack) for t in group]
 
 
 def _cell(spec: Spec) -> tuple:

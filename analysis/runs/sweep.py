@@ -173,7 +173,10 @@ class _Sweep:
         return self.store.key(self.runner.name, design, obj, scenario, self.runner.options)
 
     def known(self, design: FingerDesign, obj: GraspObject, scenario: Scenario) -> tuple[StoredTrial | None, bool]:
-        """The stored trial (or the reusable push trial, flagged True), or None."""
+        """The stored trial (or the reusable push trial, flagged True), or None (at once where the store held
+        none of this backend's trials: a sweep from an empty store keys each trial once, as it stores it)."""
+        if not self.stored:
+            return None, False
         hit = self.stored.get(self.key(design, obj, scenario))
         if hit is not None or self.policy is Link1Policy.PUSH:
             return hit, False

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -124,11 +124,14 @@ def _buffers() -> _Buffers:
 
 
 def push_right(design: FingerDesign, r: float, xc: float, scenario: Scenario,
-               options: SolverOptions = DEFAULT_OPTIONS, finger: Finger = Finger.RIGHT) -> FingerResult:
+               options: SolverOptions = DEFAULT_OPTIONS, finger: Finger = Finger.RIGHT,
+               path_pack: Callable[..., FingerPath] | None = None) -> FingerResult:
     """The right finger's push against an object of radius r [l] at xc [l]; finger=LEFT mirrors the record.
 
     For the left finger pass the object's -xc: the left finger at xc is the
-    right finger at -xc, mirrored in the y axis.
+    right finger at -xc, mirrored in the y axis. path_pack makes the path from the kernel's columns (y, th1,
+    th2, state codes, px, py, fn, ft) as soon as the push is solved (a sweep's worker packs it for the store
+    there); None makes the full FingerPath.
     """
     b = _buffers()
     p = kernel.params(design.phi1, design.phi2, design.k_ratio, float(r), float(xc), scenario.mu,
@@ -150,7 +153,9 @@ def push_right(design: FingerDesign, r: float, xc: float, scenario: Scenario,
                             float(info[kernel.I_TRAVEL]),
                             0.0, 0.0, (), FingerPath.empty(), Status.ERROR, message)
     rows = b.path[:n]
-    path = FingerPath(rows[:, kernel.PATH_Y].copy(), rows[:, kernel.PATH_TH1].copy(), rows[:, kernel.PATH_TH2].copy(),
+    path = path_pack(rows[:, kernel.PATH_Y], rows[:, kernel.PATH_TH1], rows[:, kernel.PATH_TH2],
+                     rows[:, kernel.PATH_STATE], sign * rows[:, kernel.PATH_PX], rows[:, kernel.PATH_PY],
+                     rows[:, kernel.PATH_FN], rows[:, kernel.PATH_FT]) if path_pack is not None else FingerPath(rows[:, kernel.PATH_Y].copy(), rows[:, kernel.PATH_TH1].copy(), rows[:, kernel.PATH_TH2].copy(),
                       states_of(rows[:, kernel.PATH_STATE]), sign * rows[:, kernel.PATH_PX],
                       rows[:, kernel.PATH_PY].copy(), rows[:, kernel.PATH_FN].copy(), rows[:, kernel.PATH_FT].copy())
     contacts = tuple(ContactPoint(site_of(c[kernel.C_SITE]), sign * float(c[kernel.C_X]), float(c[kernel.C_Y]),
@@ -179,19 +184,23 @@ def _no_contact(finger: Finger, message: int) -> FingerResult:
 
 
 def run_trial(design: FingerDesign, obj: GraspObject, scenario: Scenario, reading: ClosureReading = TWO_POINT,
-              fingers: FingersOption = FingersOption.INDEPENDENT, options: SolverOptions | None = None) -> TrialResult:
-    """One trial: both fingers' pushes (the left one as the right one at -xc) and how they combine."""
+              fingers: FingersOption = FingersOption.INDEPENDENT, options: SolverOptions | None = None,
+              path_pack: Callable[..., FingerPath] | None = None) -> TrialResult:
+    """One trial: both fingers' pushes (the left one as the right one at -xc) and how they combine; path_pack
+    as in :func:`push_right`."""
     opts = options or DEFAULT_OPTIONS
-    right = push_right(design, obj.r, obj.xc, scenario, opts, Finger.RIGHT)
-    left = push_right(design, obj.r, -obj.xc, scenario, opts, Finger.LEFT)
+    right = push_right(design, obj.r, obj.xc, scenario, opts, Finger.RIGHT, path_pack)
+    left = push_right(design, obj.r, -obj.xc, scenario, opts, Finger.LEFT, path_pack)
     return TrialResult(BACKEND, design, obj, scenario, right, left, ClosureReading.parse(reading),
                        FingersOption.parse(fingers))
 
 
-def run_trials(specs: Iterable[Spec], options: SolverOptions | None = None) -> Iterator[list[TrialResult]]:
-    """Many trials under the default reading, each yielded as soon as it is solved (reclassify with outcome_under)."""
+def run_trials(specs: Iterable[Spec], options: SolverOptions | None = None,
+               path_pack: Callable[..., FingerPath] | None = None) -> Iterator[list[TrialResult]]:
+    """Many trials under the default reading, each yielded as soon as it is solved (reclassify with outcome_under);
+    path_pack as in :func:`push_right`."""
     for d, o, s in specs:
-        yield [run_trial(d, o, s, options=options)]
+        yield [run_trial(d, o, s, options=options, path_pack=path_pack)]
 
 
 def xc_max(design: FingerDesign, r: float, scenario: Scenario, reading: ClosureReading = TWO_POINT,

@@ -12,7 +12,7 @@ import struct
 import zlib
 from collections.abc import Sequence
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
@@ -41,6 +41,17 @@ def _decimate(codes: np.ndarray, max_points: int) -> np.ndarray:
     return np.flatnonzero(keep)
 
 
+def _pack(y, th1, th2, codes, px, py, fn, ft, max_points: int) -> tuple[bytes, int]:
+    """(the packed blob, the steps it keeps): see :func:`pack_columns`."""
+    codes = np.asarray(codes)
+    idx = _decimate(codes, max_points)
+    y = np.asarray(y)[idx].astype("<f8")
+    small = np.stack([np.asarray(c)[idx] for c in (th1, th2, px, py)]).astype("<f2")
+    forces = np.stack([np.asarray(c)[idx] for c in (fn, ft)]).astype("<f4")
+    return zlib.compress(struct.pack("<I", len(idx)) + y.tobytes() + small.tobytes() + forces.tobytes()
+                         + codes[idx].astype(np.uint8).tobytes(), 6), len(idx)
+
+
 def pack_columns(y, th1, th2, codes, px, py, fn, ft, max_points: int = DEFAULT_PATH_POINTS) -> bytes:
     """A path given as its columns (``codes``: the state codes of :mod:`models.codes`) as the store keeps it:
     zlib(n as uint32, y as n float64, th1 th2 px py as 4 x n float16, fn ft as 2 x n float32, n uint8 state
@@ -50,38 +61,60 @@ def pack_columns(y, th1, th2, codes, px, py, fn, ft, max_points: int = DEFAULT_P
     loop or worker packs its path here, from the arrays it recorded, without making a
     :class:`FingerPath` of every step.
     """
-    codes = np.asarray(codes)
-    idx = _decimate(codes, max_points)
-    y = np.asarray(y)[idx].astype("<f8")
-    small = np.stack([np.asarray(c)[idx] for c in (th1, th2, px, py)]).astype("<f2")
-    forces = np.stack([np.asarray(c)[idx] for c in (fn, ft)]).astype("<f4")
-    return zlib.compress(struct.pack("<I", len(idx)) + y.tobytes() + small.tobytes() + forces.tobytes()
-                         + codes[idx].astype(np.uint8).tobytes(), 6)
+    return _pack(y, th1, th2, codes, px, py, fn, ft, max_points)[0]
 
 
-@dataclass(frozen=True)
+def _codes(path: FingerPath) -> np.ndarray:
+    return np.fromiter((_STATE_CODE[s] for s in path.state), dtype=np.uint8, count=len(path.state))
+
+
 class PackedPath(FingerPath):
-    """A path as a store of ``points`` path points keeps it: the decimated steps (as :func:`unpack_path`
-    reads them back) and the packed ``blob`` itself, which :func:`pack_path` returns as it is.
+    """A path as a store of ``points`` path points keeps it: its packed ``blob``, which :func:`pack_path`
+    returns as it is, and its ``n`` steps, read from the blob (as :func:`unpack_path` reads it) when first
+    asked for.
 
     A trial packed where it is computed (a worker process, the engine's batch loop) reaches the main
-    process with a few points per finger and its blob ready to insert: the store writes the same bytes as
-    from the full path, and the main process neither decimates nor compresses.
+    process as its blobs (a pickled PackedPath is its blob), ready to insert: the store writes the same
+    bytes as from the full path, and the main process neither unpacks, decimates nor compresses.
     """
 
-    blob: bytes = b""
-    points: int = 0
+    def __init__(self, blob: bytes, points: int, n: int):
+        for name, value in (("blob", blob), ("points", int(points)), ("n", int(n))):
+            object.__setattr__(self, name, value)
 
+    def __getattr__(self, name: str):
+        """A path field, unpacked from the blob on first use (the instance then holds every field)."""
+        if name not in _PATH_FIELDS and name != "state":
+            raise AttributeError(name)
+        path = unpack_path(self.blob)
+        for field in (*_PATH_FIELDS, "state"):
+            object.__setattr__(self, field, getattr(path, field))
+        return getattr(self, name)
 
-def packed(blob: bytes, points: int) -> PackedPath:
-    """The PackedPath of a blob packed for a store of points path points."""
-    path = unpack_path(blob)
-    return PackedPath(path.y, path.th1, path.th2, path.state, path.px, path.py, path.fn, path.ft, blob, points)
+    def __len__(self) -> int:
+        return self.n
+
+    def __reduce__(self):
+        return PackedPath, (self.blob, self.points, self.n)
 
 
 def packed_columns(y, th1, th2, codes, px, py, fn, ft, max_points: int = DEFAULT_PATH_POINTS) -> PackedPath:
     """:func:`pack_columns`, as a PackedPath."""
-    return packed(pack_columns(y, th1, th2, codes, px, py, fn, ft, max_points), max_points)
+    return _packed(_pack(y, th1, th2, codes, px, py, fn, ft, max_points), max_points)
+
+
+def _packed(packed: tuple[bytes, int], points: int) -> PackedPath:
+    blob, n = packed
+    return PackedPath(blob, points, n)
+
+
+def packed_path(path: FingerPath, max_points: int = DEFAULT_PATH_POINTS) -> PackedPath:
+    """A path as a PackedPath for a store of max_points (a PackedPath for as many is returned as it is)."""
+    if isinstance(path, PackedPath):
+        pack_path(path, max_points)  # refuses another point count
+        return path
+    return _packed(_pack(path.y, path.th1, path.th2, _codes(path), path.px, path.py, path.fn, path.ft, max_points),
+                   max_points)
 
 
 def pack_path(path: FingerPath, max_points: int = DEFAULT_PATH_POINTS) -> bytes:
@@ -94,8 +127,7 @@ def pack_path(path: FingerPath, max_points: int = DEFAULT_PATH_POINTS) -> bytes:
         if path.points != max_points:
             raise ValueError(f"a path packed for {path.points} path points cannot be stored with {max_points}")
         return path.blob
-    codes = np.fromiter((_STATE_CODE[s] for s in path.state), dtype=np.uint8, count=len(path.state))
-    return pack_columns(path.y, path.th1, path.th2, codes, path.px, path.py, path.fn, path.ft, max_points)
+    return pack_columns(path.y, path.th1, path.th2, _codes(path), path.px, path.py, path.fn, path.ft, max_points)
 
 
 def unpack_path(blob: bytes | None) -> FingerPath:
@@ -123,7 +155,7 @@ def slim_trial(trial, path_points: int = DEFAULT_PATH_POINTS):
     def slim(f: FingerResult) -> FingerResult:
         if not len(f.path):
             return f
-        return replace(f, path=packed(pack_path(f.path, path_points), path_points))
+        return replace(f, path=packed_path(f.path, path_points))
 
     if not isinstance(trial, TrialResult):
         return trial

@@ -40,8 +40,6 @@ end deflections are full-precision columns), zlib-compressed.
 from __future__ import annotations
 
 import csv
-import hashlib
-import json
 import math
 import sqlite3
 from collections.abc import Iterable, Sequence
@@ -55,6 +53,7 @@ from compliant_grasp.models import (
 )
 
 from . import creation
+from .keys import SCHEMA, _key, options_text, trial_key  # noqa: F401 (SCHEMA, trial_key: re-exported)
 from .opening import StoreError, begin_write, connect
 from .packing import (  # noqa: F401 (slim_trial: re-exported)
     DEFAULT_PATH_POINTS, _contacts_text, _snaps_text, pack_path, parse_contacts, parse_snaps, slim_trial, unpack_path,
@@ -62,7 +61,6 @@ from .packing import (  # noqa: F401 (slim_trial: re-exported)
 from .versions import version_of
 
 DEFAULT_PATH = "results/results.sqlite"
-SCHEMA = 4
 
 
 _FINGER_COLUMNS = ("ending", "first_contact", "yc0", "travel", "th1", "th2", "status", "message", "contacts", "path",
@@ -78,26 +76,6 @@ _TEXT_COLUMNS = ("options", "message", "right_message", "left_message")  # store
 _ALL_COLUMNS = ("id", "key", "backend", *_PARAM_COLUMNS, "options", "version", "outcome", "finger", "status",
                 "message", "first_contact", "theta1", "theta2",
                 *(f"{side}_{c}" for side in ("right", "left") for c in _FINGER_COLUMNS), "created")
-
-
-def _canonical(obj) -> str:
-    return json.dumps(obj, sort_keys=True, separators=(",", ":"), default=str)
-
-
-def options_text(options: dict | None) -> str:
-    """The backend options as stored: canonical JSON, or '' for a backend without options."""
-    return "" if not options else _canonical(options)
-
-
-def trial_key(backend: str, design: FingerDesign, obj: GraspObject, scenario: Scenario,
-              options: dict | None = None, version: str | None = None) -> str:
-    """The unique key of a trial: sha256 (first 128 bits, hex) over every parameter, the options and the version."""
-    text = _canonical({
-        "backend": backend, "design": design.as_dict(), "object": obj.as_dict(),
-        "scenario": scenario.as_dict(), "options": options_text(options),
-        "version": version or package_version(), "schema": SCHEMA,
-    })
-    return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
 def _num(value: float) -> float | None:
@@ -277,7 +255,7 @@ class ResultStore:
         memo = (backend, design, obj, scenario, self._options_text(options))
         k = self._keys.get(memo)
         if k is None:
-            k = self._keys[memo] = trial_key(backend, design, obj, scenario, options, self.version_of(backend))
+            k = self._keys[memo] = _key(backend, design, obj, scenario, memo[-1], self.version_of(backend))
         return k
 
     def _options_text(self, options: dict | None) -> str:

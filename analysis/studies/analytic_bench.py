@@ -12,7 +12,9 @@ under the paper's scenario, are solved three times in one process, each on
 3. the kernel alone again.
 
 The sweep's rate is set against the mean of the two kernel passes around it,
-so that a drift of the machine's load during the run cancels to first order.
+so that a drift of the machine's load during the run cancels to first order;
+so is its CPU time (main process and workers) against the kernel passes'
+workers' CPU time, a figure the machine's load changes less.
 The sweep's main process's CPU time over its wall time says how busy the main
 process was (1.0: a whole core, the workers waiting on it), its workers' CPU
 time what they spent; both are read from the operating system's counts.
@@ -47,14 +49,14 @@ def sweep_specs(grid: SweepGrid, scenario: Scenario) -> list:
     return [(d, GraspObject(r, float(x)), scenario) for d, r in cells(grid) for x in xc_scan(d, r, grid.xc_step)]
 
 
-def kernel_pass(specs: list, workers: int) -> tuple[int, float]:
-    """The kernel alone over specs on workers processes; (trials solved, wall seconds)."""
+def kernel_pass(specs: list, workers: int) -> tuple[int, float, float]:
+    """The kernel alone over specs on workers processes; (trials solved, wall seconds, workers' CPU seconds)."""
     chunks = [specs[i:i + CHUNK] for i in range(0, len(specs), CHUNK)]
-    t0 = time.perf_counter()
+    kids0, t0 = _children_cpu(), time.perf_counter()
     solved = sum(r[0] for r in guarded_map(_solve_count, chunks, workers, CHUNK_TIMEOUT_S,
                                            lambda spec: Unfinished(spec, "timed out"))
                  if not isinstance(r[0], Unfinished))
-    return solved, time.perf_counter() - t0
+    return solved, time.perf_counter() - t0, _children_cpu() - kids0
 
 
 def _children_cpu() -> float:
@@ -91,7 +93,8 @@ def bench_analytic(grid: SweepGrid, workers: int | None = None) -> dict:
     with tempfile.TemporaryDirectory(prefix="analytic-bench-") as tmp:
         sweep = sweep_pass(grid, scenario, workers, Path(tmp))
     after = kernel_pass(specs, workers)
-    kernel_rates = [n / s for n, s in (before, after)]
+    kernel_rates = [n / s for n, s, _ in (before, after)]
+    kernel_cpu = (before[2] + after[2]) / 2
     kernel_rate = sum(kernel_rates) / 2
     sweep_rate = sweep["trials"] / sweep["wall_s"]
     return {
@@ -112,5 +115,7 @@ def bench_analytic(grid: SweepGrid, workers: int | None = None) -> dict:
         "sweep_main_cpu_s": sweep["main_cpu_s"],
         "sweep_main_cpu_over_wall": sweep["main_cpu_s"] / sweep["wall_s"],
         "sweep_workers_cpu_s": sweep["workers_cpu_s"],
+        "kernel_workers_cpu_s_before_after": [before[2], after[2]],
+        "sweep_cpu_over_kernel_cpu": (sweep["workers_cpu_s"] + sweep["main_cpu_s"]) / kernel_cpu,
         "kernel_load_seconds": load_s,
     }
