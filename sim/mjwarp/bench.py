@@ -48,13 +48,7 @@ def bench(batch: int | None = None, control_steps: int = 100, engine: EngineOpti
     make = functools.partial(warp_batch.WarpBatch, engine=engine)
     slots = _Slots(size, finger_model(pushes[0].design, pushes[0].r, pushes[0].scenario, engine), engine, 0,
                    batch=lambda template, n, threads: make(template, n, threads))
-    slots.load(np.arange(size), pushes)
-    for _ in range(WARMUP_STEPS):
-        slots.step()
-    steps0, t = slots.steps, time.perf_counter()
-    for _ in range(control_steps):
-        slots.step()
-    sweep_s, sweep_steps = time.perf_counter() - t, slots.steps - steps0
+    sweep_s, sweep_steps = _timed_sweep(slots, pushes, control_steps)
     every = np.arange(size, dtype=np.int32)
     t = time.perf_counter()
     for _ in range(control_steps):
@@ -85,10 +79,16 @@ def _c_rate(pushes, engine: EngineOptions, control_steps: int) -> float:
     """Substeps per second of the same pushes in the driver's control step on MuJoCo's C batch (all threads)."""
     size = len(pushes)
     slots = _Slots(size, finger_model(pushes[0].design, pushes[0].r, pushes[0].scenario, engine), engine, 0)
-    slots.load(np.arange(size), pushes)
+    seconds, steps = _timed_sweep(slots, pushes, control_steps)
+    return steps / seconds
+
+
+def _timed_sweep(slots: _Slots, pushes, control_steps: int) -> tuple[float, int]:
+    """(seconds, substeps) of control_steps driver control steps over the loaded pushes, after a warm-up."""
+    slots.load(np.arange(len(pushes)), pushes)
     for _ in range(WARMUP_STEPS):
         slots.step()
     steps0, t = slots.steps, time.perf_counter()
     for _ in range(control_steps):
         slots.step()
-    return (slots.steps - steps0) / (time.perf_counter() - t)
+    return time.perf_counter() - t, slots.steps - steps0
