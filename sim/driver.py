@@ -76,6 +76,7 @@ from compliant_grasp.models.codes import site_of, state_of, states_of
 from . import detect
 from .endings import RELEASE_TRAVEL, EngineEnding, ending_message
 from .model import finger_model, layout
+from .plain import PlainData
 
 BACKEND = "engine"
 PATH_TRAVEL = 0.005  # travel between two recorded path points of a push [l]
@@ -127,7 +128,7 @@ class _Slots:
         if batch is not None:
             self.batch = batch(template, nsim, nthread)
         else:
-            self.batch = _PlainData(template) if plain else mjbatch.Batch(template, nsim, nthread)
+            self.batch = PlainData(template) if plain else mjbatch.Batch(template, nsim, nthread)
         self.models = [template] * nsim
         self.pushes: list[_Push | None] = [None] * nsim
         b = self.batch
@@ -272,44 +273,6 @@ def _time_limit(p: _Push, e: EngineOptions, actuates: bool) -> float:
     speed = p.scenario.push_speed
     ramp = e.jam_force / (p.design.k2 * speed) if actuates else 0.0
     return 2.0 * (e.start_gap + p.scenario.travel_limit) / speed + ramp
-
-
-class _PlainData:
-    """One simulation on a plain MjData, with the part of Batch's interface the driver uses.
-
-    Stepping is a Python loop over ``mujoco.mj_step``: the slow reference the
-    batch is checked and benchmarked against.
-    """
-
-    def __init__(self, model: mujoco.MjModel):
-        self.model = model
-        self.data = mujoco.MjData(model)
-        self._time = np.zeros(1)
-
-    def set_models(self, models) -> None:
-        (self.model,) = models  # same layout, so the one MjData serves it
-
-    def reset(self, ids=None) -> None:
-        mujoco.mj_resetData(self.model, self.data)
-        self._time[0] = 0.0
-
-    def forward(self, ids=None) -> None:
-        mujoco.mj_forward(self.model, self.data)
-
-    def bind(self, name: str) -> np.ndarray:
-        return self._time if name == "time" else getattr(self.data, name)[None]
-
-    @property
-    def warning(self) -> np.ndarray:
-        return np.array([[[w.number, w.lastinfo] for w in self.data.warning]], dtype=float)
-
-    def step(self, ids, nstep: int = 1) -> None:
-        for _ in range(nstep):
-            mujoco.mj_step(self.model, self.data)
-        self._time[0] = self.data.time
-
-    def error(self, sim: int) -> str:
-        return ""
 
 
 def _pushes_of(t: int, spec: Spec, engine: EngineOptions) -> tuple[list[_Push], dict[Finger, FingerResult]]:
