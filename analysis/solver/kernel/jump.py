@@ -21,9 +21,9 @@ from .flow import LIFT_GAP, flow
 from .geometry import gap, next_touch, seg_closest
 from .record import record, two_point
 from .solve import solve
-from .states import GEOM_TOL, enter, evaluate, touch
+from .states import GEOM_TOL, _fill, enter, evaluate, touch
 from .tables import (
-    A1, A2, AUX, END_DEFLECTION_LIMIT, END_GOES_ON, END_JAMMED, END_RELEASED, END_TWO_POINT, FN, FREE, FT,
+    A1, A2, AUX, END_DEFLECTION_LIMIT, END_GOES_ON, END_JAMMED, END_RELEASED, END_TWO_POINT, FREE,
     I_ENDING, I_MESSAGE, J_FN, J_FT, J_SEG, J_T, J_TH1, J_TH2, JUMP_A1_PI, JUMP_A1_ZERO, JUMP_BLOCKED,
     JUMP_ENDLESS, JUMP_REST_FREE, JUMP_TWO_POINT, LINK1_SLIDE, LINK2_ROLL, LINK2_SLIDE, M_JUMP_ROW, M_JUMPS,
     M_KIND, M_LAST_JUMP, M_N, M_Y, MSG_A1_PI, MSG_A1_ZERO, MSG_FACE, MSG_NONE, MSG_NO_CONTINUATION, MSG_PASSED,
@@ -50,12 +50,7 @@ def pose(seg, th1, th2, fn, ft, y, p, out):
     a1 = p[P_PHI1] + th1
     a2 = a1 + p[P_PHI2] + th2
     out[Q] = a1
-    out[TH1] = th1
-    out[TH2] = th2
-    out[A1] = a1
-    out[A2] = a2
-    out[FN] = fn
-    out[FT] = ft
+    _fill(out, th1, th2, a1, a2, fn, ft)
     if seg == 0:
         out[PX] = math.nan
         out[PY] = math.nan
